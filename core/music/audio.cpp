@@ -67,8 +67,8 @@ Result<Audio> decode_audio(const std::string& path) {
   SF_INFO info{};
   std::unique_ptr<SNDFILE, SndfileCloser> file(sf_open(path.c_str(), SFM_READ, &info));
   if (!file) {
-    return fail_file(path, std::string("not a readable audio file (libsndfile: ") +
-                               sf_strerror(nullptr) + ")");
+    return fail_file(
+        path, std::string("not a readable audio file (libsndfile: ") + sf_strerror(nullptr) + ")");
   }
   if (info.samplerate < kMinSampleRate || info.samplerate > kMaxSampleRate) {
     return fail_file(path, "absurd sample rate " + std::to_string(info.samplerate) +
@@ -165,7 +165,7 @@ Status write_wav(const std::string& path, std::span<const float> samples, int sa
   w.put<uint16_t>(ch);
   w.put<uint32_t>(static_cast<uint32_t>(sample_rate));
   w.put<uint32_t>(static_cast<uint32_t>(sample_rate) * ch * 2);  // bytes per second
-  w.put<uint16_t>(static_cast<uint16_t>(ch * 2));                 // block align
+  w.put<uint16_t>(static_cast<uint16_t>(ch * 2));                // block align
   w.put<uint16_t>(16);
   tag("data");
   w.put<uint32_t>(static_cast<uint32_t>(data_bytes));

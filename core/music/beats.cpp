@@ -130,7 +130,8 @@ std::vector<int> trim_beats(const std::vector<double>& local, std::vector<int> b
     double peak = local[b];
     if (b > 0) peak = std::max(peak, local[b - 1]);
     if (b + 1 < frames) peak = std::max(peak, local[b + 1]);
-    around.assign(local.begin() + std::max(0, b - half), local.begin() + std::min(frames, b + half + 1));
+    around.assign(local.begin() + std::max(0, b - half),
+                  local.begin() + std::min(frames, b + half + 1));
     std::nth_element(around.begin(), around.begin() + around.size() / 2, around.end());
     salience[i] = peak - around[around.size() / 2];
   }
@@ -219,7 +220,8 @@ BeatTrack track_beats(std::span<const float> envelope, const BeatTrackerConfig& 
   if (!(sd > 0.0)) return out;
   const int half = static_cast<int>(std::ceil(period));
   std::vector<double> kernel(static_cast<size_t>(2 * half + 1));
-  for (int k = -half; k <= half; ++k) kernel[k + half] = std::exp(-0.5 * std::pow(k * 32.0 / period, 2));
+  for (int k = -half; k <= half; ++k)
+    kernel[k + half] = std::exp(-0.5 * std::pow(k * 32.0 / period, 2));
   std::vector<double> local(static_cast<size_t>(n), 0.0);
   for (int t = 0; t < n; ++t) {
     for (int k = -half; k <= half; ++k) {

@@ -1,8 +1,8 @@
 #pragma once
-// Beat tracking on an onset envelope (features.cpp passes beat_novelty()): global tempo from the envelope's autocorrelation
-// (a comb over the first four multiples of the beat period, times a log-Gaussian tempo
-// prior), then Ellis's dynamic programming (D. P. W. Ellis, "Beat Tracking by Dynamic
-// Programming", J. New Music Research 36(1), 2007; as in librosa.beat.beat_track), then
+// Beat tracking on an onset envelope (features.cpp passes beat_novelty()): global tempo from the
+// envelope's autocorrelation (a comb over the first four multiples of the beat period, times a
+// log-Gaussian tempo prior), then Ellis's dynamic programming (D. P. W. Ellis, "Beat Tracking by
+// Dynamic Programming", J. New Music Research 36(1), 2007; as in librosa.beat.beat_track), then
 // each beat moved to the nearest envelope peak within a few frames, with a sub-frame
 // (parabolic) position. aubio's beat positions are not used (SETUP.md: they are wrong).
 
@@ -12,8 +12,8 @@
 namespace dancerl::music {
 
 struct BeatTrackerConfig {
-  double fps = 30.0;        // envelope frames per second
-  double min_bpm = 60.0;    // tempo search range
+  double fps = 30.0;      // envelope frames per second
+  double min_bpm = 60.0;  // tempo search range
   double max_bpm = 200.0;
   // Prior on the tempo: exp(−½·(log2(bpm / prior_bpm) / prior_octaves)²). It decides
   // between tempi the envelope supports about equally, an octave apart typically. With
@@ -26,7 +26,7 @@ struct BeatTrackerConfig {
   // Ellis's α: the cost of an inter-beat interval d against the period p is
   // α·log(d/p)²; librosa's default (and EDGE's setting) is 100.
   double tightness = 100.0;
-  int refine_radius_frames = 2;  // a beat moves to the nearest peak within ± this
+  int refine_radius_frames = 2;       // a beat moves to the nearest peak within ± this
   double envelope_start_frame = 0.0;  // the frame (time · fps) of envelope[0]
 };
 

@@ -17,7 +17,8 @@ RowMatrixF dct_matrix(int count, int size) {
   for (int k = 0; k < count; ++k) {
     const double scale = std::sqrt((k == 0 ? 1.0 : 2.0) / size);
     for (int n = 0; n < size; ++n) {
-      m(k, n) = static_cast<float>(scale * std::cos(std::numbers::pi * k * (2 * n + 1) / (2.0 * size)));
+      m(k, n) =
+          static_cast<float>(scale * std::cos(std::numbers::pi * k * (2 * n + 1) / (2.0 * size)));
     }
   }
   return m;
@@ -30,11 +31,11 @@ constexpr float kChromaSilenceDb = 80.0f;
 
 const std::array<std::string_view, kFeatureDim>& feature_column_names() {
   static const std::array<std::string_view, kFeatureDim> names = {
-      "envelope", "mfcc_0",   "mfcc_1",    "mfcc_2",    "mfcc_3",    "mfcc_4",     "mfcc_5",
-      "mfcc_6",   "mfcc_7",   "mfcc_8",    "mfcc_9",    "mfcc_10",   "mfcc_11",    "mfcc_12",
-      "mfcc_13",  "mfcc_14",  "mfcc_15",   "mfcc_16",   "mfcc_17",   "mfcc_18",    "mfcc_19",
-      "chroma_C", "chroma_C#", "chroma_D", "chroma_D#", "chroma_E",  "chroma_F",   "chroma_F#",
-      "chroma_G", "chroma_G#", "chroma_A", "chroma_A#", "chroma_B",  "onset_peak", "beat"};
+      "envelope", "mfcc_0",    "mfcc_1",   "mfcc_2",    "mfcc_3",   "mfcc_4",     "mfcc_5",
+      "mfcc_6",   "mfcc_7",    "mfcc_8",   "mfcc_9",    "mfcc_10",  "mfcc_11",    "mfcc_12",
+      "mfcc_13",  "mfcc_14",   "mfcc_15",  "mfcc_16",   "mfcc_17",  "mfcc_18",    "mfcc_19",
+      "chroma_C", "chroma_C#", "chroma_D", "chroma_D#", "chroma_E", "chroma_F",   "chroma_F#",
+      "chroma_G", "chroma_G#", "chroma_A", "chroma_A#", "chroma_B", "onset_peak", "beat"};
   return names;
 }
 

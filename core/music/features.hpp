@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "core/music/audio.hpp"  // kSampleRate, load_music
 #include "core/music/beats.hpp"
 
 namespace dancerl::music {
@@ -43,9 +44,9 @@ inline constexpr int kColumnBeat = 34;
 using FeatureMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 struct MusicFeatures {
-  FeatureMatrix values;               // (frames x 35), columns as above
-  std::vector<double> beat_times_s;   // (beats) sub-frame beat times
-  std::vector<int> onset_peak_frames; // (peaks) frames where column 33 is 1
+  FeatureMatrix values;                // (frames x 35), columns as above
+  std::vector<double> beat_times_s;    // (beats) sub-frame beat times
+  std::vector<int> onset_peak_frames;  // (peaks) frames where column 33 is 1
   double tempo_bpm = 0.0;
   int frames = 0;
 };

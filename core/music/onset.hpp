@@ -57,6 +57,7 @@ struct PeakPickConfig {
   float delta = 0.07f;
   int wait = 1;
 };
-std::vector<int> pick_onset_peaks(std::span<const float> envelope, const PeakPickConfig& config = {});
+std::vector<int> pick_onset_peaks(std::span<const float> envelope,
+                                  const PeakPickConfig& config = {});
 
 }  // namespace dancerl::music

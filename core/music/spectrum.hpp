@@ -12,11 +12,11 @@
 
 namespace dancerl::music {
 
-inline constexpr int kFftSize = 2048;    // 133 ms at 15360 Hz
-inline constexpr int kHopLength = 512;   // 15360 / 512 = 30 frames per second
+inline constexpr int kFftSize = 2048;   // 133 ms at 15360 Hz
+inline constexpr int kHopLength = 512;  // 15360 / 512 = 30 frames per second
 inline constexpr int kFftBins = kFftSize / 2 + 1;
 inline constexpr int kMelBands = 128;
-inline constexpr int kChromaBins = 12;   // C, C#, D, D#, E, F, F#, G, G#, A, A#, B
+inline constexpr int kChromaBins = 12;  // C, C#, D, D#, E, F, F#, G, G#, A, A#, B
 
 using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -28,7 +28,7 @@ struct SpectralFilters {
   std::vector<float> window;  // (n_fft) periodic Hann: 0.5 − 0.5·cos(2πt/n_fft)
   RowMatrixF mel;             // (128 x 1025) triangular, each row scaled by 2/(f_hi − f_lo)
   std::vector<int> mel_first_bin, mel_last_bin;  // (128) non-zero range of each row
-  RowMatrixF chroma;          // (12 x 1025)
+  RowMatrixF chroma;                             // (12 x 1025)
 };
 
 // The filters for kSampleRate, built once; read-only and shared across threads.

@@ -48,7 +48,8 @@ double dominant_hz(const std::vector<float>& x, int rate, size_t start) {
   constexpr int n = 2048;
   std::vector<float> frame(n);
   for (int t = 0; t < n; ++t) {
-    frame[t] = x[start + t] * static_cast<float>(0.5 - 0.5 * std::cos(2 * std::numbers::pi * t / n));
+    frame[t] =
+        x[start + t] * static_cast<float>(0.5 - 0.5 * std::cos(2 * std::numbers::pi * t / n));
   }
   const RealFft fft(n);
   std::vector<std::complex<float>> y(fft.bins());
@@ -71,7 +72,8 @@ TEST_F(AudioFiles, WavRoundTripsWithin16BitQuantization) {
   EXPECT_EQ(audio->sample_rate, 22050);
   ASSERT_EQ(audio->samples.size(), tone.size());
   double worst = 0.0;
-  for (size_t i = 0; i < tone.size(); ++i) worst = std::max(worst, double(std::abs(audio->samples[i] - tone[i])));
+  for (size_t i = 0; i < tone.size(); ++i)
+    worst = std::max(worst, double(std::abs(audio->samples[i] - tone[i])));
   // Rounding (0.5/32767) plus libsndfile's 1/32768 read scale (0.8·3e-5).
   EXPECT_LT(worst, 6e-5);
 }
@@ -147,8 +149,9 @@ TEST_F(AudioFiles, TruncatedWavIsCaught) {
   fs::resize_file(path("t.wav"), 44 + 2000);
   const auto audio = decode_audio(path("t.wav"));
   ASSERT_FALSE(audio);
-  EXPECT_EQ(audio.error().message,
-            path("t.wav") + ": truncated: the data chunk declares 16000 bytes but the file holds 2000");
+  EXPECT_EQ(
+      audio.error().message,
+      path("t.wav") + ": truncated: the data chunk declares 16000 bytes but the file holds 2000");
 }
 
 TEST_F(AudioFiles, TruncatedFlacIsCaught) {

@@ -56,21 +56,36 @@ DrumPattern variant(double bpm, int v) {
   DrumPattern p{.bpm = bpm, .duration_s = 15};
   p.seed = static_cast<uint32_t>(10 * bpm + v);
   switch (v) {
-    case 1: p.hat_subdivision = 4, p.hat_gain = 0.6, p.snare_gain = 0.4; break;
-    case 2: p.syncopated_kick = true, p.hat_gain = 0.8; break;
-    case 3: p.silence_s = 2.5, p.chord_gain = 0.0; break;
-    case 4: p.four_on_the_floor = true, p.offbeat_hats = true, p.hat_gain = 0.9; break;
-    case 5: p.hat_subdivision = 4, p.hat_gain = 1.0, p.kick_gain = 0.5, p.snare_gain = 0.3; break;
-    case 6: p.hat_gain = 0.0, p.bass_gain = 0.6; break;
-    case 7: p.hat_subdivision = 4, p.hat_gain = 0.5, p.syncopated_kick = true, p.chord_gain = 0.4; break;
-    default: break;
+    case 1:
+      p.hat_subdivision = 4, p.hat_gain = 0.6, p.snare_gain = 0.4;
+      break;
+    case 2:
+      p.syncopated_kick = true, p.hat_gain = 0.8;
+      break;
+    case 3:
+      p.silence_s = 2.5, p.chord_gain = 0.0;
+      break;
+    case 4:
+      p.four_on_the_floor = true, p.offbeat_hats = true, p.hat_gain = 0.9;
+      break;
+    case 5:
+      p.hat_subdivision = 4, p.hat_gain = 1.0, p.kick_gain = 0.5, p.snare_gain = 0.3;
+      break;
+    case 6:
+      p.hat_gain = 0.0, p.bass_gain = 0.6;
+      break;
+    case 7:
+      p.hat_subdivision = 4, p.hat_gain = 0.5, p.syncopated_kick = true, p.chord_gain = 0.4;
+      break;
+    default:
+      break;
   }
   return p;
 }
 
 TEST(Beats, TempoSweepFrom80To140) {
-  const char* names[] = {"plain", "16th hats", "syncopated", "silence first",
-                         "four on floor", "loud 16ths", "no hats", "16ths+synco"};
+  const char* names[] = {"plain",         "16th hats",  "syncopated", "silence first",
+                         "four on floor", "loud 16ths", "no hats",    "16ths+synco"};
   for (int i = 0; i <= 12; ++i) {
     const double bpm = 80.0 + 5.0 * i;
     const int v = i % 8;
@@ -87,7 +102,8 @@ TEST(Beats, QuietNoisyAndResampledAudio) {
   quiet.samples = resampled->samples;
   for (size_t i = 0; i < quiet.samples.size(); ++i) {
     // −40 dB and a deterministic hiss 20 dB under the music.
-    quiet.samples[i] = 0.01f * quiet.samples[i] + 0.001f * static_cast<float>((i * 7919 % 2001) / 1000.0 - 1.0);
+    quiet.samples[i] =
+        0.01f * quiet.samples[i] + 0.001f * static_cast<float>((i * 7919 % 2001) / 1000.0 - 1.0);
   }
   check("128 at 44.1 kHz, -40 dB, hiss", quiet, 128);
 }

@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <vector>
 
 #include "core/music/audio.hpp"
@@ -56,7 +56,8 @@ TEST(Features, ToneOf440HzPutsTheChromaPeakOnA) {
 }
 
 TEST(Features, MiddleCAndEFallOnTheirPitchClasses) {
-  for (const auto& [hz, pitch_class] : {std::pair{261.63, 0}, std::pair{329.63, 4}, std::pair{98.0, 7}}) {
+  for (const auto& [hz, pitch_class] :
+       {std::pair{261.63, 0}, std::pair{329.63, 4}, std::pair{98.0, 7}}) {
     const auto f = compute_features(testing::tone(hz, 1.0, kSampleRate));
     ASSERT_TRUE(f);
     EXPECT_EQ(argmax_chroma(*f, 15), pitch_class) << hz << " Hz";
@@ -113,14 +114,15 @@ TEST(Features, MfccZeroIsTheScaledMeanOfTheLogMelSpectrum) {
   ASSERT_TRUE(fq && fl);
   // Both tracks' floors sit 80 dB under their own peaks, so the spectra are alike in
   // shape and the whole matrix moves by 20 dB: c0 moves by 226.3, c1.. do not.
-  EXPECT_NEAR(fl->values(15, kColumnMfcc) - fq->values(15, kColumnMfcc), 20.0 * std::sqrt(128.0), 0.5);
+  EXPECT_NEAR(fl->values(15, kColumnMfcc) - fq->values(15, kColumnMfcc), 20.0 * std::sqrt(128.0),
+              0.5);
   EXPECT_NEAR(fl->values(15, kColumnMfcc + 3), fq->values(15, kColumnMfcc + 3), 0.05);
 }
 
 TEST(Spectrum, SlaneyMelScale) {
-  EXPECT_DOUBLE_EQ(hz_to_mel(1000.0), 15.0);                 // the knee of Slaney's scale
-  EXPECT_NEAR(hz_to_mel(200.0), 3.0, 1e-12);                 // linear part: f / (200/3)
-  EXPECT_NEAR(hz_to_mel(6400.0), 15.0 + 27.0, 1e-9);          // log part: 27 mels per ×6.4
+  EXPECT_DOUBLE_EQ(hz_to_mel(1000.0), 15.0);          // the knee of Slaney's scale
+  EXPECT_NEAR(hz_to_mel(200.0), 3.0, 1e-12);          // linear part: f / (200/3)
+  EXPECT_NEAR(hz_to_mel(6400.0), 15.0 + 27.0, 1e-9);  // log part: 27 mels per ×6.4
   EXPECT_NEAR(mel_to_hz(hz_to_mel(4321.0)), 4321.0, 1e-9);
   // Slaney normalization: each triangle has unit area in Hz, so its weights sum to
   // 1 / (bin spacing) = 2048 / 15360 (within a few percent for bands many bins wide).

@@ -14,7 +14,8 @@ void add_kick(std::vector<float>& y, int sr, double at_s, double gain) {
   // Sine swept from 150 Hz to 50 Hz in ~30 ms, 150 ms decay.
   const long start = std::lround(at_s * sr);
   double phase = 0.0;
-  for (long i = 0; i < static_cast<long>(0.4 * sr) && start + i < static_cast<long>(y.size()); ++i) {
+  for (long i = 0; i < static_cast<long>(0.4 * sr) && start + i < static_cast<long>(y.size());
+       ++i) {
     const double t = static_cast<double>(i) / sr;
     phase += kTwoPi * (50.0 + 100.0 * std::exp(-t / 0.03)) / sr;
     y[start + i] += static_cast<float>(gain * std::exp(-t / 0.15) * std::sin(phase));
@@ -26,7 +27,8 @@ void add_noise_hit(std::vector<float>& y, int sr, double at_s, double gain, doub
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const long start = std::lround(at_s * sr);
   double previous = 0.0;
-  for (long i = 0; i < static_cast<long>(6 * decay_s * sr) && start + i < static_cast<long>(y.size()); ++i) {
+  for (long i = 0;
+       i < static_cast<long>(6 * decay_s * sr) && start + i < static_cast<long>(y.size()); ++i) {
     const double t = static_cast<double>(i) / sr;
     const double noise = u(rng);
     const double x = high_pass ? 0.5 * (noise - previous) : noise;
@@ -38,9 +40,11 @@ void add_noise_hit(std::vector<float>& y, int sr, double at_s, double gain, doub
 void add_snare(std::vector<float>& y, int sr, double at_s, double gain, std::mt19937& rng) {
   add_noise_hit(y, sr, at_s, 0.7 * gain, 0.06, false, rng);
   const long start = std::lround(at_s * sr);
-  for (long i = 0; i < static_cast<long>(0.3 * sr) && start + i < static_cast<long>(y.size()); ++i) {
+  for (long i = 0; i < static_cast<long>(0.3 * sr) && start + i < static_cast<long>(y.size());
+       ++i) {
     const double t = static_cast<double>(i) / sr;
-    y[start + i] += static_cast<float>(0.5 * gain * std::exp(-t / 0.05) * std::sin(kTwoPi * 185.0 * t));
+    y[start + i] +=
+        static_cast<float>(0.5 * gain * std::exp(-t / 0.05) * std::sin(kTwoPi * 185.0 * t));
   }
 }
 
@@ -67,9 +71,11 @@ Track click_track(double bpm, double duration_s, int sample_rate, double start_s
   for (double t = start_s; t < duration_s - 0.01; t += period) {
     track.beat_times.push_back(t);
     const long start = std::lround(t * sample_rate);
-    for (long i = 0; i < sample_rate / 100 && start + i < static_cast<long>(track.samples.size()); ++i) {
+    for (long i = 0; i < sample_rate / 100 && start + i < static_cast<long>(track.samples.size());
+         ++i) {
       const double s = static_cast<double>(i) / sample_rate;
-      track.samples[start + i] += static_cast<float>(0.8 * std::exp(-s / 0.001) * std::sin(kTwoPi * 1500.0 * s));
+      track.samples[start + i] +=
+          static_cast<float>(0.8 * std::exp(-s / 0.001) * std::sin(kTwoPi * 1500.0 * s));
     }
   }
   return track;
@@ -95,12 +101,13 @@ Track drum_track(const DrumPattern& p, int sample_rate) {
     if (p.syncopated_kick && in_bar == 1) add_kick(y, sample_rate, t + beat / 2, 0.8 * p.kick_gain);
     for (int h = 0; h < p.hat_subdivision; ++h) {
       if (p.offbeat_hats && 2 * h != p.hat_subdivision) continue;
-      add_noise_hit(y, sample_rate, t + h * beat / p.hat_subdivision, p.hat_gain * (h == 0 ? 1.0 : 0.7),
-                    0.015, true, rng);
+      add_noise_hit(y, sample_rate, t + h * beat / p.hat_subdivision,
+                    p.hat_gain * (h == 0 ? 1.0 : 0.7), 0.015, true, rng);
     }
     if (p.bass_gain > 0) {
       add_note(y, sample_rate, t, beat / 2, root, p.bass_gain);
-      add_note(y, sample_rate, t + beat / 2, beat / 2, root * (in_bar == 3 ? 1.5 : 2.0), 0.7 * p.bass_gain);
+      add_note(y, sample_rate, t + beat / 2, beat / 2, root * (in_bar == 3 ? 1.5 : 2.0),
+               0.7 * p.bass_gain);
     }
     if (p.chord_gain > 0 && in_bar == 0) {
       for (const double ratio : {4.0, 4.0 * 1.1892, 4.0 * 1.4983}) {  // root, minor third, fifth
@@ -120,7 +127,8 @@ Track drum_track(const DrumPattern& p, int sample_rate) {
 std::vector<float> tone(double hz, double duration_s, int sample_rate, double amplitude) {
   std::vector<float> y(static_cast<size_t>(duration_s * sample_rate));
   for (size_t i = 0; i < y.size(); ++i) {
-    y[i] = static_cast<float>(amplitude * std::sin(kTwoPi * hz * static_cast<double>(i) / sample_rate));
+    y[i] = static_cast<float>(amplitude *
+                              std::sin(kTwoPi * hz * static_cast<double>(i) / sample_rate));
   }
   return y;
 }
