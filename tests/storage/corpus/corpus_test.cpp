@@ -1,0 +1,234 @@
+// Whole corpora: the default one (timed, every clip checked), determinism, the CLI, and the
+// beat tracker of core/music on every corpus track (issue 2, acceptance 4 and 5).
+
+#include "storage/corpus/corpus.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/motion/fk.hpp"
+#include "core/motion/motion_file.hpp"
+#include "core/music/audio.hpp"
+#include "core/music/features.hpp"
+#include "storage/corpus/music_synth.hpp"
+#include "tests/storage/corpus/checks.hpp"
+
+namespace dancerl::corpus {
+namespace {
+
+namespace fs = std::filesystem;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST(CorpusIntegration, DefaultCorpusIsMadeInUnderAMinuteAndEveryClipChecksOut) {
+  const testing::TempDir dir_tmp("default_corpus");
+  const std::string& dir = dir_tmp.path();
+  // The generator is single-threaded: its process CPU time is its time on one core (the
+  // wall time also counts waiting for other processes on a busy machine and for fsync).
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
+  const auto made = make_corpus(CorpusConfig{}, dir);
+  const double cpu_s = double(std::clock() - c0) / CLOCKS_PER_SEC;
+  const double wall_s = seconds_since(t0);
+  ASSERT_TRUE(made) << made.error().message;
+  size_t files = 0, bytes = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) ++files, bytes += e.file_size();
+  std::printf(
+      "default corpus: %zu tracks, %zu clips, %zu files, %.1f MB, made in %.1f s of one "
+      "core (%.1f s wall)\n",
+      made->tracks.size(), made->clips.size(), files, bytes / 1e6, cpu_s, wall_s);
+  EXPECT_LT(cpu_s, 60.0);
+
+  const auto corpus = load_corpus(dir);
+  ASSERT_TRUE(corpus) << corpus.error().message;
+  // Tracks: >= 16, >= 4 styles, test tracks never trained on and covering every style.
+  EXPECT_GE(corpus->tracks.size(), 16u);
+  std::set<std::string> styles, test_styles, test_tracks;
+  for (const TrackInfo& t : corpus->tracks) {
+    styles.insert(t.style);
+    EXPECT_GE(t.duration_s, 20.0);
+    EXPECT_LE(t.duration_s, 40.0);
+    EXPECT_GE(t.bpm, 80.0);
+    EXPECT_LE(t.bpm, 140.0);
+    EXPECT_GT(t.beat_times_s.size(), 30u);
+    if (t.split == Split::kTest) test_styles.insert(t.style), test_tracks.insert(t.id);
+  }
+  EXPECT_GE(styles.size(), 4u);
+  EXPECT_EQ(test_styles, styles);
+  EXPECT_LT(test_tracks.size(), corpus->tracks.size() / 2);
+  for (const Window& w : windows(*corpus, Split::kTrain))
+    EXPECT_FALSE(test_tracks.contains(corpus->clips[static_cast<size_t>(w.clip)].track));
+  EXPECT_GT(windows(*corpus, Split::kTest).size(), 100u);
+
+  // Clips: several dancers per track, the whole track long; ~15% labelled imperfect.
+  std::map<std::string, int> dancers_per_track, events;
+  int imperfect = 0;
+  const motion::Skeleton sk = motion::make_skeleton(1.70);
+  for (const ClipInfo& c : corpus->clips) {
+    ++dancers_per_track[c.track];
+    const TrackInfo* t = corpus->find_track(c.track);
+    EXPECT_EQ(c.frames, static_cast<int>(std::floor(t->duration_s * 30.0)));
+    const auto m = motion::read_motion(corpus->clip_path(c));
+    ASSERT_TRUE(m) << m.error().message;
+    ASSERT_EQ(m->frames(), c.frames);
+    imperfect += !c.artifacts.empty();
+    // Frames an event touches (with a second of margin for skating's after-effects).
+    std::vector<bool> flawed(static_cast<size_t>(c.frames), false);
+    for (const ArtifactLabel& a : c.artifacts) {
+      ++events[a.type];
+      for (int f = std::max(0, a.start_frame - 1); f < std::min(c.frames, a.end_frame + 30); ++f)
+        flawed[static_cast<size_t>(f)] = true;
+      const testing::FootStats in = testing::foot_stats(*m, sk, a.start_frame, a.end_frame);
+      if (a.type == kFloating) {
+        int up = 0;
+        for (const double z : in.lowest_sole) up += z > 0.15;
+        EXPECT_GE(up, (a.end_frame - a.start_frame) / 2) << c.id;
+      } else if (a.type == kFootSkate) {
+        EXPECT_GT(in.max_support_slide, testing::kMaxSupportSlide) << c.id;
+      }
+    }
+    // Clean stretches: soles never below the floor, supporting feet never slide.
+    int begin = 0;
+    for (int f = 0; f <= c.frames; ++f) {
+      if (f < c.frames && !flawed[static_cast<size_t>(f)]) continue;
+      if (f - begin > 2) {
+        const testing::FootStats s = testing::foot_stats(*m, sk, begin, f);
+        EXPECT_GE(s.min_sole_z, -1e-6) << c.id << " frames " << begin << ".." << f;
+        EXPECT_EQ(s.slides, 0) << c.id << " frames " << begin << ".." << f << ", max "
+                               << s.max_support_slide;
+        // No arm through the body, no leg through the other (5 mm of slack).
+        std::string where;
+        EXPECT_LE(testing::max_intrusion(*m, sk, begin, f, &where), 0.005) << c.id << ": " << where;
+      }
+      begin = f + 1;
+    }
+  }
+  for (const auto& [track, n] : dancers_per_track) EXPECT_GE(n, 3) << track;
+  const int clips = static_cast<int>(corpus->clips.size());
+  EXPECT_NEAR(imperfect, 0.15 * clips, 1.0);
+  EXPECT_GT(events[std::string(kArmThroughBody)], 0);
+  EXPECT_GT(events[std::string(kFootSkate)], 0);
+  EXPECT_GT(events[std::string(kFloating)], 0);
+}
+
+TEST(CorpusIntegration, SameSeedGivesTheSameBytes) {
+  CorpusConfig config;
+  config.tracks = 5;
+  config.dancers_per_track = 2;
+  config.artifact_share = 0.5;
+  const testing::TempDir a_tmp("same_seed_a"), b_tmp("same_seed_b");
+  const std::string &a = a_tmp.path(), &b = b_tmp.path();
+  const testing::TempDir c_tmp("other_seed");
+  const std::string& c = c_tmp.path();
+  ASSERT_TRUE(make_corpus(config, a));
+  ASSERT_TRUE(make_corpus(config, b));
+  config.seed = 2;
+  ASSERT_TRUE(make_corpus(config, c));
+  int files = 0, differ_from_other = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), a);
+    EXPECT_EQ(testing::file_hash(e.path().string()),
+              testing::file_hash((fs::path(b) / rel).string()))
+        << rel;
+    differ_from_other +=
+        testing::file_hash(e.path().string()) != testing::file_hash((fs::path(c) / rel).string());
+    ++files;
+  }
+  EXPECT_EQ(files, 5 + 10 + 1);
+  EXPECT_EQ(differ_from_other, files);
+}
+
+int run(const std::string& command, std::string* output) {
+  const testing::TempDir tmp("cli_out");
+  const std::string out_file = tmp.path() + "/out.txt";
+  const int status = std::system((command + " > " + out_file + " 2>&1").c_str());
+  std::ifstream in(out_file);
+  *output = std::string(std::istreambuf_iterator<char>(in), {});
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(CorpusIntegration, CommandLineMakesAndDescribesACorpus) {
+  const std::string exe = std::getenv("DANCERL_EXE") ? std::getenv("DANCERL_EXE") : DANCERL_EXE;
+  const testing::TempDir dir_tmp("cli_corpus");
+  const std::string& dir = dir_tmp.path();
+  std::string out;
+  ASSERT_EQ(run(exe + " corpus make --out " + dir + " --tracks 2 --dancers 2 --seed 9", &out), 0)
+      << out;
+  EXPECT_NE(out.find("2 tracks"), std::string::npos) << out;
+  ASSERT_EQ(run(exe + " corpus info " + dir + " --json", &out), 0) << out;
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["tracks"], 2);
+  EXPECT_EQ(j["clips"], 4);
+  EXPECT_EQ(j["seed"], 9);
+  ASSERT_EQ(run(exe + " corpus info " + dir, &out), 0) << out;
+  EXPECT_NE(out.find("tracks per style"), std::string::npos) << out;
+  // Bad input: one line naming the problem, non-zero exit.
+  EXPECT_EQ(run(exe + " corpus info " + dir + "/nowhere", &out), 1);
+  EXPECT_NE(out.find("nowhere/manifest.json"), std::string::npos) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  EXPECT_NE(run(exe + " corpus make --out " + dir + " --artifact-share 2", &out), 0);
+  EXPECT_NE(out.find("--artifact-share"), std::string::npos) << out;
+}
+
+// Acceptance 4: on every track of the default corpus, core/music's beat tracker finds
+// >= 95% of the true beats within +-2 frames (67 ms) with <= 5% spurious beats.
+TEST(CorpusIntegration, BeatTrackerFindsTheBeatsOfEveryCorpusTrack) {
+  const CorpusConfig config;
+  const testing::TempDir dir_tmp("beat_tracks");
+  const std::string& dir = dir_tmp.path();
+  constexpr double tolerance_s = 2.0 / 30.0;
+  int failing = 0;
+  std::printf(
+      "track style      bpm  true found spurious  found%% spurious%%  mean|err| ms  tempo\n");
+  for (int t = 0; t < config.tracks; ++t) {
+    const TrackSpec spec =
+        make_track_spec(config.seed, t, kStyles[static_cast<size_t>(t % kNumStyles)]);
+    const std::string path = dir + "/" + spec.id + ".wav";
+    ASSERT_TRUE(
+        music::write_wav(path, synthesize_track(spec, config.sample_rate), config.sample_rate));
+    const auto features = music::load_music_features(path);
+    ASSERT_TRUE(features) << features.error().message;
+    const std::vector<double> truth = beat_times_s(spec);
+    const std::vector<double>& found = features->beat_times_s;
+    int hit = 0, spurious = 0;
+    double error_sum = 0;
+    for (const double b : truth) {
+      double best = 1e9;
+      for (const double f : found) best = std::min(best, std::abs(f - b));
+      if (best <= tolerance_s) ++hit, error_sum += best;
+    }
+    for (const double f : found) {
+      double best = 1e9;
+      for (const double b : truth) best = std::min(best, std::abs(f - b));
+      spurious += best > tolerance_s;
+    }
+    const double hit_rate = double(hit) / truth.size();
+    const double spurious_rate = found.empty() ? 1.0 : double(spurious) / found.size();
+    std::printf("%-5s %-9s %5.0f %5zu %5zu %8d %7.1f %9.1f %12.1f %6.1f\n", spec.id.c_str(),
+                std::string(style_name(spec.style)).c_str(), spec.bpm, truth.size(), found.size(),
+                spurious, 100 * hit_rate, 100 * spurious_rate, hit ? 1000 * error_sum / hit : 0.0,
+                features->tempo_bpm);
+    EXPECT_GE(hit_rate, 0.95) << spec.id << " (" << style_name(spec.style) << ", " << spec.bpm
+                              << " BPM)";
+    EXPECT_LE(spurious_rate, 0.05)
+        << spec.id << " (" << style_name(spec.style) << ", " << spec.bpm << " BPM)";
+    failing += hit_rate < 0.95 || spurious_rate > 0.05;
+  }
+  std::printf("%d of %d tracks below the acceptance figures\n", failing, config.tracks);
+}
+
+}  // namespace
+}  // namespace dancerl::corpus
