@@ -12,7 +12,8 @@ namespace dancerl::diffusion {
 namespace {
 
 constexpr std::array<char, 8> kMagic = {'D', 'N', 'C', 'C', 'K', 'P', 'T', '\0'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
+constexpr uint32_t kFirstVersion = 1;  // no music normalizer
 constexpr uint32_t kHasAdam = 1u << 0;
 constexpr uint32_t kHasEma = 1u << 1;
 // Far above the edge preset (47M parameters), far below what would exhaust memory.
@@ -42,6 +43,11 @@ std::string first_non_finite(const nn::ParamLayout& layout, const nn::Buffer<flo
 
 }  // namespace
 
+Matrix<float> music_input(const Checkpoint& checkpoint, const Matrix<float>& features) {
+  if (checkpoint.music_normalizer.channels() == 0) return features;
+  return checkpoint.music_normalizer.normalize(features);
+}
+
 std::string describe(const DenoiserConfig& c) {
   return "width " + std::to_string(c.width) + ", " + std::to_string(c.layers) + " layers, " +
          std::to_string(c.heads) + " heads, FF " + std::to_string(c.feedforward) + ", " +
@@ -69,6 +75,10 @@ std::vector<std::byte> checkpoint_to_bytes(const Checkpoint& ck) {
   const std::vector<std::byte> normalizer = ck.normalizer.to_bytes();
   w.put<uint32_t>(static_cast<uint32_t>(normalizer.size()));
   w.put_span(std::span<const std::byte>(normalizer));
+  const std::vector<std::byte> music =
+      ck.music_normalizer.channels() == 0 ? std::vector<std::byte>{} : ck.music_normalizer.to_bytes();
+  w.put<uint32_t>(static_cast<uint32_t>(music.size()));
+  w.put_span(std::span<const std::byte>(music));
   w.put<uint64_t>(parameters);
   put_floats(w, ck.state.params);
   const bool adam = !ck.state.adam.m.empty();
@@ -97,9 +107,10 @@ Result<Checkpoint> checkpoint_from_bytes(std::span<const std::byte> bytes,
   std::array<char, 8> magic{};
   r.get_span(std::span<char>(magic));
   const auto version = r.get<uint32_t>();
-  if (version != kVersion)
+  if (version < kFirstVersion || version > kVersion)
     return fail_file(source, "unsupported checkpoint version " + std::to_string(version) +
-                                 " (this build reads version " + std::to_string(kVersion) + ")");
+                                 " (this build reads versions " + std::to_string(kFirstVersion) +
+                                 " to " + std::to_string(kVersion) + ")");
   uint32_t stored = 0;
   std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
   if (stored != crc32(bytes.first(bytes.size() - 4)))
@@ -139,6 +150,22 @@ Result<Checkpoint> checkpoint_from_bytes(std::span<const std::byte> bytes,
   ck.normalizer = std::move(*normalizer);
   std::vector<std::byte> skip(normalizer_size);
   r.get_span(std::span<std::byte>(skip));
+  if (version >= 2) {
+    const auto music_size = r.get<uint32_t>();
+    if (!r.ok() || r.remaining() < music_size) return fail_file(source, "truncated music normalizer");
+    if (music_size > 0) {
+      auto music = motion::MinMaxNormalizer::from_bytes(bytes.subspan(r.position(), music_size),
+                                                        source + " (music normalizer)");
+      if (!music) return std::unexpected(music.error());
+      if (music->channels() != c.music_channels)
+        return fail_file(source, "music normalizer has " + std::to_string(music->channels()) +
+                                     " channels, the model takes " +
+                                     std::to_string(c.music_channels));
+      ck.music_normalizer = std::move(*music);
+      skip.resize(music_size);
+      r.get_span(std::span<std::byte>(skip));
+    }
+  }
 
   const auto parameters = r.get<uint64_t>();
   if (!r.ok() || parameters > kMaxParameters ||

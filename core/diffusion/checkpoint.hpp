@@ -3,12 +3,14 @@
 // file, written to a temporary and renamed (write_file_atomic) so it is never half-written.
 //
 // Layout, little-endian:
-//   magic "DNCCKPT\0" (8) | u32 version (1)
+//   magic "DNCCKPT\0" (8) | u32 version (2; version 1 files, without the music
+//   normalizer, are still read)
 //   config: i64 frames, motion_channels, music_channels, width, layers, heads, feedforward,
 //           music_encoder_layers, time_hidden_multiplier | f64 dropout
 //   u32 ParamLayout fingerprint of that config (names and shapes of every tensor)
 //   u64 training seed | i64 step
 //   u32 n | normalizer bytes (n, MinMaxNormalizer::to_bytes, with its own CRC)
+//   u32 m | music normalizer bytes (m, 35 channels; m = 0: the model takes raw features)
 //   u64 P (parameters) | f32 params[P]
 //   u32 flags (bit 0: Adam state, bit 1: EMA weights)
 //   [i64 adam step | f32 m[P] | f32 v[P]]  [f32 ema[P]]
@@ -30,6 +32,9 @@ namespace dancerl::diffusion {
 struct Checkpoint {
   DenoiserConfig config;
   motion::MinMaxNormalizer normalizer;  // 151 channels
+  // The 35 music feature channels min/max-scaled to [-1, 1] as the model was trained
+  // (MFCCs are in the hundreds, the one-hot columns 0/1); empty: raw features.
+  motion::MinMaxNormalizer music_normalizer;
   TrainingState state;                  // adam.m / adam.v and ema may be empty
   uint64_t seed = 0;                    // the training run's seed (draws of later steps)
 
@@ -39,6 +44,10 @@ struct Checkpoint {
                              : std::span<const float>(state.ema);
   }
 };
+
+// Music features (frames x 35, core/music) as the checkpoint's model takes them: scaled by
+// its music normalizer (clipped to [-1, 1]), or unchanged when it has none.
+Matrix<float> music_input(const Checkpoint& checkpoint, const Matrix<float>& features);
 
 // "width 128, 4 layers, 4 heads, FF 256, 2 encoder layers, 150 frames, ..." for messages.
 std::string describe(const DenoiserConfig& config);

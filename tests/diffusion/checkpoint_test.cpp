@@ -86,6 +86,23 @@ TEST_F(CheckpointTest, WeightsOnlyRoundTrip) {
   EXPECT_EQ(loaded->inference_params()[3], ck_.state.params[3]);
 }
 
+TEST_F(CheckpointTest, MusicNormalizerRoundTrips) {
+  Eigen::VectorXd min = Eigen::VectorXd::LinSpaced(ck_.config.music_channels, -400.0, 0.0);
+  Eigen::VectorXd max = min.array() + 2.0;
+  ck_.music_normalizer = motion::MinMaxNormalizer(min, max);
+  const auto loaded = checkpoint_from_bytes(checkpoint_to_bytes(ck_), "m.ckpt");
+  ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
+  EXPECT_EQ(loaded->music_normalizer.min(), min);
+  EXPECT_EQ(loaded->music_normalizer.max(), max);
+
+  // A music normalizer of the wrong width is refused.
+  ck_.music_normalizer = motion::MinMaxNormalizer(min.head(3), max.head(3));
+  const auto wrong = checkpoint_from_bytes(checkpoint_to_bytes(ck_), "m.ckpt");
+  ASSERT_FALSE(wrong.has_value());
+  EXPECT_NE(wrong.error().message.find("music normalizer has 3 channels"), std::string::npos)
+      << wrong.error().message;
+}
+
 TEST_F(CheckpointTest, BadFilesGiveClearErrors) {
   const std::vector<std::byte> good = checkpoint_to_bytes(ck_);
   auto error_of = [](const std::vector<std::byte>& bytes) {
