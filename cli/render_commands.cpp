@@ -1,6 +1,9 @@
 // `dancerl render MOTION --out FILE`: a .motion clip as a video (.mp4 / .avi, with the
-// music muxed in when given) or, with --frame, one still (.png / .jpg).
+// music muxed in when given) or, with --frame, one still (.png / .jpg). Body parts that
+// penetrate a non-adjacent part (core/metrics/penetration.hpp) are painted red; with
+// --imitated the humanoid's imitation (core/physics) is drawn beside the reference.
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -8,7 +11,9 @@
 #include <string>
 
 #include "cli/command.hpp"
+#include "core/metrics/penetration.hpp"
 #include "core/motion/motion_file.hpp"
+#include "core/physics/score.hpp"
 #include "core/render/video.hpp"
 
 namespace dancerl::cli {
@@ -20,7 +25,59 @@ struct RenderArgs {
   double seconds = 0;  // 0: the whole clip
   int frame = -1;      // >= 0: a still of this frame
   double body_height_m = 1.70;
+  bool imitated = false;       // reference and simulated humanoid side by side
+  bool highlight = true;       // penetrating parts in red
+  double side_offset_m = 0.9;  // each body this far left / right of the middle
 };
+
+// Per-frame penetrating parts of `motion` at the renderer's rate.
+Result<std::vector<std::uint32_t>> penetrating_parts(const motion::Motion& motion,
+                                                     const motion::Skeleton& skeleton, double fps) {
+  const motion::Motion at_rate =
+      std::abs(motion.fps - fps) > 1e-9 ? motion::resample(motion, fps) : motion;
+  auto result = metrics::penetration(at_rate, skeleton);
+  if (!result) return std::unexpected(result.error());
+  return std::move(result->parts_per_frame);
+}
+
+// The reference, and with --imitated the imitation beside it, each with its red parts.
+Result<std::vector<render::BodyTrack>> make_tracks(const RenderArgs& args,
+                                                   const motion::Motion& clip,
+                                                   const render::RenderOptions& options) {
+  const motion::Skeleton skeleton = motion::make_skeleton(args.body_height_m);
+  std::vector<render::BodyTrack> tracks;
+  std::vector<const motion::Motion*> motions{&clip};
+  motion::Motion imitated;
+  if (args.imitated) {
+    physics::ScoreConfig config;
+    config.height_m = args.body_height_m;
+    config.features = false;
+    physics::Scorer scorer(config);
+    auto score = scorer.score(clip);
+    if (!score) return std::unexpected(Error{args.motion_path + ": " + score.error().message});
+    std::printf("%s: r_imit %.4f, r_policy %.4f%s\n", args.motion_path.c_str(), score->r_imit,
+                score->r_policy,
+                score->failed
+                    ? (", failed from frame " + std::to_string(score->first_failed_frame) + " (" +
+                       score->failure + ")")
+                          .c_str()
+                    : "");
+    imitated = std::move(score->imitated);
+    motions.push_back(&imitated);
+  }
+  for (size_t i = 0; i < motions.size(); ++i) {
+    render::BodyTrack track = render::make_track(*motions[i], skeleton, options.fps);
+    if (args.highlight) {
+      auto parts = penetrating_parts(*motions[i], skeleton, options.fps);
+      if (!parts) return std::unexpected(parts.error());
+      track.highlighted_parts = std::move(*parts);
+    }
+    if (motions.size() == 2)  // the reference on the left of the picture, the imitation right
+      track.style.offset = render::Vec3((i == 0 ? -1.0 : 1.0) * args.side_offset_m, 0, 0);
+    tracks.push_back(std::move(track));
+  }
+  return tracks;
+}
 
 int run_render(const RenderArgs& args) {
   render::RenderOptions options;
@@ -34,9 +91,9 @@ int run_render(const RenderArgs& args) {
   const auto clip = motion::read_motion(args.motion_path);
   if (!clip) return report(clip.error());
   if (clip->frames() == 0) return report(Error{args.motion_path + ": the clip has no frames"});
-  const render::BodyTrack track =
-      render::make_track(*clip, motion::make_skeleton(args.body_height_m), options.fps);
-  const std::span<const render::BodyTrack> tracks(&track, 1);
+  const auto made = make_tracks(args, *clip, options);
+  if (!made) return report(made.error());
+  const std::span<const render::BodyTrack> tracks(*made);
 
   if (args.frame >= 0) {
     if (!args.music.empty()) return report(Error{"--music makes no sense with --frame"});
@@ -86,6 +143,9 @@ void add_render_commands(CLI::App& app) {
   cmd->add_option("--body-height", args->body_height_m,
                   "height of the body the clip is played on (m)")
       ->capture_default_str();
+  cmd->add_flag("--imitated", args->imitated,
+                "draw the simulated humanoid's imitation beside the reference (right)");
+  cmd->add_flag("!--no-highlight", args->highlight, "do not paint penetrating body parts red");
   on_run(cmd, [args] {
     try {
       return run_render(*args);

@@ -1,5 +1,6 @@
 # The physics half of scoring: the humanoid MJCF built from the skeleton, the tracking
-# imitator in MuJoCo (behind the Imitator interface) and the rewards (pure functions).
+# imitator in MuJoCo (behind the Imitator interface), the rewards (pure functions) and the
+# Scorer (imitation + rewards + the per-motion metrics of core/metrics, score.hpp).
 dancerl_library(dancerl_physics
-  SOURCES hinges.cpp humanoid_spec.cpp humanoid.cpp imitator.cpp rewards.cpp
-  DEPS dancerl_motion mujoco::mujoco)
+  SOURCES hinges.cpp humanoid_spec.cpp humanoid.cpp imitator.cpp rewards.cpp score.cpp
+  DEPS dancerl_motion dancerl_metrics mujoco::mujoco)

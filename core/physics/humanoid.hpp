@@ -81,7 +81,10 @@ struct HumanoidConfig {
   // fail plausible dances, but bounded, so that a reference cannot be tracked by any force.
   std::array<double, kNumJointGroups> torque_limit_nm = {300, 300, 200, 80,  300, 120,
                                                          80,  120, 150, 100, 50,  30};
-  double armature = 0.0;  // added rotor inertia per hinge (kg m^2); 0: none needed at 240 Hz
+  // Added rotor inertia per hinge (kg m^2). Needed: the three hinges of a joint share one body,
+  // so at gimbal lock (middle hinge at +-90 deg) the mass matrix loses rank and MuJoCo
+  // reports huge accelerations (with 0, 105 clean 5 s corpus windows went unstable).
+  double armature = 0.01;
   int solver_iterations = 50;
 };
 

@@ -178,6 +178,7 @@ TEST_F(Imitate, BadInputIsAClearError) {
 TEST_F(Imitate, UnstableSimulationIsAFailedImitation) {
   HumanoidConfig config;
   config.timestep_s = 1.0 / 60.0;
+  config.armature = 0;  // the gimbal-lock regularization would hide the blow-up
   for (auto& g : config.gains) g = {g.kp * 200, 0.0};
   for (auto& t : config.torque_limit_nm) t *= 1e4;
   auto h = make_humanoid(make_skeleton(1.70), config);

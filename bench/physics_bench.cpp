@@ -1,0 +1,227 @@
+// Physics scoring benchmarks, printed side by side in one run (never run by ctest):
+//
+//   physics_bench timing [--corpus DIR] [--repeats N]
+//     scoring one 5 s clip (imitation + rewards + metrics, physics::Scorer) on one core
+//     against sampling the same clip with the `small` denoiser (50 guided DDIM steps,
+//     random-init weights, one worker): CPU seconds of this thread / process. Goals (issue
+//     3): scoring <= 50 ms and <= 0.2 x sampling.
+//
+//   physics_bench corpus [--corpus DIR] [--stride FRAMES]
+//     acceptance 6: every clip of the corpus cut into 5 s windows; windows overlapping an
+//     artifact label form the artifact group, windows of clean clips the clean group
+//     (windows of artifact clips away from their labels are left out). Prints each group's
+//     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
+//     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
+//
+// Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/diffusion/sampler.hpp"
+#include "core/motion/motion_file.hpp"
+#include "core/physics/score.hpp"
+#include "storage/corpus/manifest.hpp"
+
+namespace {
+
+using namespace dancerl;
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+// P(a random clean score > a random artifact score), ties count half.
+double auc(const std::vector<double>& clean, const std::vector<double>& artifact) {
+  if (clean.empty() || artifact.empty()) return 0.5;
+  double wins = 0;
+  for (double c : clean)
+    for (double a : artifact) wins += c > a ? 1.0 : c == a ? 0.5 : 0.0;
+  return wins / (static_cast<double>(clean.size()) * static_cast<double>(artifact.size()));
+}
+
+// The first clean 5 s window of the corpus (from 5 s in, past the clip's first steps).
+Result<motion::Motion> timing_clip(const corpus::Corpus& c, std::string& name) {
+  for (const auto& clip : c.clips) {
+    if (!clip.artifacts.empty() || clip.frames < 300) continue;
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) return std::unexpected(m.error());
+    name = clip.id + " frames 150..299";
+    return motion::slice(*m, 150, 150);
+  }
+  return fail("corpus has no clean clip of 10 s");
+}
+
+int run_timing(const corpus::Corpus& c, int repeats) {
+  std::string name;
+  auto clip = timing_clip(c, name);
+  if (!clip) {
+    std::fprintf(stderr, "%s\n", clip.error().message.c_str());
+    return 1;
+  }
+  physics::Scorer scorer;
+  if (!scorer.ok()) return 1;
+  (void)scorer.score(*clip);  // warm-up: the mjData is made once
+  double imitate_wall = 0, metrics_wall = 0;
+  const double cpu0 = thread_cpu_s();
+  physics::Score last;
+  for (int i = 0; i < repeats; ++i) {
+    auto s = scorer.score(*clip);
+    if (!s) {
+      std::fprintf(stderr, "%s\n", s.error().message.c_str());
+      return 1;
+    }
+    imitate_wall += s->imitate_seconds;
+    metrics_wall += s->metrics_seconds;
+    last = std::move(*s);
+  }
+  const double score_cpu = (thread_cpu_s() - cpu0) / repeats;
+
+  const diffusion::DenoiserConfig config = diffusion::DenoiserConfig::small();
+  const diffusion::Denoiser<float> model(config);
+  nn::Buffer<float> params = model.layout().zeros<float>();
+  model.layout().initialize(std::span<float>(params.data(), params.size()), 1);
+  nn::ThreadPool pool(1);  // one core, as the scoring
+  diffusion::Sampler<float> sampler(model, pool);
+  diffusion::Matrix<float> music(config.frames, diffusion::kMusicChannels);
+  for (diffusion::Index r = 0; r < music.rows(); ++r)
+    for (diffusion::Index k = 0; k < music.cols(); ++k)
+      music(r, k) = static_cast<float>(((r * 37 + k * 11) % 97) / 48.5 - 1.0);
+  (void)sampler.sample(params, music, 0);  // warm-up
+  const int sample_repeats = std::max(1, repeats / 5);
+  const double sample_cpu0 = process_cpu_s();
+  for (int i = 0; i < sample_repeats; ++i) (void)sampler.sample(params, music, 1 + i);
+  const double sample_cpu = (process_cpu_s() - sample_cpu0) / sample_repeats;
+
+  std::printf("clip: %s (%d frames, 5 s), physics %d Hz, %ld steps per clip\n", name.c_str(),
+              clip->frames(), static_cast<int>(1.0 / scorer.humanoid().model()->opt.timestep + 0.5),
+              last.physics_steps);
+  std::printf(
+      "  score one clip (imitation + rewards + metrics), 1 core: %7.1f ms CPU"
+      "  (wall: imitation+rewards %.1f ms, metrics %.1f ms)   goal <= 50 ms\n",
+      1e3 * score_cpu, 1e3 * imitate_wall / repeats, 1e3 * metrics_wall / repeats);
+  std::printf("  sample one clip, small denoiser, 50 guided DDIM steps, 1 worker: %7.1f ms CPU\n",
+              1e3 * sample_cpu);
+  std::printf("  ratio score / sample: %.3f   goal <= 0.2\n", score_cpu / sample_cpu);
+  std::printf("  (r_imit %.4f, r_policy %.4f, failed %s)\n", last.r_imit, last.r_policy,
+              last.failed ? last.failure.c_str() : "no");
+  return 0;
+}
+
+struct Group {
+  std::vector<double> imit, policy;
+  int failed = 0;
+};
+
+int run_corpus(const corpus::Corpus& c, int stride) {
+  physics::ScoreConfig config;
+  config.features = false;
+  physics::Scorer scorer(config);
+  if (!scorer.ok()) return 1;
+  Group clean, artifact;
+  std::map<std::string, Group> by_type;
+  std::vector<double> clip_clean, clip_artifact;
+  const double cpu0 = thread_cpu_s();
+  int windows = 0;
+  for (const auto& clip : c.clips) {
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) {
+      std::fprintf(stderr, "%s\n", m.error().message.c_str());
+      return 1;
+    }
+    double worst = 2.0;
+    for (int start = 0; start + 150 <= m->frames(); start += stride) {
+      std::string type;
+      for (const auto& label : clip.artifacts)
+        if (label.start_frame < start + 150 && label.end_frame > start) type = label.type;
+      if (!clip.artifacts.empty() && type.empty()) continue;  // an artifact clip's clean part
+      auto s = scorer.score(motion::slice(*m, start, 150));
+      if (!s) {
+        std::fprintf(stderr, "%s@%d: %s\n", clip.id.c_str(), start, s.error().message.c_str());
+        return 1;
+      }
+      ++windows;
+      worst = std::min(worst, s->r_imit);
+      for (Group* g :
+           {type.empty() ? &clean : &artifact, type.empty() ? nullptr : &by_type[type]}) {
+        if (!g) continue;
+        g->imit.push_back(s->r_imit);
+        g->policy.push_back(s->r_policy);
+        g->failed += s->failed ? 1 : 0;
+      }
+    }
+    (clip.artifacts.empty() ? clip_clean : clip_artifact).push_back(worst);
+  }
+  const double cpu = thread_cpu_s() - cpu0;
+  std::printf("corpus %s: %zu clips, %d windows of 150 frames at a %d-frame stride, %.1f s CPU\n",
+              c.dir.c_str(), c.clips.size(), windows, stride, cpu);
+  std::printf("  %-22s %8s %10s %10s %8s %8s\n", "group", "windows", "r_imit", "r_policy", "failed",
+              "AUC");
+  auto row = [&](const std::string& name, const Group& g, double a) {
+    std::printf("  %-22s %8zu %10.4f %10.4f %8d", name.c_str(), g.imit.size(), mean(g.imit),
+                mean(g.policy), g.failed);
+    if (a >= 0) std::printf(" %8.3f", a);
+    std::printf("\n");
+  };
+  row("clean", clean, -1);
+  row("artifact (all)", artifact, auc(clean.imit, artifact.imit));
+  for (const auto& [type, g] : by_type) row("  " + type, g, auc(clean.imit, g.imit));
+  std::printf("  AUC of r_policy (eq. 1), all artifacts: %.3f\n",
+              auc(clean.policy, artifact.policy));
+  std::printf("  per clip (worst window): clean %zu mean %.4f, artifact %zu mean %.4f, AUC %.3f\n",
+              clip_clean.size(), mean(clip_clean), clip_artifact.size(), mean(clip_artifact),
+              auc(clip_clean, clip_artifact));
+  std::printf("  goal: AUC of r_imit >= 0.8\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string mode = argc > 1 ? argv[1] : "timing";
+  std::string dir = "/work/corpus";
+  int repeats = 10, stride = 75;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--corpus") {
+      dir = argv[i + 1];
+    } else if (flag == "--repeats") {
+      repeats = std::max(1, std::atoi(argv[i + 1]));
+    } else if (flag == "--stride") {
+      stride = std::max(1, std::atoi(argv[i + 1]));
+    } else {
+      std::fprintf(stderr, "unknown flag %s\n", flag.c_str());
+      return 2;
+    }
+  }
+  auto c = corpus::load_corpus(dir);
+  if (!c) {
+    std::fprintf(stderr, "%s\n", c.error().message.c_str());
+    return 1;
+  }
+  if (mode == "timing") return run_timing(*c, repeats);
+  if (mode == "corpus") return run_corpus(*c, stride);
+  std::fprintf(stderr,
+               "usage: physics_bench timing|corpus [--corpus DIR] [--repeats N] "
+               "[--stride FRAMES]\n");
+  return 2;
+}
