@@ -1,0 +1,16 @@
+#pragma once
+// MetricsStore's private state, shared by store.cpp (open, writes) and store_queries.cpp.
+
+#include <memory>
+
+#include "storage/metrics/sqlite.hpp"
+#include "storage/metrics/store.hpp"
+
+namespace dancerl::metrics_store {
+
+struct MetricsStore::Impl {
+  std::unique_ptr<sql::Connection> db;
+  OpenOptions options;
+};
+
+}  // namespace dancerl::metrics_store
