@@ -1,1 +1,4 @@
-# actor/: see DESIGN.md
+# actor/: the actor role (sample -> score -> publish); see actor.hpp.
+dancerl_library(dancerl_actor
+  SOURCES actor.cpp actor_command.cpp
+  DEPS dancerl_wire dancerl_bus dancerl_physics dancerl_diffusion dancerl_motion dancerl_cli)

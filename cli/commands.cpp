@@ -8,6 +8,14 @@ void add_render_commands(CLI::App& app);  // cli/render_commands.cpp
 void add_corpus_commands(CLI::App& app);  // cli/corpus_commands.cpp
 void add_interchange_commands(CLI::App& app);  // cli/interchange_commands.cpp (after corpus)
 void add_physics_commands(CLI::App& app);  // cli/physics_commands.cpp
+void add_score_commands(CLI::App& app);  // cli/score_commands.cpp
+void add_diffusion_commands(CLI::App& app);  // cli/diffusion_commands.cpp
+void add_pretrain_commands(CLI::App& app);  // learner/pretrain_command.cpp
+void add_metrics_commands(CLI::App& app);  // cli/metrics_commands.cpp (query, plot)
+void add_learner_commands(CLI::App& app);  // learner/learner_command.cpp
+void add_actor_commands(CLI::App& app);  // actor/actor_command.cpp
+void add_evaluator_commands(CLI::App& app);  // evaluator/evaluator_command.cpp
+void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
 
 void add_all_commands(CLI::App& app) {
   add_motion_commands(app);
@@ -16,6 +24,14 @@ void add_all_commands(CLI::App& app) {
   add_corpus_commands(app);
   add_interchange_commands(app);
   add_physics_commands(app);
+  add_score_commands(app);
+  add_pretrain_commands(app);
+  add_learner_commands(app);
+  add_actor_commands(app);
+  add_evaluator_commands(app);
+  add_launch_commands(app);
+  add_diffusion_commands(app);
+  add_metrics_commands(app);
 }
 
 }  // namespace dancerl::cli

@@ -34,3 +34,6 @@ configure_file(bus/embedded_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded
 dancerl_library(dancerl_bus
   SOURCES bus/bus.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
   DEPS dancerl_idl_types dancerl_common)
+
+# Between the messages and the core types: checksums, conversions, receivers' checks.
+dancerl_library(dancerl_wire SOURCES wire/wire.cpp DEPS dancerl_idl_types dancerl_diffusion dancerl_common)

@@ -157,12 +157,15 @@ class Reader {
   }
 
   // Waits until data is available or the timeout passes; true if data is waiting.
+  // The reader is never queried while the listener's mutex is held: Fast DDS calls
+  // on_data_available with the reader's own lock taken, so the opposite order deadlocks.
   bool wait(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(listener_.mutex);
-    listener_.cv.wait_for(lock, timeout, [&] {
-      return listener_.pending || reader_->get_unread_count() > 0;
-    });
-    listener_.pending = false;
+    if (reader_->get_unread_count() > 0) return true;
+    {
+      std::unique_lock lock(listener_.mutex);
+      listener_.cv.wait_for(lock, timeout, [&] { return listener_.pending; });
+      listener_.pending = false;
+    }
     return reader_->get_unread_count() > 0;
   }
 

@@ -1,0 +1,248 @@
+#include "actor/actor.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "core/diffusion/sampler.hpp"
+#include "core/motion/edge_frame.hpp"
+#include "core/nn/random.hpp"
+#include "core/physics/score.hpp"
+#include "idl/bus/bus.hpp"
+#include "idl/rlPubSubTypes.h"
+#include "idl/statusPubSubTypes.h"
+#include "idl/wire/wire.hpp"
+
+namespace dancerl::actor {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nn::Matrix;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// The model of the weights the actor holds, with its sampler.
+struct Current {
+  std::string run_id;
+  uint32_t version = 0;
+  wire::WireModel model;
+  std::vector<msg::Task> tasks;
+  std::unique_ptr<diffusion::Denoiser<float>> denoiser;
+  std::set<uint32_t> done;     // accepted by the learner (dancerl/progress)
+  std::set<uint32_t> mine;     // published by this actor for this version
+};
+
+// The beats of a track inside [start, start + frames), in seconds from the window's start.
+std::vector<double> window_beats(const msg::Track& track, long start, long frames) {
+  std::vector<double> out;
+  const double t0 = start / 30.0, t1 = (start + frames) / 30.0;
+  for (const double b : track.beat_times_s())
+    if (b >= t0 && b < t1) out.push_back(b - t0);
+  return out;
+}
+
+}  // namespace
+
+Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
+  if (o.threads < 1) return fail("actor: --threads must be at least 1");
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl actor"});
+  if (!participant) return std::unexpected(participant.error());
+  auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_reader");
+  if (!catalog_reader) return std::unexpected(catalog_reader.error());
+  auto weights_reader = bus::Reader<msg::WeightsPubSubType>::create(*participant, wire::kWeightsTopic, "weights_reader");
+  if (!weights_reader) return std::unexpected(weights_reader.error());
+  auto progress_reader = bus::Reader<msg::ProgressPubSubType>::create(*participant, wire::kProgressTopic, "progress_reader");
+  if (!progress_reader) return std::unexpected(progress_reader.error());
+  auto trajectory_writer = bus::Writer<msg::TrajectoryPubSubType>::create(*participant, wire::kTrajectoriesTopic, "trajectory_writer");
+  if (!trajectory_writer) return std::unexpected(trajectory_writer.error());
+  auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
+  if (!status_writer) return std::unexpected(status_writer.error());
+
+  const std::string actor_id = wire::process_id();
+  nn::ThreadPool pool(o.threads);
+  physics::Scorer scorer;
+  ActorReport report;
+  std::optional<msg::Catalog> catalog;
+  std::optional<Current> current;
+  uint64_t heartbeat = 0;
+  auto last_heartbeat = Clock::now() - std::chrono::seconds(10);
+  auto last_weights = Clock::now();
+  std::string state = "waiting for the catalog and weights";
+  std::set<std::string> logged;  // refusal kinds logged once
+  auto log_once = [&](const std::string& kind, const std::string& message) {
+    if (logged.insert(kind).second) std::fprintf(stderr, "dancerl actor: %s\n", message.c_str());
+  };
+
+  auto send_heartbeat = [&] {
+    msg::Status s;
+    s.run_id(current ? current->run_id : "");
+    s.role("actor");
+    s.host(wire::host_name());
+    s.pid(static_cast<uint32_t>(getpid()));
+    s.seq(heartbeat++);
+    s.time_ns(static_cast<uint64_t>(wire::unix_now() * 1e9));
+    s.weights_version(current ? static_cast<int64_t>(current->version) : -1);
+    s.state(state);
+    (void)(*status_writer)->write(s);
+    last_heartbeat = Clock::now();
+  };
+
+  // Takes whatever arrived on the three input topics; true when the weights changed.
+  auto poll = [&]() -> bool {
+    bool changed = false;
+    std::vector<msg::Catalog> catalogs;
+    (*catalog_reader)->take(catalogs);
+    for (msg::Catalog& c : catalogs) {
+      if (!o.run.empty() && c.run_id() != o.run) continue;
+      if (auto ok = wire::check_catalog(c); !ok) {
+        log_once("catalog", ok.error().message);
+        continue;
+      }
+      catalog = std::move(c);
+    }
+    std::vector<msg::Weights> weights;
+    (*weights_reader)->take(weights);
+    for (const msg::Weights& w : weights) {
+      if (!o.run.empty() && w.run_id() != o.run) continue;
+      if (current && current->run_id == w.run_id() && w.version() <= current->version) continue;
+      auto model = wire::read_weights(w);
+      if (!model) {
+        ++report.refused_weights;
+        log_once("weights", model.error().message);
+        continue;
+      }
+      const bool same_config = current && current->model.config == model->config;
+      Current next;
+      next.run_id = w.run_id();
+      next.version = w.version();
+      next.tasks = w.tasks();
+      if (same_config) next.denoiser = std::move(current->denoiser);
+      else next.denoiser = std::make_unique<diffusion::Denoiser<float>>(model->config);
+      next.model = std::move(*model);
+      current = std::move(next);
+      last_weights = Clock::now();
+      changed = true;
+      if (o.verbose)
+        std::fprintf(stderr, "dancerl actor %s: weights v%u of run %s (%zu tasks)\n",
+                     actor_id.c_str(), current->version, current->run_id.c_str(), current->tasks.size());
+    }
+    std::vector<msg::Progress> progress;
+    (*progress_reader)->take(progress);
+    for (const msg::Progress& p : progress)
+      if (current && p.run_id() == current->run_id && p.version() == current->version)
+        current->done.insert(p.done().begin(), p.done().end());
+    return changed;
+  };
+
+  uint64_t pick_counter = 0;
+  while (!stop.load()) {
+    poll();
+    if (seconds_since(last_heartbeat) >= 1.0) send_heartbeat();
+    if (o.max_samples > 0 && report.published >= o.max_samples) break;
+    if (o.exit_idle_s > 0 && seconds_since(last_weights) > o.exit_idle_s) break;
+    const bool ready = current && catalog && catalog->run_id() == current->run_id;
+    // Tasks nobody finished and this actor has not done; among them one at random, so two
+    // actors rarely take the same one (and when they do, the learner keeps the first).
+    std::vector<const msg::Task*> open;
+    if (ready)
+      for (const msg::Task& t : current->tasks)
+        if (!current->done.count(t.id()) && !current->mine.count(t.id())) open.push_back(&t);
+    if (open.empty()) {
+      state = ready ? "waiting for new weights" : "waiting for the catalog and weights";
+      const auto idle = Clock::now();
+      (*weights_reader)->wait(std::chrono::milliseconds(100));
+      report.idle_s += seconds_since(idle);
+      continue;
+    }
+    const msg::Task task = *open[nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++) % open.size()];
+    const msg::Track* track = wire::find_track(*catalog, task.track_id());
+    const diffusion::DenoiserConfig& config = current->model.config;
+    if (track == nullptr || task.start_frame() < 0 || task.start_frame() + config.frames > track->frames()) {
+      log_once("task", "task " + std::to_string(task.id()) + " names music '" + task.track_id() +
+                           "' or a window the catalog does not have; skipped");
+      current->mine.insert(task.id());
+      continue;
+    }
+    state = "sampling v" + std::to_string(current->version);
+    const auto t_sample = Clock::now();
+    const Matrix<float> features =
+        wire::track_features(*track).middleRows(task.start_frame(), config.frames);
+    const Matrix<float> music = wire::music_input(current->model, features);
+    diffusion::Sampler<float> sampler(*current->denoiser, pool, current->model.sampler);
+    const diffusion::Chain<float> chain = sampler.sample(current->model.params, music, task.seed());
+    const double sample_s = seconds_since(t_sample);
+
+    const auto t_score = Clock::now();
+    const motion::RowMatrixXd frames =
+        current->model.motion_normalizer.denormalize(chain.sample().cast<double>().eval());
+    const motion::DecodedFrames decoded = motion::decode(frames, 30.0);
+    const auto score = scorer.score(decoded.motion, window_beats(*track, task.start_frame(), config.frames));
+    const double score_s = seconds_since(t_score);
+    if (!score) {
+      log_once("score", "scoring failed: " + score.error().message);
+      current->mine.insert(task.id());
+      continue;
+    }
+    if (poll()) {  // the weights moved on while this sample was made: it is of no use
+      ++report.stale;
+      continue;
+    }
+    msg::Trajectory t;
+    t.run_id(current->run_id);
+    t.version(current->version);
+    t.actor_id(actor_id);
+    t.task_id(task.id());
+    t.track_id(task.track_id());
+    t.start_frame(task.start_frame());
+    t.seed(task.seed());
+    t.steps(chain.steps());
+    t.frames(config.frames);
+    t.channels(config.motion_channels);
+    std::vector<float> latents;
+    latents.reserve(static_cast<size_t>(chain.steps() + 1) * static_cast<size_t>(chain.latents[0].size()));
+    for (const Matrix<float>& x : chain.latents) latents.insert(latents.end(), x.data(), x.data() + x.size());
+    t.latents(std::move(latents));
+    t.log_probs(chain.log_probs);
+    t.r_imit(score->r_imit);
+    t.r_anti(score->r_anti);
+    t.r_policy(score->r_policy);
+    t.failed(score->failed);
+    std::vector<msg::NamedValue> metrics;
+    for (const auto& [name, value] : score->metrics) {
+      msg::NamedValue v;
+      v.name(name);
+      v.value(value);
+      metrics.push_back(v);
+    }
+    t.metrics(std::move(metrics));
+    t.sample_seconds(sample_s);
+    t.score_seconds(score_s);
+    t.publish_seconds(report.published > 0 ? report.publish_s / static_cast<double>(report.published) : 0.0);
+    t.checksum(wire::trajectory_checksum(t));
+    const auto t_publish = Clock::now();
+    if (auto written = (*trajectory_writer)->write(t); !written) {
+      ++report.failed_writes;
+      log_once("write", written.error().message);
+      continue;
+    }
+    report.publish_s += seconds_since(t_publish);
+    report.sample_s += sample_s;
+    report.score_s += score_s;
+    ++report.published;
+    current->mine.insert(task.id());
+    if (o.verbose)
+      std::fprintf(stderr, "dancerl actor %s: v%u task %u (%s) r_imit %.3f r_anti %.3f, %.2f s + %.2f s\n",
+                   actor_id.c_str(), current->version, task.id(), task.track_id().c_str(),
+                   score->r_imit, score->r_anti, sample_s, score_s);
+  }
+  state = "stopped";
+  send_heartbeat();
+  return report;
+}
+
+}  // namespace dancerl::actor

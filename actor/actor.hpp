@@ -1,0 +1,35 @@
+#pragma once
+// `dancerl actor`: a stateless worker. It learns the catalog and the newest weights from the
+// topics, picks a task of the current version that nobody has finished (dancerl/progress),
+// samples the dance (DDIM with eta > 0, guidance), scores it in MuJoCo, and publishes the
+// trajectory. New weights are taken as soon as they arrive; a sample of weights that were
+// replaced while it was being made is not published. Heartbeats on dancerl/status.
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "core/common/error.hpp"
+
+namespace dancerl::actor {
+
+struct ActorOptions {
+  int domain = 0;
+  int threads = 1;            // sampler threads (a guided dance keeps 2 busy)
+  std::string run;            // only work for this run id (empty: any)
+  int64_t max_samples = 0;    // stop after publishing this many (0: run until stopped)
+  double exit_idle_s = 0;     // stop after this long without weights (0: never)
+  bool verbose = false;
+};
+
+struct ActorReport {
+  int64_t published = 0;
+  int64_t stale = 0;          // samples of replaced weights, not published
+  int64_t failed_writes = 0;
+  int64_t refused_weights = 0;
+  double sample_s = 0, score_s = 0, publish_s = 0, idle_s = 0;
+};
+
+Result<ActorReport> run_actor(const ActorOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace dancerl::actor

@@ -1,0 +1,274 @@
+// `dancerl launch local [--actors N] [--iterations I]`: the whole system on this machine —
+// evaluator, learner and N actors as separate processes of this binary over DDS — with one
+// progress line per iteration and, at the end, the held-out evaluation at version 0 against
+// the last version. Logs go to runs/RUN/<role>.log.
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "idl/bus/bus.hpp"
+#include "idl/rlPubSubTypes.h"
+#include "idl/wire/wire.hpp"
+#include "storage/metrics/store.hpp"
+
+extern char** environ;
+
+namespace dancerl::cli {
+namespace {
+
+struct LaunchOptions {
+  int actors = 2;
+  int iterations = 20;
+  std::string base = "models/base-small.ckpt";
+  std::string corpus = "corpus";
+  std::string run;
+  std::string db;
+  int domain = -1;  // -1: derived from the process id (runs on one machine do not mix)
+  int samples_per_iter = 32;
+  int samples_per_track = 4;
+  double lr = 1e-5;
+  int eval_every = 5;
+  int actor_threads = 1;
+  int learner_threads = 2;
+  int ddim_steps = 50;
+};
+
+std::atomic<bool> g_launch_stop{false};
+extern "C" void on_launch_signal(int) { g_launch_stop.store(true); }
+
+struct Child {
+  std::string role;
+  pid_t pid = -1;
+  std::string log;
+  int status = 0;
+  bool running = false;
+};
+
+Result<Child> spawn(const std::string& role, const std::vector<std::string>& args, const std::string& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<std::string> all = {"dancerl"};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return fail("launch: cannot start the " + role + ": " + std::strerror(rc));
+  return Child{role, pid, log, 0, true};
+}
+
+bool reap(Child& c, bool block) {
+  if (!c.running) return true;
+  int status = 0;
+  const pid_t r = waitpid(c.pid, &status, block ? 0 : WNOHANG);
+  if (r == c.pid) {
+    c.running = false;
+    c.status = status;
+    return true;
+  }
+  return false;
+}
+
+std::string tail(const std::string& path, int lines) {
+  std::ifstream in(path);
+  std::vector<std::string> all;
+  for (std::string line; std::getline(in, line);) all.push_back(line);
+  std::string out;
+  for (size_t i = all.size() > static_cast<size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i)
+    out += "  " + all[i] + "\n";
+  return out;
+}
+
+std::string describe_exit(const Child& c) {
+  if (WIFEXITED(c.status)) return "exited with " + std::to_string(WEXITSTATUS(c.status));
+  if (WIFSIGNALED(c.status)) return std::string("killed by ") + strsignal(WTERMSIG(c.status));
+  return "ended";
+}
+
+void print_table(const metrics_store::MetricsStore& store, const std::string& run) {
+  const auto evals = store.evaluations(run);
+  if (!evals || evals->empty()) {
+    std::printf("no evaluation was archived\n");
+    return;
+  }
+  const metrics_store::EvaluationRecord& first = evals->front();
+  const metrics_store::EvaluationRecord& last = evals->back();
+  std::printf("\nheld-out evaluation (%lld samples): version %lld vs version %lld\n",
+              static_cast<long long>(last.samples), static_cast<long long>(first.version),
+              static_cast<long long>(last.version));
+  std::printf("%-22s %12s %12s %9s\n", "metric", ("v" + std::to_string(first.version)).c_str(),
+              ("v" + std::to_string(last.version)).c_str(), "change");
+  for (const auto& [name, v0] : first.metrics) {
+    double v1 = std::nan("");
+    for (const auto& [n, v] : last.metrics)
+      if (n == name) v1 = v;
+    const double change = v0 != 0 ? 100.0 * (v1 - v0) / std::abs(v0) : std::nan("");
+    std::printf("%-22s %12.5g %12.5g %8.1f%%\n", name.c_str(), v0, v1, change);
+  }
+}
+
+int run_local(LaunchOptions o) {
+  if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
+  for (const std::string& path : {o.base, o.corpus})
+    if (!std::filesystem::exists(path))
+      return report(Error{path + ": not found (the base model comes from `dancerl pretrain`, the corpus "
+                                 "from `dancerl corpus make --out corpus`)"});
+  if (o.run.empty()) {
+    char stamp[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+    o.run = std::string("local-") + stamp;
+  }
+  const std::filesystem::path dir = std::filesystem::path("runs") / o.run;
+  std::filesystem::create_directories(dir);
+  if (o.db.empty()) o.db = (dir / "metrics.db").string();
+  if (o.domain < 0) o.domain = 100 + static_cast<int>(getpid() % 100);
+  const std::string domain = std::to_string(o.domain);
+  std::signal(SIGINT, on_launch_signal);
+  std::signal(SIGTERM, on_launch_signal);
+
+  std::fprintf(stderr, "dancerl launch: run %s, domain %s, %d actors, %d iterations; logs in %s\n",
+               o.run.c_str(), domain.c_str(), o.actors, o.iterations, dir.c_str());
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl launch"});
+  if (!participant) return report(participant.error());
+  auto iterations = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
+  if (!iterations) return report(iterations.error());
+
+  std::vector<Child> children;
+  auto start = [&](const std::string& role, const std::vector<std::string>& args) -> bool {
+    auto c = spawn(role, args, (dir / (role + ".log")).string());
+    if (!c) {
+      report(c.error());
+      return false;
+    }
+    children.push_back(*c);
+    return true;
+  };
+  bool ok = start("evaluator", {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
+                                o.corpus, "--eval-every", std::to_string(o.eval_every),
+                                "--exit-after-version", std::to_string(o.iterations)});
+  ok = ok && start("learner", {"learner", "--base", o.base, "--run", o.run, "--corpus", o.corpus,
+                               "--domain", domain, "--state", (dir / "learner.state").string(),
+                               "--samples-per-iter", std::to_string(o.samples_per_iter),
+                               "--samples-per-track", std::to_string(o.samples_per_track),
+                               "--lr", std::to_string(o.lr), "--iterations", std::to_string(o.iterations),
+                               "--threads", std::to_string(o.learner_threads),
+                               "--ddim-steps", std::to_string(o.ddim_steps)});
+  for (int i = 0; ok && i < o.actors; ++i)
+    ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
+                                             std::to_string(o.actor_threads)});
+  auto stop_all = [&](int sig) {
+    for (Child& c : children)
+      if (c.running) kill(c.pid, sig);
+  };
+  int code = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (ok) {
+    Child* learner = &children[1];
+    while (!g_launch_stop.load()) {
+      (*iterations)->wait(std::chrono::milliseconds(200));
+      std::vector<msg::Iteration> its;
+      (*iterations)->take(its);
+      for (const msg::Iteration& it : its) {
+        if (it.run_id() != o.run) continue;
+        std::map<std::string, double> m;
+        for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
+        uint64_t dropped = 0;
+        for (const msg::Count& c : it.dropped()) dropped += c.value();
+        std::printf("iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
+                    "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
+                    it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
+                    m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
+                    m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        std::fflush(stdout);
+      }
+      bool any_failed = false;
+      for (Child& c : children)
+        if (reap(c, false) && c.role != "learner" && c.role != "evaluator" && !g_launch_stop.load() &&
+            !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
+          std::fprintf(stderr, "dancerl launch: %s %s; its log ends:\n%s", c.role.c_str(),
+                       describe_exit(c).c_str(), tail(c.log, 5).c_str());
+          any_failed = true;
+        }
+      if (any_failed) {
+        code = 1;
+        break;
+      }
+      if (!learner->running) break;
+    }
+    if (!learner->running && !(WIFEXITED(learner->status) && WEXITSTATUS(learner->status) == 0)) {
+      std::fprintf(stderr, "dancerl launch: the learner %s; its log ends:\n%s", describe_exit(*learner).c_str(),
+                   tail(learner->log, 8).c_str());
+      code = 1;
+    }
+  } else {
+    code = 1;
+  }
+  // The actors go now; the evaluator finishes the last evaluation (it exits by itself).
+  for (Child& c : children)
+    if (c.role.rfind("actor", 0) == 0 && c.running) kill(c.pid, SIGTERM);
+  if (code != 0 || g_launch_stop.load()) stop_all(SIGTERM);
+  Child& evaluator = children.front();
+  for (int i = 0; i < 6000 && !reap(evaluator, false); ++i) {
+    if (g_launch_stop.load()) kill(evaluator.pid, SIGTERM);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (evaluator.running) kill(evaluator.pid, SIGTERM);
+  for (Child& c : children) reap(c, true);
+  if (auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true}); store) print_table(*store, o.run);
+  std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(), code == 0 ? "done" : "FAILED", o.db.c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return code;
+}
+
+}  // namespace
+
+void add_launch_commands(CLI::App& app) {
+  CLI::App* launch = app.add_subcommand("launch", "Start the whole system");
+  launch->require_subcommand(1);
+  auto o = std::make_shared<LaunchOptions>();
+  CLI::App* local = launch->add_subcommand(
+      "local", "Evaluator, learner and N actors on this machine; a table of the held-out "
+               "evaluation at version 0 against the last version at the end");
+  local->add_option("--actors", o->actors, "Actor processes")->capture_default_str();
+  local->add_option("--iterations", o->iterations, "Policy-gradient iterations")->capture_default_str();
+  local->add_option("--base", o->base, "Base model (dancerl pretrain)")->capture_default_str();
+  local->add_option("--corpus", o->corpus, "Corpus folder")->capture_default_str();
+  local->add_option("--run", o->run, "Run id (default local-<date>-<time>)");
+  local->add_option("--db", o->db, "Metrics database (default runs/RUN/metrics.db)");
+  local->add_option("--domain", o->domain, "DDS domain (default 100 + pid % 100)");
+  local->add_option("--samples-per-iter", o->samples_per_iter, "Trajectories per update")->capture_default_str();
+  local->add_option("--samples-per-track", o->samples_per_track, "Samples of each track per iteration")->capture_default_str();
+  local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
+  local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
+  local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->capture_default_str();
+  local->add_option("--learner-threads", o->learner_threads, "Learner threads")->capture_default_str();
+  local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
+  on_run(local, [o] { return run_local(*o); });
+}
+
+}  // namespace dancerl::cli

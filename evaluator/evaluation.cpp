@@ -1,0 +1,156 @@
+#include "evaluator/evaluation.hpp"
+
+#include <map>
+
+#include "core/diffusion/sampler.hpp"
+#include "core/metrics/distribution.hpp"
+#include "core/metrics/geometric_features.hpp"
+#include "core/metrics/kinetic_features.hpp"
+#include "core/motion/edge_frame.hpp"
+#include "core/motion/fk.hpp"
+#include "core/motion/motion_file.hpp"
+#include "core/nn/random.hpp"
+#include "core/physics/score.hpp"
+#include "storage/corpus/manifest.hpp"
+
+namespace dancerl::evaluator {
+
+namespace {
+
+constexpr long kWindow = 150;
+using nn::Index;
+using nn::Matrix;
+
+struct Features {
+  std::vector<Eigen::VectorXd> kinetic, geometric;
+};
+
+Status add_features(const motion::Motion& m, const motion::Skeleton& skeleton, Features& f) {
+  const motion::RowMatrixXd positions = motion::joint_positions(m, skeleton);
+  auto k = metrics::kinetic_features(positions);
+  if (!k) return std::unexpected(k.error());
+  auto g = metrics::geometric_features(positions, metrics::geometric_options_for(skeleton));
+  if (!g) return std::unexpected(g.error());
+  f.kinetic.push_back(*k);
+  f.geometric.push_back(*g);
+  return {};
+}
+
+motion::RowMatrixXd stack(const std::vector<Eigen::VectorXd>& rows) {
+  motion::RowMatrixXd m(static_cast<Index>(rows.size()), rows.empty() ? 0 : rows[0].size());
+  for (size_t i = 0; i < rows.size(); ++i) m.row(static_cast<Index>(i)) = rows[i].transpose();
+  return m;
+}
+
+// The columns where the ground truth varies: a feature that is constant over the truth
+// (a pose relation that never holds in the test clips) would be divided by ~0 when
+// z-scored and swamp every distance.
+std::pair<motion::RowMatrixXd, motion::RowMatrixXd> varying_columns(const motion::RowMatrixXd& generated,
+                                                                    const motion::RowMatrixXd& truth) {
+  std::vector<Index> keep;
+  for (Index c = 0; c < truth.cols(); ++c) {
+    const double mean = truth.col(c).mean();
+    const double var = (truth.col(c).array() - mean).square().mean();
+    if (var > 1e-12) keep.push_back(c);
+  }
+  motion::RowMatrixXd g(generated.rows(), static_cast<Index>(keep.size()));
+  motion::RowMatrixXd t(truth.rows(), static_cast<Index>(keep.size()));
+  for (size_t i = 0; i < keep.size(); ++i) {
+    g.col(static_cast<Index>(i)) = generated.col(keep[i]);
+    t.col(static_cast<Index>(i)) = truth.col(keep[i]);
+  }
+  return {g, t};
+}
+
+}  // namespace
+
+Result<GroundTruth> load_ground_truth(const std::string& corpus_dir) {
+  auto corpus = corpus::load_corpus(corpus_dir);
+  if (!corpus) return std::unexpected(corpus.error());
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  Features f;
+  for (const corpus::Window& w : corpus::windows(*corpus, corpus::Split::kTest, {.stride_frames = 150})) {
+    const corpus::ClipInfo& clip = corpus->clips[static_cast<size_t>(w.clip)];
+    auto m = motion::read_motion(corpus->clip_path(clip));
+    if (!m) return std::unexpected(m.error());
+    if (auto ok = add_features(motion::slice(*m, w.start_frame, kWindow), skeleton, f); !ok)
+      return std::unexpected(ok.error());
+  }
+  if (f.kinetic.size() < 2) return fail_file(corpus_dir, "fewer than 2 test windows for the ground truth");
+  return GroundTruth{stack(f.kinetic), stack(f.geometric)};
+}
+
+Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
+                                                 const wire::WireModel& model,
+                                                 const std::string& run_id, uint32_t version,
+                                                 const EvaluationOptions& o,
+                                                 const GroundTruth* ground_truth, nn::ThreadPool& pool) {
+  const Index frames = model.config.frames;
+  // The windows: evenly spread over each test track, seeds from (seed, track, window).
+  struct Item {
+    const msg::Track* track;
+    long start;
+    uint64_t seed;
+  };
+  std::vector<Item> items;
+  for (const msg::Track& t : catalog.tracks()) {
+    if (t.split() != "test" || t.frames() < frames) continue;
+    const long span = t.frames() - static_cast<long>(frames);
+    for (int w = 0; w < o.windows_per_track; ++w) {
+      const long start = o.windows_per_track == 1 ? 0 : span * w / (o.windows_per_track - 1);
+      items.push_back({&t, start - start % 15,
+                       nn::random_bits(o.seed, std::hash<std::string>{}(t.id()), static_cast<uint64_t>(w))});
+    }
+  }
+  if (items.empty()) return fail("evaluation: the catalog has no test track of one window");
+
+  const diffusion::Denoiser<float> denoiser(model.config);
+  diffusion::Sampler<float> sampler(denoiser, pool, model.sampler);
+  physics::Scorer scorer;
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  std::map<std::string, std::pair<double, int>> sums;
+  auto add = [&](const std::string& name, double v) {
+    sums[name].first += v;
+    ++sums[name].second;
+  };
+  Features generated;
+  for (const Item& item : items) {
+    const Matrix<float> features = wire::track_features(*item.track).middleRows(item.start, frames);
+    const diffusion::Chain<float> chain = sampler.sample(
+        model.params, wire::music_input(model, features), item.seed, {.record_latents = false});
+    const motion::DecodedFrames decoded = motion::decode(
+        model.motion_normalizer.denormalize(chain.sample().cast<double>().eval()), 30.0);
+    std::vector<double> beats;
+    for (const double b : item.track->beat_times_s())
+      if (b >= item.start / 30.0 && b < (item.start + frames) / 30.0) beats.push_back(b - item.start / 30.0);
+    auto score = scorer.score(decoded.motion, beats);
+    if (!score) return std::unexpected(score.error());
+    add("mean_r_imit", score->r_imit);
+    add("mean_r_anti", score->r_anti);
+    add("mean_r_policy", score->r_policy);
+    add("fall_rate", score->failed ? 1.0 : 0.0);
+    for (const auto& [name, value] : score->metrics) add(name, value);
+    if (auto ok = add_features(decoded.motion, skeleton, generated); !ok) return std::unexpected(ok.error());
+  }
+  metrics_store::EvaluationRecord record;
+  record.run_id = run_id;
+  record.version = version;
+  record.samples = static_cast<int64_t>(items.size());
+  for (const auto& [name, sum] : sums) record.metrics.emplace_back(name, sum.first / sum.second);
+  if (ground_truth != nullptr) {
+    const auto [gen_k, truth_k] = varying_columns(stack(generated.kinetic), ground_truth->kinetic);
+    const auto [gen_g, truth_g] = varying_columns(stack(generated.geometric), ground_truth->geometric);
+    auto k = metrics::distribution_metrics(gen_k, truth_k);
+    auto g = metrics::distribution_metrics(gen_g, truth_g);
+    if (k && g) {
+      record.metrics.emplace_back("div_k", k->diversity);
+      record.metrics.emplace_back("div_g", g->diversity);
+      record.metrics.emplace_back("fid_k", k->fid);
+      record.metrics.emplace_back("fid_g", g->fid);
+    }
+  }
+  record.finished_unix_s = wire::unix_now();
+  return record;
+}
+
+}  // namespace dancerl::evaluator

@@ -1,0 +1,39 @@
+#pragma once
+// The evaluator's fixed-seed evaluation of one weights version: every held-out (test)
+// track of the catalog, `windows_per_track` 5 s windows at fixed places with fixed seeds
+// (the same at every version), sampled with the version's weights, scored in MuJoCo, and
+// the full metric suite over the set. No DDS here: the evaluator role calls it.
+
+#include <string>
+#include <vector>
+
+#include "core/common/error.hpp"
+#include "core/nn/thread_pool.hpp"
+#include "idl/rl.h"
+#include "idl/wire/wire.hpp"
+#include "storage/metrics/records.hpp"
+
+namespace dancerl::evaluator {
+
+struct EvaluationOptions {
+  int windows_per_track = 2;
+  uint64_t seed = 7;
+  std::string corpus_dir;  // ground truth for Div/FID (test clips); empty: those are skipped
+};
+
+// Kinetic and geometric features of the corpus's test clips, cut in 5 s windows.
+struct GroundTruth {
+  motion::RowMatrixXd kinetic, geometric;  // (windows x 72), (windows x 32)
+};
+Result<GroundTruth> load_ground_truth(const std::string& corpus_dir);
+
+// Metrics: mean_r_imit, mean_r_anti, mean_r_policy, fall_rate, mean of every per-sample
+// metric of the scorer under its own name (penetration_rate, pfc, bas, magnitude, ...),
+// div_k, div_g (and fid_k, fid_g) when ground truth is given.
+Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
+                                                 const wire::WireModel& model,
+                                                 const std::string& run_id, uint32_t version,
+                                                 const EvaluationOptions& options,
+                                                 const GroundTruth* ground_truth, nn::ThreadPool& pool);
+
+}  // namespace dancerl::evaluator

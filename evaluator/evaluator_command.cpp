@@ -1,0 +1,44 @@
+// `dancerl evaluator --db FILE`: the evaluator role (evaluator.hpp).
+
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "cli/command.hpp"
+#include "evaluator/evaluator.hpp"
+
+namespace dancerl::cli {
+namespace {
+
+std::atomic<bool> g_evaluator_stop{false};
+extern "C" void on_evaluator_signal(int) { g_evaluator_stop.store(true); }
+
+}  // namespace
+
+void add_evaluator_commands(CLI::App& app) {
+  auto o = std::make_shared<evaluator::EvaluatorOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "evaluator", "The evaluator role: archives samples, iterations and processes in SQLite "
+                   "and evaluates held-out music every few versions");
+  cmd->add_option("--db", o->db, "SQLite database file (created if missing)")->required();
+  cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
+  cmd->add_option("--run", o->run, "Archive only this run id");
+  cmd->add_option("--eval-every", o->eval_every, "Versions between evaluations (0: never)")->capture_default_str();
+  cmd->add_option("--windows-per-track", o->windows_per_track, "Evaluation windows per test track")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Evaluation threads")->capture_default_str();
+  cmd->add_option("--corpus", o->corpus_dir, "Corpus whose test clips are the ground truth of Div/FID")->capture_default_str();
+  cmd->add_option("--exit-after-version", o->exit_after_version, "Exit once this version is archived (and evaluated)");
+  cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
+  on_run(cmd, [o] {
+    std::signal(SIGINT, on_evaluator_signal);
+    std::signal(SIGTERM, on_evaluator_signal);
+    const auto result = evaluator::run_evaluator(*o, g_evaluator_stop);
+    if (!result) return report(result.error());
+    std::fprintf(stderr, "dancerl evaluator: %lld samples (%lld refused), %lld iterations, %lld evaluations archived\n",
+                 static_cast<long long>(result->samples), static_cast<long long>(result->refused),
+                 static_cast<long long>(result->iterations), static_cast<long long>(result->evaluations));
+    return 0;
+  });
+}
+
+}  // namespace dancerl::cli

@@ -1,0 +1,246 @@
+#include "idl/wire/wire.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+#include "core/common/checksum.hpp"
+
+namespace dancerl::wire {
+
+namespace {
+
+// CRC-32 chained over several byte ranges.
+class Crc {
+ public:
+  template <class T>
+  void add(std::span<const T> values) {
+    const auto bytes = std::as_bytes(values);
+    crc_ = crc32(bytes, crc_);
+  }
+  template <class T>
+  void add_value(const T& v) {
+    add(std::span<const T>(&v, 1));
+  }
+  void add(const std::string& s) {
+    add_value(static_cast<uint64_t>(s.size()));
+    add(std::span<const char>(s.data(), s.size()));
+  }
+  uint32_t value() const { return crc_; }
+
+ private:
+  uint32_t crc_ = 0;
+};
+
+template <class T>
+bool all_finite(const std::vector<T>& v) {
+  for (const T x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+}  // namespace
+
+uint32_t params_checksum(std::span<const float> params) { return crc32(std::as_bytes(params)); }
+
+uint32_t catalog_checksum(const msg::Catalog& catalog) {
+  Crc crc;
+  crc.add(catalog.run_id());
+  for (const msg::Track& t : catalog.tracks()) {
+    crc.add(t.id());
+    crc.add(t.split());
+    crc.add_value(t.frames());
+    crc.add(std::span<const float>(t.features()));
+    crc.add(std::span<const double>(t.beat_times_s()));
+  }
+  return crc.value();
+}
+
+uint32_t trajectory_checksum(const msg::Trajectory& t) {
+  Crc crc;
+  crc.add(t.run_id());
+  crc.add_value(t.version());
+  crc.add(t.actor_id());
+  crc.add_value(t.task_id());
+  crc.add(t.track_id());
+  crc.add_value(t.start_frame());
+  crc.add_value(t.seed());
+  crc.add_value(t.steps());
+  crc.add_value(t.frames());
+  crc.add_value(t.channels());
+  crc.add(std::span<const float>(t.latents()));
+  crc.add(std::span<const double>(t.log_probs()));
+  for (const double r : {t.r_imit(), t.r_anti(), t.r_policy()}) crc.add_value(r);
+  return crc.value();
+}
+
+msg::Weights make_weights(const std::string& run_id, uint32_t version, const WireModel& model,
+                          std::vector<msg::Task> tasks) {
+  msg::Weights w;
+  w.run_id(run_id);
+  w.version(version);
+  const diffusion::DenoiserConfig& c = model.config;
+  w.frames(c.frames);
+  w.motion_channels(c.motion_channels);
+  w.music_channels(c.music_channels);
+  w.width(c.width);
+  w.layers(c.layers);
+  w.heads(c.heads);
+  w.feedforward(c.feedforward);
+  w.music_encoder_layers(c.music_encoder_layers);
+  w.time_hidden_multiplier(c.time_hidden_multiplier);
+  w.dropout(c.dropout);
+  w.layout_fingerprint(diffusion::Denoiser<float>(c).layout().fingerprint());
+  auto to_octets = [](const std::vector<std::byte>& bytes) {
+    std::vector<uint8_t> out(bytes.size());
+    std::memcpy(out.data(), bytes.data(), bytes.size());
+    return out;
+  };
+  w.motion_normalizer(to_octets(model.motion_normalizer.to_bytes()));
+  if (model.music_normalizer.channels() > 0)
+    w.music_normalizer(to_octets(model.music_normalizer.to_bytes()));
+  w.params(std::vector<float>(model.params.begin(), model.params.end()));
+  w.params_checksum(params_checksum(model.params));
+  w.ddim_steps(model.sampler.steps);
+  w.eta(model.sampler.eta);
+  w.guidance(model.sampler.guidance);
+  w.tasks(std::move(tasks));
+  return w;
+}
+
+Result<WireModel> read_weights(const msg::Weights& w) {
+  const std::string what = "weights v" + std::to_string(w.version()) + " of run " + w.run_id();
+  WireModel m;
+  diffusion::DenoiserConfig& c = m.config;
+  c.frames = w.frames();
+  c.motion_channels = w.motion_channels();
+  c.music_channels = w.music_channels();
+  c.width = w.width();
+  c.layers = w.layers();
+  c.heads = w.heads();
+  c.feedforward = w.feedforward();
+  c.music_encoder_layers = w.music_encoder_layers();
+  c.time_hidden_multiplier = w.time_hidden_multiplier();
+  c.dropout = w.dropout();
+  for (const long long v : {w.frames(), w.width(), w.layers(), w.heads(), w.feedforward(),
+                            w.time_hidden_multiplier()})
+    if (v <= 0 || v > (1 << 20)) return fail(what + ": implausible model size " + std::to_string(v));
+  if (c.motion_channels != diffusion::kMotionChannels || c.music_channels != diffusion::kMusicChannels)
+    return fail(what + ": a model of " + std::to_string(c.motion_channels) + "/" +
+                std::to_string(c.music_channels) + " channels, this build knows 151/35");
+  if (auto valid = c.validate(); !valid) return fail(what + ": " + valid.error().message);
+  const diffusion::Denoiser<float> model(c);
+  if (model.layout().fingerprint() != w.layout_fingerprint())
+    return fail(what + ": its parameter layout is not this build's model for " +
+                diffusion::describe(c) + " (another dancerl version?)");
+  if (static_cast<Index>(w.params().size()) != model.parameter_count())
+    return fail(what + ": " + std::to_string(w.params().size()) + " parameters, the model has " +
+                std::to_string(model.parameter_count()));
+  if (params_checksum(w.params()) != w.params_checksum()) return fail(what + ": bad checksum");
+  if (!all_finite(w.params())) return fail(what + ": a parameter is not finite");
+  auto normalizer = motion::MinMaxNormalizer::from_bytes(
+      std::as_bytes(std::span<const uint8_t>(w.motion_normalizer())), what + " (motion normalizer)");
+  if (!normalizer) return std::unexpected(normalizer.error());
+  if (normalizer->channels() != diffusion::kMotionChannels)
+    return fail(what + ": the motion normalizer has " + std::to_string(normalizer->channels()) +
+                " channels");
+  m.motion_normalizer = std::move(*normalizer);
+  if (!w.music_normalizer().empty()) {
+    auto music = motion::MinMaxNormalizer::from_bytes(
+        std::as_bytes(std::span<const uint8_t>(w.music_normalizer())), what + " (music normalizer)");
+    if (!music) return std::unexpected(music.error());
+    if (music->channels() != diffusion::kMusicChannels)
+      return fail(what + ": the music normalizer has " + std::to_string(music->channels()) +
+                  " channels");
+    m.music_normalizer = std::move(*music);
+  }
+  if (w.ddim_steps() < 1 || w.ddim_steps() > 1000 || !(w.eta() > 0) || !std::isfinite(w.eta()) ||
+      !std::isfinite(w.guidance()) || w.guidance() < 0)
+    return fail(what + ": bad sampler settings (steps " + std::to_string(w.ddim_steps()) + ")");
+  m.sampler.steps = w.ddim_steps();
+  m.sampler.eta = w.eta();
+  m.sampler.guidance = w.guidance();
+  m.params.assign(w.params().begin(), w.params().end());
+  return m;
+}
+
+Matrix<float> music_input(const WireModel& model, const Matrix<float>& features) {
+  if (model.music_normalizer.channels() == 0) return features;
+  return model.music_normalizer.normalize(features);
+}
+
+Status check_catalog(const msg::Catalog& catalog) {
+  const std::string what = "catalog of run " + catalog.run_id();
+  if (catalog_checksum(catalog) != catalog.checksum()) return fail(what + ": bad checksum");
+  for (const msg::Track& t : catalog.tracks()) {
+    if (t.frames() <= 0 ||
+        t.features().size() != static_cast<size_t>(t.frames()) * diffusion::kMusicChannels)
+      return fail(what + ": track " + t.id() + " has " + std::to_string(t.features().size()) +
+                  " feature values for " + std::to_string(t.frames()) + " frames");
+    if (!all_finite(t.features()) || !all_finite(t.beat_times_s()))
+      return fail(what + ": track " + t.id() + " has a non-finite value");
+  }
+  return {};
+}
+
+Matrix<float> track_features(const msg::Track& t) {
+  Matrix<float> m(t.frames(), diffusion::kMusicChannels);
+  std::memcpy(m.data(), t.features().data(), t.features().size() * sizeof(float));
+  return m;
+}
+
+const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id) {
+  for (const msg::Track& t : catalog.tracks())
+    if (t.id() == id) return &t;
+  return nullptr;
+}
+
+std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::string& run_id,
+                                        const diffusion::DenoiserConfig& config, int ddim_steps) {
+  const std::string what = "trajectory of task " + std::to_string(t.task_id()) + " from " + t.actor_id();
+  if (t.run_id() != run_id)
+    return Refusal{"wrong_run", what + ": run '" + t.run_id() + "', expected '" + run_id + "'"};
+  if (t.latents().size() > kMaxTrajectoryFloats)
+    return Refusal{"oversized", what + ": " + std::to_string(t.latents().size()) + " latent values"};
+  if (t.steps() != ddim_steps || t.frames() != config.frames ||
+      t.channels() != config.motion_channels ||
+      t.latents().size() != static_cast<size_t>(ddim_steps + 1) * static_cast<size_t>(config.frames) *
+                                static_cast<size_t>(config.motion_channels) ||
+      t.log_probs().size() != static_cast<size_t>(ddim_steps))
+    return Refusal{"shape", what + ": " + std::to_string(t.steps()) + " steps x " +
+                                std::to_string(t.frames()) + " x " + std::to_string(t.channels()) +
+                                " with " + std::to_string(t.latents().size()) + " latent values and " +
+                                std::to_string(t.log_probs().size()) + " log-probs"};
+  if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
+  if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !std::isfinite(t.r_imit()) ||
+      !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
+    return Refusal{"nan", what + ": a non-finite latent, log-prob or reward"};
+  return std::nullopt;
+}
+
+std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& t) {
+  std::vector<Matrix<float>> out;
+  const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
+  for (long k = 0; k <= t.steps(); ++k) {
+    Matrix<float> m(t.frames(), t.channels());
+    std::memcpy(m.data(), t.latents().data() + static_cast<size_t>(k) * per, per * sizeof(float));
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+std::string host_name() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "unknown";
+  return name;
+}
+
+std::string process_id() { return host_name() + ":" + std::to_string(getpid()); }
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace dancerl::wire

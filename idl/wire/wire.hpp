@@ -1,0 +1,86 @@
+#pragma once
+// Between the wire (idl/rl.idl messages) and the core types: checksums, conversions, and the
+// checks every receiver runs before trusting a message. A failed check names its kind
+// (a short stable word: "checksum", "shape", "nan", ...) so receivers count drops by kind.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/common/error.hpp"
+#include "core/diffusion/checkpoint.hpp"
+#include "core/diffusion/sampler.hpp"
+#include "idl/rl.h"
+
+namespace dancerl::wire {
+
+using nn::Index;
+using nn::Matrix;
+
+// The topics (DESIGN.md; README "Topics"). QoS profiles are named <kind>_writer/_reader.
+inline constexpr const char* kCatalogTopic = "dancerl/catalog";
+inline constexpr const char* kWeightsTopic = "dancerl/weights";
+inline constexpr const char* kProgressTopic = "dancerl/progress";
+inline constexpr const char* kTrajectoriesTopic = "dancerl/trajectories";
+inline constexpr const char* kIterationsTopic = "dancerl/iterations";
+inline constexpr const char* kStatusTopic = "dancerl/status";
+
+// Upper bound on a trajectory's latents (floats): far above edge-sized chains of 5 s.
+inline constexpr size_t kMaxTrajectoryFloats = size_t{64} << 20;
+
+uint32_t params_checksum(std::span<const float> params);
+uint32_t catalog_checksum(const msg::Catalog& catalog);
+uint32_t trajectory_checksum(const msg::Trajectory& trajectory);
+
+// A refused message: why (`kind`, for counters) and what exactly (`detail`, for the log).
+struct Refusal {
+  std::string kind;
+  std::string detail;
+};
+
+// --- weights ---------------------------------------------------------------------------
+// A model as the weights topic carries it.
+struct WireModel {
+  diffusion::DenoiserConfig config;
+  motion::MinMaxNormalizer motion_normalizer;
+  motion::MinMaxNormalizer music_normalizer;  // channels() == 0: raw features
+  nn::Buffer<float> params;
+  diffusion::SamplerConfig sampler;
+};
+
+msg::Weights make_weights(const std::string& run_id, uint32_t version, const WireModel& model,
+                          std::vector<msg::Task> tasks);
+// Checks the config is one this build can run (layout fingerprint), the sizes, the
+// normalizers, the checksum and that every parameter is finite.
+Result<WireModel> read_weights(const msg::Weights& weights);
+
+// The model's music input for (frames x 35) raw features.
+Matrix<float> music_input(const WireModel& model, const Matrix<float>& features);
+
+// --- catalog ---------------------------------------------------------------------------
+struct TrackView {
+  const msg::Track* track = nullptr;
+  Matrix<float> features;  // (frames x 35)
+};
+// Checks the checksum and every track's shape and values.
+Status check_catalog(const msg::Catalog& catalog);
+Matrix<float> track_features(const msg::Track& track);  // (frames x 35)
+const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id);
+
+// --- trajectories ----------------------------------------------------------------------
+// Checks a trajectory against what its version's weights say: run id, shapes, sizes,
+// finite values, checksum. Returns the refusal or nothing.
+std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const std::string& run_id,
+                                        const diffusion::DenoiserConfig& config, int ddim_steps);
+
+// The latents of a checked trajectory: (K+1) of (F x C).
+std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory);
+
+// "host:pid" of this process.
+std::string process_id();
+std::string host_name();
+double unix_now();
+
+}  // namespace dancerl::wire

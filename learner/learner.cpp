@@ -1,0 +1,414 @@
+#include "learner/learner.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <set>
+#include <thread>
+
+#include "core/music/features.hpp"
+#include "core/nn/random.hpp"
+#include "idl/bus/bus.hpp"
+#include "idl/rlPubSubTypes.h"
+#include "idl/statusPubSubTypes.h"
+#include "idl/wire/wire.hpp"
+#include "learner/advantage.hpp"
+#include "learner/rl_state.hpp"
+#include "learner/rl_update.hpp"
+#include "storage/corpus/manifest.hpp"
+
+#include <algorithm>
+
+namespace dancerl::learner {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using NamedValues = std::vector<std::pair<std::string, double>>;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+constexpr uint64_t kTrackStream = 0x7ac5ULL, kWindowStream = 0x3d0ULL, kSeedStream = 0x5eedULL;
+
+// Every corpus track with its features and beats (the catalog), the train ones listed.
+struct Music {
+  msg::Catalog catalog;
+  std::vector<std::string> train;  // ids, sorted
+  std::map<std::string, Matrix<float>> features;
+};
+
+Result<Music> load_music(const std::string& corpus_dir, const std::string& run_id) {
+  auto corpus = corpus::load_corpus(corpus_dir);
+  if (!corpus) return std::unexpected(corpus.error());
+  Music m;
+  m.catalog.run_id(run_id);
+  std::vector<msg::Track> tracks;
+  for (const corpus::TrackInfo& info : corpus->tracks) {
+    auto f = music::load_music_features(corpus->track_path(info));
+    if (!f) return std::unexpected(f.error());
+    if (f->frames < 150) continue;
+    msg::Track t;
+    t.id(info.id);
+    t.style(info.style);
+    t.split(std::string(corpus::split_name(info.split)));
+    t.bpm(info.bpm);
+    t.frames(f->frames);
+    t.features(std::vector<float>(f->values.data(), f->values.data() + f->values.size()));
+    t.beat_times_s(info.beat_times_s);  // the music's own grid (the corpus made it on it)
+    tracks.push_back(std::move(t));
+    m.features[info.id] = f->values;
+    if (info.split == corpus::Split::kTrain) m.train.push_back(info.id);
+  }
+  if (m.train.empty()) return fail_file(corpus_dir, "has no training track of 5 s or more");
+  std::sort(m.train.begin(), m.train.end());
+  m.catalog.tracks(std::move(tracks));
+  m.catalog.checksum(wire::catalog_checksum(m.catalog));
+  return m;
+}
+
+// The tasks of `version`: tracks_per_iter tracks, round-robin over a seeded shuffle of the
+// training tracks (so all tracks come up equally often), samples_per_track each.
+std::vector<msg::Task> make_tasks(const Music& music, const LearnerOptions& o, uint64_t seed,
+                                  uint32_t version) {
+  const size_t n = music.train.size();
+  const int per_track = std::max(1, o.samples_per_track);
+  const int tracks = std::max(1, (o.samples_per_iter + per_track - 1) / per_track);
+  std::vector<msg::Task> tasks;
+  for (int i = 0; i < tracks && static_cast<int>(tasks.size()) < o.samples_per_iter; ++i) {
+    // Round r of the round-robin uses the shuffle of epoch r.
+    const uint64_t slot = static_cast<uint64_t>(version) * static_cast<uint64_t>(tracks) + static_cast<uint64_t>(i);
+    const uint64_t epoch = slot / n;
+    std::vector<size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    for (size_t j = n - 1; j > 0; --j)
+      std::swap(order[j], order[nn::random_bits(seed, kTrackStream + epoch, j) % (j + 1)]);
+    const std::string& id = music.train[order[slot % n]];
+    const auto frames = music.features.at(id).rows();
+    const auto windows = static_cast<uint64_t>((frames - 150) / 15 + 1);
+    for (int k = 0; k < per_track && static_cast<int>(tasks.size()) < o.samples_per_iter; ++k) {
+      msg::Task t;
+      t.id(static_cast<uint32_t>(tasks.size()));
+      t.track_id(id);
+      const uint64_t counter = (static_cast<uint64_t>(version) << 20) + tasks.size();
+      t.start_frame(static_cast<int32_t>(15 * (nn::random_bits(seed, kWindowStream, counter) % windows)));
+      t.seed(nn::random_bits(seed, kSeedStream, counter));
+      tasks.push_back(t);
+    }
+  }
+  return tasks;
+}
+
+msg::NamedValue named(const std::string& name, double value) {
+  msg::NamedValue v;
+  v.name(name);
+  v.value(value);
+  return v;
+}
+
+}  // namespace
+
+Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<bool>& stop,
+                                  const IterationCallback& on_iteration) {
+  if (o.run.empty()) return fail("learner: --run names the run");
+  if (o.samples_per_iter < 1 || o.samples_per_track < 1 || o.threads < 1 || o.checkpoint_every < 1 ||
+      o.ddim_steps < 1 || !(o.eta > 0) || !(o.learning_rate > 0))
+    return fail("learner: --samples-per-iter, --samples-per-track, --threads, --checkpoint-every, "
+                "--ddim-steps, --eta and --lr must be positive");
+  const std::string state_path =
+      o.state.empty() ? (std::filesystem::path("runs") / o.run / "learner.state").string() : o.state;
+
+  RlState rl;
+  if (o.resume) {
+    auto loaded = load_rl_state(state_path);
+    if (!loaded) return std::unexpected(loaded.error());
+    if (loaded->run_id != o.run)
+      return fail_file(state_path, "belongs to run '" + loaded->run_id + "', not '" + o.run + "'");
+    rl = std::move(*loaded);
+  } else {
+    if (std::filesystem::exists(state_path))
+      return fail_file(state_path, "exists: pass --resume to continue run '" + o.run +
+                                       "', or choose another --run");
+    auto base = diffusion::load_checkpoint(o.base);
+    if (!base) return std::unexpected(base.error());
+    if (!o.preset.empty()) {
+      auto preset = diffusion::DenoiserConfig::preset(o.preset);
+      if (!preset) return std::unexpected(preset.error());
+      if (auto same = diffusion::check_config(*base, *preset, o.base); !same) return std::unexpected(same.error());
+    }
+    rl.run_id = o.run;
+    rl.seed = o.seed;
+    rl.version = 0;
+    rl.model = std::move(*base);
+    // Fine-tuning starts from the weights the base model samples with (its EMA).
+    const std::span<const float> start = rl.model.inference_params();
+    rl.model.state.params.assign(start.begin(), start.end());
+    rl.model.state.ema.clear();
+    rl.model.state.adam = nn::AdamState<float>::zeros(static_cast<Index>(rl.model.state.params.size()));
+    rl.model.state.step = 0;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(state_path).parent_path(), ec);
+
+  auto music = load_music(o.corpus_dir, o.run);
+  if (!music) return std::unexpected(music.error());
+
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl learner"});
+  if (!participant) return std::unexpected(participant.error());
+  auto catalog_writer = bus::Writer<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_writer");
+  if (!catalog_writer) return std::unexpected(catalog_writer.error());
+  auto weights_writer = bus::Writer<msg::WeightsPubSubType>::create(*participant, wire::kWeightsTopic, "weights_writer");
+  if (!weights_writer) return std::unexpected(weights_writer.error());
+  auto progress_writer = bus::Writer<msg::ProgressPubSubType>::create(*participant, wire::kProgressTopic, "progress_writer");
+  if (!progress_writer) return std::unexpected(progress_writer.error());
+  auto iteration_writer = bus::Writer<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_writer");
+  if (!iteration_writer) return std::unexpected(iteration_writer.error());
+  auto trajectory_reader = bus::Reader<msg::TrajectoryPubSubType>::create(*participant, wire::kTrajectoriesTopic, "trajectory_reader");
+  if (!trajectory_reader) return std::unexpected(trajectory_reader.error());
+  auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
+  if (!status_writer) return std::unexpected(status_writer.error());
+
+  if (auto w = (*catalog_writer)->write(music->catalog); !w) return std::unexpected(w.error());
+
+  const diffusion::Denoiser<float> model(rl.model.config);
+  nn::ThreadPool pool(o.threads);
+  diffusion::SamplerConfig sampler{.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance};
+  UpdateConfig update;
+  update.adam.learning_rate = o.learning_rate;
+  update.max_grad_norm = o.max_grad_norm;
+  StatTracker imit, anti;
+  imit.set_buffers(rl.imit_buffers);
+  anti.set_buffers(rl.anti_buffers);
+
+  // Heartbeats from their own thread: a gradient step takes seconds.
+  std::atomic<bool> beating{true};
+  std::atomic<uint32_t> shown_version{rl.version};
+  std::atomic<int> state_code{0};
+  std::thread heart([&] {
+    uint64_t seq = 0;
+    while (beating.load()) {
+      msg::Status s;
+      s.run_id(o.run);
+      s.role("learner");
+      s.host(wire::host_name());
+      s.pid(static_cast<uint32_t>(getpid()));
+      s.seq(seq++);
+      s.time_ns(static_cast<uint64_t>(wire::unix_now() * 1e9));
+      s.weights_version(shown_version.load());
+      s.state(state_code.load() == 0 ? "collecting" : "updating");
+      (void)(*status_writer)->write(s);
+      for (int i = 0; i < 10 && beating.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  struct Joiner {
+    std::atomic<bool>& flag;
+    std::thread& thread;
+    ~Joiner() {
+      flag.store(false);
+      if (thread.joinable()) thread.join();
+    }
+  } joiner{beating, heart};
+
+  const std::vector<std::pair<std::string, double>> params = {
+      {"samples_per_iter", o.samples_per_iter}, {"samples_per_track", o.samples_per_track},
+      {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta},
+      {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
+      {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
+      {"width", static_cast<double>(rl.model.config.width)},
+      {"layers", static_cast<double>(rl.model.config.layers)}};
+
+  wire::WireModel wire_model;
+  wire_model.config = rl.model.config;
+  wire_model.motion_normalizer = rl.model.normalizer;
+  wire_model.music_normalizer = rl.model.music_normalizer;
+  wire_model.sampler = sampler;
+
+  LearnerReport report;
+  std::map<std::string, int64_t> dropped_total;
+  std::set<std::string> logged;
+  auto drop = [&](std::map<std::string, int64_t>& counts, const std::string& kind,
+                  const std::string& detail) {
+    ++counts[kind];
+    ++dropped_total[kind];
+    if (logged.insert(kind).second)
+      std::fprintf(stderr, "dancerl learner: dropped a trajectory (%s): %s (logged once per kind)\n",
+                   kind.c_str(), detail.c_str());
+  };
+  auto save = [&]() -> Status {
+    rl.imit_buffers = imit.buffers();
+    rl.anti_buffers = anti.buffers();
+    rl.model.state.step = rl.version;
+    return save_rl_state(state_path, rl);
+  };
+
+  int iterations = 0;
+  while (true) {
+    // Publish the current version and its work.
+    const auto t_publish = Clock::now();
+    const std::vector<msg::Task> tasks = make_tasks(*music, o, rl.seed, rl.version);
+    wire_model.params = rl.model.state.params;
+    if (auto w = (*weights_writer)->write(wire::make_weights(o.run, rl.version, wire_model, tasks)); !w)
+      return std::unexpected(w.error());
+    msg::Progress progress;
+    progress.run_id(o.run);
+    progress.version(rl.version);
+    progress.tasks(static_cast<uint32_t>(tasks.size()));
+    (void)(*progress_writer)->write(progress);
+    shown_version.store(rl.version);
+    const double publish_s = seconds_since(t_publish);
+    report.version = rl.version;
+    if (o.iterations > 0 && iterations >= o.iterations) break;
+
+    // Collect one valid trajectory per task.
+    state_code.store(0);
+    const auto t_wait = Clock::now();
+    std::map<std::string, int64_t> dropped;
+    std::vector<Sample> samples(tasks.size());
+    std::vector<bool> have(tasks.size(), false);
+    std::vector<NamedValues> sample_metrics(tasks.size());
+    size_t accepted = 0;
+    std::vector<msg::Trajectory> incoming;
+    while (accepted < tasks.size() && !stop.load()) {
+      if (!(*trajectory_reader)->wait(std::chrono::milliseconds(200))) continue;
+      incoming.clear();
+      (*trajectory_reader)->take(incoming);
+      bool changed = false;
+      for (const msg::Trajectory& t : incoming) {
+        if (t.run_id() != o.run) {
+          drop(dropped, "wrong_run", "run '" + t.run_id() + "' from " + t.actor_id());
+          continue;
+        }
+        if (t.version() != rl.version) {
+          drop(dropped, "stale", "version " + std::to_string(t.version()) + " while collecting " +
+                                     std::to_string(rl.version) + ", from " + t.actor_id());
+          continue;
+        }
+        if (t.task_id() >= tasks.size()) {
+          drop(dropped, "unknown_task", "task " + std::to_string(t.task_id()) + " from " + t.actor_id());
+          continue;
+        }
+        const msg::Task& task = tasks[t.task_id()];
+        if (t.track_id() != task.track_id() || t.start_frame() != task.start_frame() ||
+            t.seed() != task.seed()) {
+          drop(dropped, "unknown_music", "task " + std::to_string(t.task_id()) + " is " +
+                                             task.track_id() + ", the trajectory says " + t.track_id());
+          continue;
+        }
+        if (auto refusal = wire::check_trajectory(t, o.run, rl.model.config, o.ddim_steps)) {
+          drop(dropped, refusal->kind, refusal->detail);
+          continue;
+        }
+        if (have[t.task_id()]) {
+          drop(dropped, "duplicate", "task " + std::to_string(t.task_id()) + " again, from " + t.actor_id());
+          continue;
+        }
+        Sample& s = samples[t.task_id()];
+        s.track_id = t.track_id();
+        s.latents = wire::trajectory_latents(t);
+        s.log_probs = t.log_probs();
+        s.music = diffusion::music_input(
+            rl.model, Matrix<float>(music->features.at(t.track_id()).middleRows(t.start_frame(), rl.model.config.frames)));
+        s.r_imit = t.r_imit();
+        s.r_anti = t.r_anti();
+        for (const msg::NamedValue& v : t.metrics()) sample_metrics[t.task_id()].emplace_back(v.name(), v.value());
+        have[t.task_id()] = true;
+        ++accepted;
+        progress.done().push_back(t.task_id());
+        changed = true;
+      }
+      if (changed) (void)(*progress_writer)->write(progress);
+    }
+    if (stop.load()) {
+      report.interrupted = true;
+      break;
+    }
+    const double wait_s = seconds_since(t_wait);
+
+    // Advantages and the step.
+    state_code.store(1);
+    const auto t_grad = Clock::now();
+    std::vector<std::string> track_ids;
+    std::vector<double> r_imit, r_anti;
+    for (const Sample& s : samples) {
+      track_ids.push_back(s.track_id);
+      r_imit.push_back(s.r_imit);
+      r_anti.push_back(s.r_anti);
+    }
+    int fallback_imit = 0, fallback_anti = 0;
+    const std::vector<double> a_imit = imit.update(track_ids, r_imit, &fallback_imit);
+    const std::vector<double> a_anti = anti.update(track_ids, r_anti, &fallback_anti);
+    std::vector<double> advantages(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i) advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i];
+    const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, advantages,
+                                                   rl.model.state.params, rl.model.state.adam);
+    const double gradient_s = seconds_since(t_grad);
+    if (step.skipped)
+      std::fprintf(stderr, "dancerl learner: v%u: the update is not finite (objective %g, gradient norm %g); "
+                           "step skipped, weights kept\n", rl.version, step.objective, step.grad_norm);
+
+    // The iteration's record.
+    IterationSummary summary;
+    summary.version = rl.version;
+    summary.samples = static_cast<int>(samples.size());
+    summary.mean_r_imit = mean_std(r_imit).mean;
+    summary.mean_r_anti = mean_std(r_anti).mean;
+    summary.objective = step.objective;
+    summary.grad_norm = step.grad_norm;
+    summary.skipped = step.skipped;
+    summary.wait_s = wait_s;
+    summary.gradient_s = gradient_s;
+    summary.publish_s = publish_s;
+    for (const auto& [kind, n] : dropped) summary.dropped += n;
+
+    msg::Iteration it;
+    it.run_id(o.run);
+    it.version(rl.version);
+    it.samples(static_cast<uint32_t>(samples.size()));
+    it.skipped(step.skipped);
+    std::vector<msg::NamedValue> metrics = {
+        named("mean_r_imit", summary.mean_r_imit), named("mean_r_anti", summary.mean_r_anti),
+        named("objective", step.objective), named("grad_norm", step.grad_norm),
+        named("lr", o.learning_rate), named("wait_s", wait_s), named("gradient_s", gradient_s),
+        named("publish_s", publish_s), named("max_log_prob_diff", step.max_log_prob_diff),
+        named("fallback_imit", fallback_imit), named("fallback_anti", fallback_anti)};
+    std::map<std::string, std::pair<double, int>> metric_sums;
+    for (const NamedValues& values : sample_metrics)
+      for (const auto& [name, value] : values) {
+        metric_sums[name].first += value;
+        ++metric_sums[name].second;
+      }
+    for (const auto& [name, sum] : metric_sums) metrics.push_back(named("mean_" + name, sum.first / sum.second));
+    it.metrics(std::move(metrics));
+    std::vector<msg::Count> counts;
+    for (const auto& [kind, n] : dropped) {
+      msg::Count c;
+      c.name(kind);
+      c.value(static_cast<uint64_t>(n));
+      counts.push_back(c);
+    }
+    it.dropped(std::move(counts));
+    std::vector<msg::NamedValue> settings;
+    for (const auto& [name, value] : params) settings.push_back(named(name, value));
+    it.params(std::move(settings));
+    it.time_unix_s(wire::unix_now());
+    (void)(*iteration_writer)->write(it);
+    if (on_iteration) on_iteration(summary);
+
+    ++rl.version;
+    ++iterations;
+    report.iterations = iterations;
+    if (iterations % o.checkpoint_every == 0)
+      if (auto saved = save(); !saved) return std::unexpected(saved.error());
+  }
+  if (auto saved = save(); !saved) return std::unexpected(saved.error());
+  // Let late readers take the last weights before the participant goes.
+  for (int i = 0; i < 10 && (*weights_writer)->dds()->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
+  return report;
+}
+
+}  // namespace dancerl::learner

@@ -1,0 +1,67 @@
+#pragma once
+// `dancerl learner`: owns the run. Publishes the catalog (every corpus track) and weights
+// v0 with the tasks of iteration 0; collects one trajectory per task of the current version
+// (drops every other, counting why); normalizes rewards per track and term; takes the
+// policy-gradient step (rl_update.hpp); publishes v+1 with new tasks and an iteration
+// message; checkpoints its state every `checkpoint_every` iterations and when stopped.
+//
+// Work: the tasks of version v are `tracks_per_iter` training tracks (a seeded shuffle,
+// round-robin over the whole split) x `samples_per_track` windows and seeds. Actors take
+// tasks nobody finished (dancerl/progress lists the accepted ones); the first valid
+// trajectory of a task counts, later ones are "duplicate". An actor that dies mid-task
+// leaves it open for the others, and a new actor simply starts taking tasks.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "core/common/error.hpp"
+
+namespace dancerl::learner {
+
+struct LearnerOptions {
+  std::string base;        // base model checkpoint (dancerl pretrain)
+  std::string run;         // run id
+  std::string corpus_dir = "corpus";
+  std::string state;       // learner state file (default runs/<run>/learner.state)
+  bool resume = false;
+  int samples_per_iter = 32;
+  int samples_per_track = 4;
+  double learning_rate = 1e-5;
+  double alpha = 1.0;      // weight of A_imit
+  double beta = 0.5;       // weight of A_anti
+  double max_grad_norm = 1.0;
+  int ddim_steps = 50;
+  double eta = 1.0;
+  double guidance = 2.0;
+  int iterations = 0;      // stop after publishing this many new versions (0: until stopped)
+  int checkpoint_every = 5;
+  int threads = 2;
+  int domain = 0;
+  uint64_t seed = 1;
+  std::string preset;      // optional: the base must be this preset
+};
+
+struct IterationSummary {
+  uint32_t version = 0;    // the version whose samples were used
+  int samples = 0;
+  double mean_r_imit = 0, mean_r_anti = 0;
+  double objective = 0, grad_norm = 0;
+  bool skipped = false;
+  double wait_s = 0, gradient_s = 0, publish_s = 0;
+  int64_t dropped = 0;
+};
+
+using IterationCallback = std::function<void(const IterationSummary&)>;
+
+struct LearnerReport {
+  uint32_t version = 0;  // last published
+  int iterations = 0;
+  bool interrupted = false;
+};
+
+Result<LearnerReport> run_learner(const LearnerOptions& options, const std::atomic<bool>& stop,
+                                  const IterationCallback& on_iteration = {});
+
+}  // namespace dancerl::learner

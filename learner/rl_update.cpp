@@ -1,0 +1,95 @@
+#include "learner/rl_update.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/diffusion/schedule.hpp"
+
+namespace dancerl::learner {
+
+template <class T>
+double policy_gradient(const diffusion::Denoiser<T>& model,
+                       const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
+                       int chunk, std::span<const Sample> samples, std::span<const double> advantages,
+                       std::span<const T> params, nn::Buffer<T>& grads,
+                       double* max_log_prob_diff) {
+  grads.assign(static_cast<size_t>(model.parameter_count()), T(0));
+  if (samples.empty()) return 0.0;
+  diffusion::Sampler<T> sampler(model, pool, sampler_config);
+  const std::vector<int> grid =
+      diffusion::ddim_timesteps(sampler_config.train_steps, sampler_config.steps);
+  const auto steps = static_cast<size_t>(sampler_config.steps);
+  const Index frames = model.config().frames;
+  double objective = 0;
+  double worst = 0;
+  const size_t n = samples.size();
+  const size_t per = static_cast<size_t>(std::max(1, chunk));
+  for (size_t begin = 0; begin < n; begin += per) {
+    const size_t end = std::min(n, begin + per);
+    const auto s_count = static_cast<Index>(end - begin);
+    diffusion::Chain<T> chain;
+    chain.sequences = s_count;
+    chain.frames = frames;
+    chain.timesteps = grid;
+    chain.latents.assign(steps + 1, Matrix<T>(s_count * frames, model.config().motion_channels));
+    chain.log_probs.assign(steps * static_cast<size_t>(s_count), 0.0);
+    Matrix<T> music(s_count * frames, model.config().music_channels);
+    std::vector<double> chunk_advantages;
+    for (size_t i = begin; i < end; ++i) {
+      const Sample& s = samples[i];
+      const auto row = static_cast<Index>(i - begin) * frames;
+      for (size_t k = 0; k <= steps; ++k)
+        chain.latents[k].middleRows(row, frames) = s.latents[k].template cast<T>();
+      for (size_t k = 0; k < steps; ++k)
+        chain.log_probs[k * static_cast<size_t>(s_count) + (i - begin)] = s.log_probs[k];
+      music.middleRows(row, frames) = s.music.template cast<T>();
+      chunk_advantages.push_back(advantages[i]);
+    }
+    const std::vector<double> recomputed =
+        sampler.log_prob_gradient(params, chain, music, chunk_advantages, grads);
+    for (size_t k = 0; k < steps; ++k)
+      for (Index s = 0; s < s_count; ++s) {
+        const size_t at = k * static_cast<size_t>(s_count) + static_cast<size_t>(s);
+        objective += chunk_advantages[static_cast<size_t>(s)] * recomputed[at];
+        worst = std::max(worst, std::abs(recomputed[at] - chain.log_probs[at]));
+      }
+  }
+  const auto scale = static_cast<T>(1.0 / static_cast<double>(n));
+  for (T& g : grads) g *= scale;
+  if (max_log_prob_diff != nullptr) *max_log_prob_diff = worst;
+  return objective / static_cast<double>(n);
+}
+
+template double policy_gradient<float>(const diffusion::Denoiser<float>&, const diffusion::SamplerConfig&,
+                                       nn::ThreadPool&, int, std::span<const Sample>,
+                                       std::span<const double>, std::span<const float>,
+                                       nn::Buffer<float>&, double*);
+template double policy_gradient<double>(const diffusion::Denoiser<double>&, const diffusion::SamplerConfig&,
+                                        nn::ThreadPool&, int, std::span<const Sample>,
+                                        std::span<const double>, std::span<const double>,
+                                        nn::Buffer<double>&, double*);
+
+UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
+                                  const diffusion::SamplerConfig& sampler_config,
+                                  nn::ThreadPool& pool, const UpdateConfig& config,
+                                  std::span<const Sample> samples,
+                                  std::span<const double> advantages, nn::Buffer<float>& params,
+                                  nn::AdamState<float>& adam) {
+  UpdateReport report;
+  nn::Buffer<float> grads;
+  report.objective = policy_gradient<float>(model, sampler_config, pool, config.chunk, samples,
+                                     advantages, std::span<const float>(params), grads,
+                                     &report.max_log_prob_diff);
+  for (float& g : grads) g = -g;  // minimize L = -J
+  report.grad_norm = config.max_grad_norm > 0 ? nn::clip_grad_norm<float>(grads, config.max_grad_norm)
+                                              : nn::global_norm<float>(grads);
+  if (!std::isfinite(report.objective) || !std::isfinite(report.grad_norm)) {
+    report.skipped = true;
+    return report;
+  }
+  if (adam.m.empty()) adam = nn::AdamState<float>::zeros(model.parameter_count());
+  nn::adam_step<float>(config.adam, params, grads, adam);
+  return report;
+}
+
+}  // namespace dancerl::learner

@@ -1,0 +1,64 @@
+#pragma once
+// The learner's policy-gradient step (the paper's eq. 4; DDPO without importance ratios,
+// since every sample comes from the current weights):
+//   J = (1/B) sum_s A_s sum_k log p_theta(x_{k+1,s} | x_{k,s}, c_s),
+//   A_s = alpha A_imit,s + beta A_anti,s   (per-track normalized, advantage.hpp)
+// The gradient of J over every denoising step of every sample is accumulated, then one
+// clipped AdamW step on L = -J. Samples are replayed in chunks (one ParallelDenoiser batch
+// of `chunk` chains) to bound memory.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/diffusion/sampler.hpp"
+#include "core/nn/optimizer.hpp"
+#include "core/nn/thread_pool.hpp"
+
+namespace dancerl::learner {
+
+using nn::Index;
+using nn::Matrix;
+
+// One accepted trajectory as the update needs it.
+struct Sample {
+  std::string track_id;
+  std::vector<Matrix<float>> latents;  // (K+1) of (F x 151): x_T .. x_0
+  std::vector<double> log_probs;       // (K) as the actor recorded them
+  Matrix<float> music;                 // (F x 35) the model's input (normalized)
+  double r_imit = 0;
+  double r_anti = 0;
+};
+
+struct UpdateConfig {
+  nn::AdamConfig adam{.learning_rate = 1e-5, .weight_decay = 0.0, .decoupled_weight_decay = true};
+  double max_grad_norm = 1.0;  // <= 0: no clipping
+  int chunk = 8;               // chains replayed together
+};
+
+struct UpdateReport {
+  double objective = 0;       // J before the step
+  double grad_norm = 0;       // of dL/dtheta, before clipping
+  double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step
+  bool skipped = false;       // non-finite gradient or objective: parameters unchanged
+};
+
+// advantages[s] is A_s of samples[s]. Updates params and adam in place unless skipped.
+UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
+                                  const diffusion::SamplerConfig& sampler_config,
+                                  nn::ThreadPool& pool, const UpdateConfig& config,
+                                  std::span<const Sample> samples,
+                                  std::span<const double> advantages, nn::Buffer<float>& params,
+                                  nn::AdamState<float>& adam);
+
+// The gradient dJ/dtheta alone (grads is overwritten), and J; what the step above uses
+// (T = float). T = double replays the same float chains in double (the reference tests).
+template <class T>
+double policy_gradient(const diffusion::Denoiser<T>& model,
+                       const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
+                       int chunk, std::span<const Sample> samples, std::span<const double> advantages,
+                       std::span<const T> params, nn::Buffer<T>& grads,
+                       double* max_log_prob_diff = nullptr);
+
+}  // namespace dancerl::learner

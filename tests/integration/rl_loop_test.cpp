@@ -1,0 +1,85 @@
+// The whole RL loop as separate processes over real DDS: `dancerl launch local` starts an
+// evaluator, a learner and 2 actors; a tiny model, 3 iterations. Versions 0 -> 3 must be
+// published, the database must hold 3 iteration rows, and every accepted sample exactly
+// once.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+
+#include "storage/metrics/store.hpp"
+#include "tests/support/run_command.hpp"
+
+namespace dancerl {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_dancerl;
+
+class RlLoop : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("dancerl_rl_loop_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // 10 tracks: 2 per style, so every style has a train and a test track.
+    const auto corpus = run_dancerl("corpus make --out " + (dir_ / "corpus").string() + " --tracks 10 --dancers 2");
+    ASSERT_EQ(corpus.exit_code, 0) << corpus.output;
+    const auto base = run_dancerl("pretrain --corpus " + (dir_ / "corpus").string() + " --out " +
+                                  (dir_ / "tiny.ckpt").string() +
+                                  " --preset tiny --steps 20 --warmup 5 --validation-windows 0 --threads 1");
+    ASSERT_EQ(base.exit_code, 0) << base.output;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path RlLoop::dir_;
+
+TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
+  const std::string db = (dir_ / "metrics.db").string();
+  const std::string cmd = "launch local --actors 2 --iterations 3 --samples-per-iter 8 --samples-per-track 2 "
+                          "--ddim-steps 8 --eval-every 3 --learner-threads 1 --run itest --base " +
+                          (dir_ / "tiny.ckpt").string() + " --corpus " + (dir_ / "corpus").string() +
+                          " --db " + db + " --domain " + std::to_string(120 + getpid() % 80);
+  // launch local writes runs/RUN/ under the working directory.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_);
+  const auto r = run_dancerl(cmd);
+  fs::current_path(cwd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("iteration 3/3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("version 0 vs version 3"), std::string::npos) << r.output;
+
+  auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  const auto iterations = store->iterations("itest");
+  ASSERT_TRUE(iterations.has_value());
+  ASSERT_EQ(iterations->size(), 3u);
+  for (int v = 0; v < 3; ++v) {
+    EXPECT_EQ((*iterations)[static_cast<size_t>(v)].version, v);
+    EXPECT_EQ((*iterations)[static_cast<size_t>(v)].samples, 8);
+  }
+  const auto evaluations = store->evaluations("itest");
+  ASSERT_TRUE(evaluations.has_value());
+  ASSERT_EQ(evaluations->size(), 2u);  // v0 and the last version
+  EXPECT_EQ(evaluations->back().version, 3);
+
+  // Every sample row is one (version, task, actor); each task of versions 0..2 is there.
+  const auto samples = store->samples("itest");
+  ASSERT_TRUE(samples.has_value());
+  std::set<std::tuple<int64_t, int64_t, std::string>> keys;
+  std::map<int64_t, std::set<int64_t>> tasks;
+  for (const metrics_store::SampleRecord& s : *samples) {
+    EXPECT_TRUE(keys.emplace(s.version, s.task_id, s.actor_id).second) << "a duplicate row";
+    EXPECT_TRUE(s.accepted) << s.refusal;
+    tasks[s.version].insert(s.task_id);
+  }
+  for (int64_t v = 0; v < 3; ++v) EXPECT_EQ(tasks[v].size(), 8u) << "version " << v;
+}
+
+}  // namespace
+}  // namespace dancerl

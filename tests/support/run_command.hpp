@@ -1,0 +1,36 @@
+#pragma once
+// Runs `dancerl ARGS` (the binary under test: $DANCERL_EXE, else the one CMake built) the way
+// a user would, with stdout and stderr together, and returns its exit code and output.
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+namespace dancerl::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+inline std::string dancerl_exe() {
+  const char* exe = std::getenv("DANCERL_EXE");
+  return exe != nullptr ? exe : DANCERL_EXE;
+}
+
+inline CommandResult run_dancerl(const std::string& args) {
+  const std::string command = dancerl_exe() + " " + args + " 2>&1";
+  CommandResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace dancerl::testing
