@@ -15,6 +15,9 @@ packages=(
   libzip-dev zlib1g-dev libsamplerate0-dev nlohmann-json3-dev libcli11-dev ffmpeg
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3-numpy python3-torch assimp-utils
+  # PyTorch's BLAS for bench/diffusion_vs_torch.sh (the reference BLAS is ~25x slower; the
+  # script selects it for the torch process through LD_LIBRARY_PATH)
+  libopenblas0-pthread
   # multi-host tests (network namespaces, nftables), plotting
   iproute2 nftables procps openssl
 )

@@ -36,7 +36,7 @@ int run_pretrain(const learner::PretrainOptions& options) {
         progress->update(static_cast<size_t>(step - first), detail);
       });
   if (!result) return report(result.error());
-  if (progress) progress->finish();
+  if (progress && !result->interrupted) progress->finish();
   if (first < 0) {  // no step ran
     std::printf("%s: at step %lld of %lld already, nothing to train%s\n", options.out.c_str(),
                 static_cast<long long>(result->step), static_cast<long long>(options.steps),

@@ -4,3 +4,8 @@ dancerl_test(diffusion_tests
     checkpoint_test.cpp long_dance_test.cpp timing_test.cpp
     ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_diffusion)
+
+# Acceptance 2: the whole denoiser against PyTorch 1.13 (runs Debian's /usr/bin/python3).
+dancerl_test(diffusion_torch_tests
+  SOURCES torch_reference_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
+  DEPS dancerl_diffusion)

@@ -1,0 +1,11 @@
+# learner/: `dancerl pretrain` (API: resume bit for bit) and the commands run as a user would
+# (`dancerl pretrain`, `dancerl generate`: bad input gives a clear error and exit code 1).
+dancerl_test(learner_tests
+  SOURCES pretrain_test.cpp commands_cli_test.cpp
+  DEPS dancerl_learner dancerl_corpus dancerl_diffusion dancerl_music)
+# The CLI tests run the dancerl binary.
+add_dependencies(learner_tests dancerl)
+
+# learner/: reward normalization, the policy-gradient update, the learner state file.
+dancerl_test(learner_rl_tests SOURCES rl_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
+  DEPS dancerl_learner dancerl_diffusion)

@@ -1,0 +1,216 @@
+// `dancerl pretrain` and `dancerl generate` run as a user would: a tiny run, its resumption,
+// a generated dance, and bad input (an --out that exists, --resume without a file, a preset
+// that differs from the checkpoint, a corrupted checkpoint, music shorter than one window,
+// --seconds longer than the music): each a clear error and exit code 1, never a crash.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "core/diffusion/checkpoint.hpp"
+#include "core/motion/motion_file.hpp"
+#include "core/music/audio.hpp"
+#include "storage/corpus/manifest.hpp"
+#include "tests/learner/learner_test_util.hpp"
+
+namespace dancerl::learner {
+namespace {
+
+using testing::small_corpus;
+using testing::temp_dir;
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int exit_code;  // -1: killed by a signal (a crash)
+  std::string output;
+};
+
+CommandResult run(const std::string& args) {
+  const char* exe = std::getenv("DANCERL_EXE");
+  const std::string command = std::string(exe ? exe : DANCERL_EXE) + " " + args + " 2>&1";
+  CommandResult r{-1, ""};
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// exit code 1 and a message holding `words`.
+void expect_clear_error(const CommandResult& r, const std::string& words) {
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(words), std::string::npos) << "expected '" << words << "' in:\n"
+                                                     << r.output;
+}
+
+std::string pretrain_args(const fs::path& out, int steps) {
+  return "pretrain --corpus " + small_corpus() + " --out " + out.string() +
+         " --preset tiny --batch 2 --threads 1 --warmup 1 --validation-windows 0 --steps " +
+         std::to_string(steps);
+}
+
+// Flips one byte in the middle of a copy of `from`.
+fs::path corrupted_copy(const fs::path& from, const fs::path& to) {
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+  std::fstream f(to, std::ios::in | std::ios::out | std::ios::binary);
+  const auto size = static_cast<std::streamoff>(fs::file_size(to));
+  f.seekg(size / 2);
+  char c = 0;
+  f.read(&c, 1);
+  c = static_cast<char>(c ^ 0x5a);
+  f.seekp(size / 2);
+  f.write(&c, 1);
+  return to;
+}
+
+class CommandsCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_FALSE(small_corpus().empty());
+    dir_ = temp_dir("cli");
+    checkpoint_ = dir_ / "tiny.ckpt";
+    const CommandResult r = run(pretrain_args(checkpoint_, 2));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("step 2"), std::string::npos) << r.output;
+    const auto corpus = corpus::load_corpus(small_corpus());
+    ASSERT_TRUE(corpus.has_value());
+    track_ = corpus->track_path(corpus->tracks[0]);
+    track_seconds_ = corpus->tracks[0].duration_s;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static inline fs::path dir_, checkpoint_;
+  static inline std::string track_;
+  static inline double track_seconds_ = 0;
+};
+
+TEST_F(CommandsCli, PretrainResumesAndContinuesToTheNewStepCount) {
+  const fs::path out = dir_ / "resumed.ckpt";
+  fs::copy_file(checkpoint_, out);
+  const CommandResult r = run(pretrain_args(out, 4) + " --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ck = diffusion::load_checkpoint(out.string());
+  ASSERT_TRUE(ck.has_value()) << ck.error().message;
+  EXPECT_EQ(ck->state.step, 4);
+}
+
+TEST_F(CommandsCli, PretrainRefusesAnExistingOutWithoutResume) {
+  const auto before = fs::last_write_time(checkpoint_);
+  expect_clear_error(run(pretrain_args(checkpoint_, 2)), "--resume");
+  EXPECT_EQ(fs::last_write_time(checkpoint_), before);
+}
+
+TEST_F(CommandsCli, PretrainResumeNeedsAFile) {
+  expect_clear_error(run(pretrain_args(dir_ / "missing.ckpt", 2) + " --resume"),
+                     "no checkpoint to resume");
+}
+
+TEST_F(CommandsCli, PretrainRefusesAPresetOtherThanTheCheckpoints) {
+  const fs::path out = dir_ / "preset.ckpt";
+  fs::copy_file(checkpoint_, out, fs::copy_options::overwrite_existing);
+  const CommandResult r = run("pretrain --corpus " + small_corpus() + " --out " + out.string() +
+                              " --preset small --steps 4 --resume");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("width 64"), std::string::npos) << r.output;   // the checkpoint's
+  EXPECT_NE(r.output.find("width 128"), std::string::npos) << r.output;  // the flags'
+}
+
+TEST_F(CommandsCli, PretrainRefusesACorruptedCheckpoint) {
+  const fs::path bad = corrupted_copy(checkpoint_, dir_ / "corrupt.ckpt");
+  const CommandResult r = run(pretrain_args(bad, 4) + " --resume");
+  expect_clear_error(r, bad.string());
+  fs::resize_file(bad, 100);  // truncated
+  expect_clear_error(run(pretrain_args(bad, 4) + " --resume"), bad.string());
+}
+
+TEST_F(CommandsCli, PretrainRefusesAnOutInAMissingFolderBeforeTraining) {
+  expect_clear_error(run(pretrain_args(dir_ / "no_folder" / "x.ckpt", 2)), "does not exist");
+}
+
+TEST_F(CommandsCli, PretrainResumedAtOrPastStepsTrainsNothing) {
+  const fs::path out = dir_ / "done.ckpt";
+  fs::copy_file(checkpoint_, out, fs::copy_options::overwrite_existing);
+  const auto before = fs::last_write_time(out);
+  const CommandResult done = run(pretrain_args(out, 2) + " --resume");
+  EXPECT_EQ(done.exit_code, 0) << done.output;
+  EXPECT_NE(done.output.find("nothing to train"), std::string::npos) << done.output;
+  expect_clear_error(run(pretrain_args(out, 1) + " --resume"), "past --steps 1");
+  EXPECT_EQ(fs::last_write_time(out), before);
+}
+
+TEST_F(CommandsCli, PretrainRefusesAnUnknownPreset) {
+  expect_clear_error(run("pretrain --corpus " + small_corpus() + " --out " +
+                         (dir_ / "p.ckpt").string() + " --preset huge --steps 2"),
+                     "huge");
+  EXPECT_FALSE(fs::exists(dir_ / "p.ckpt"));
+}
+
+TEST_F(CommandsCli, GenerateWritesADanceOfTheRequestedLength) {
+  const fs::path out = dir_ / "dance.motion";
+  const CommandResult r = run("generate --ckpt " + checkpoint_.string() + " --music " + track_ +
+                              " --seconds 6 --steps 4 --threads 1 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto motion = motion::read_motion(out.string());
+  ASSERT_TRUE(motion.has_value()) << motion.error().message;
+  EXPECT_EQ(motion->frames(), 180);
+  EXPECT_TRUE(motion->root_position.allFinite());
+}
+
+TEST_F(CommandsCli, GenerateRefusesMusicShorterThanOneWindow) {
+  const fs::path wav = dir_ / "short.wav";
+  std::vector<float> samples(3 * 22050);
+  for (size_t i = 0; i < samples.size(); ++i)
+    samples[i] =
+        0.3f *
+        static_cast<float>(std::sin(2 * std::numbers::pi * 220.0 * static_cast<double>(i) / 22050));
+  ASSERT_TRUE(music::write_wav(wav.string(), samples, 22050).has_value());
+  const fs::path out = dir_ / "short.motion";
+  expect_clear_error(run("generate --ckpt " + checkpoint_.string() + " --music " + wav.string() +
+                         " --out " + out.string()),
+                     "shorter than the model's 5");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CommandsCli, GenerateRefusesSecondsLongerThanTheMusic) {
+  const fs::path out = dir_ / "long.motion";
+  const CommandResult r =
+      run("generate --ckpt " + checkpoint_.string() + " --music " + track_ + " --seconds " +
+          std::to_string(track_seconds_ + 10) + " --out " + out.string());
+  expect_clear_error(r, "shorter than --seconds");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CommandsCli, GenerateRefusesACorruptedCheckpoint) {
+  const fs::path bad = corrupted_copy(checkpoint_, dir_ / "corrupt_generate.ckpt");
+  const fs::path out = dir_ / "corrupt.motion";
+  expect_clear_error(run("generate --ckpt " + bad.string() + " --music " + track_ +
+                         " --seconds 5 --out " + out.string()),
+                     bad.string());
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CommandsCli, GenerateRefusesANonCheckpointAndBadFlags) {
+  const fs::path out = dir_ / "bad.motion";
+  // A WAV given as the checkpoint.
+  expect_clear_error(run("generate --ckpt " + track_ + " --music " + track_ +
+                         " --seconds 5 --out " + out.string()),
+                     track_);
+  const CommandResult r = run("generate --ckpt " + checkpoint_.string() + " --music " + track_ +
+                              " --seconds 5 --steps 0 --out " + out.string());
+  expect_clear_error(r, "--steps");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace dancerl::learner

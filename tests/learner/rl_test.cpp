@@ -1,0 +1,209 @@
+// The learner's maths: per-track reward normalization against hand-computed statistics
+// (fallback included), and the policy-gradient update against a reference computation of
+// eq. 4 done sample by sample with a hand-written Adam step.
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/common/binary_io.hpp"
+
+#include "learner/advantage.hpp"
+#include "learner/rl_state.hpp"
+#include "learner/rl_update.hpp"
+#include "tests/diffusion/diffusion_test_util.hpp"
+
+namespace dancerl::learner {
+namespace {
+
+TEST(StatTracker, FallsBackToBatchStatisticsUntilATrackHasEnough) {
+  StatTracker tracker({.buffer = 4, .min_count = 3, .clip = 5.0, .epsilon = 1e-6});
+  // Batch 1: track a has 2 rewards, b has 1: all use the batch's mean 2 and std sqrt(2/3).
+  const std::vector<std::string> t1 = {"a", "a", "b"};
+  const std::vector<double> r1 = {1, 2, 3};
+  int fallbacks = 0;
+  const std::vector<double> a1 = tracker.update(t1, r1, &fallbacks);
+  EXPECT_EQ(fallbacks, 3);
+  const double sd = std::sqrt(2.0 / 3.0);
+  for (size_t i = 0; i < 3; ++i) EXPECT_NEAR(a1[i], (r1[i] - 2.0) / (sd + 1e-6), 1e-12);
+
+  // Batch 2: a now holds {1, 2, 5} (3 >= min_count): its own mean 8/3, std sqrt(26/9);
+  // b holds {3, 0}: still the batch statistics of {5, 0} (mean 2.5, std 2.5).
+  const std::vector<std::string> t2 = {"a", "b"};
+  const std::vector<double> r2 = {5, 0};
+  const std::vector<double> a2 = tracker.update(t2, r2, &fallbacks);
+  EXPECT_EQ(fallbacks, 1);
+  EXPECT_NEAR(a2[0], (5 - 8.0 / 3.0) / (std::sqrt(26.0 / 9.0) + 1e-6), 1e-12);
+  EXPECT_NEAR(a2[1], (0 - 2.5) / (2.5 + 1e-6), 1e-12);
+
+  // The buffer keeps the last 4: a = {2, 5, 7, 9} after two more.
+  const std::vector<std::string> t3 = {"a", "a"};
+  const std::vector<double> r3 = {7, 9};
+  tracker.update(t3, r3);
+  const std::deque<double>& a = tracker.buffers().at("a");
+  EXPECT_EQ(std::vector<double>(a.begin(), a.end()), (std::vector<double>{2, 5, 7, 9}));
+}
+
+TEST(StatTracker, ClipsAdvantagesAtFive) {
+  StatTracker tracker({.buffer = 200, .min_count = 200, .clip = 5.0, .epsilon = 1e-6});
+  std::vector<std::string> tracks(101, "a");
+  std::vector<double> rewards(101, 0.0);
+  rewards[0] = 1000.0;  // z = (1000 - 9.9) / 98.5 ~ 10
+  const std::vector<double> adv = tracker.update(tracks, rewards);
+  EXPECT_DOUBLE_EQ(adv[0], 5.0);
+  EXPECT_LT(adv[1], 0.0);
+}
+
+TEST(MeanStd, IsThePopulationStatistic) {
+  const std::vector<double> v = {2, 4, 4, 4, 5, 5, 7, 9};
+  const MeanStd s = mean_std(v);
+  EXPECT_DOUBLE_EQ(s.mean, 5.0);
+  EXPECT_DOUBLE_EQ(s.std, 2.0);
+}
+
+// A batch of real chains of the tiny model on 8-frame sequences.
+struct Batch {
+  diffusion::DenoiserConfig config = diffusion::testing::tiny_config(8);
+  // No clamp: its gradient switches at |x0| = 1, where float rounding of the two
+  // computations could land on either side.
+  diffusion::SamplerConfig sampler{.steps = 4, .eta = 1.0, .guidance = 2.0, .clamp = false};
+  std::vector<Sample> samples;
+  std::vector<double> advantages;
+  nn::Buffer<float> params;
+};
+
+Batch make_batch(nn::ThreadPool& pool, int count) {
+  Batch b;
+  const diffusion::Denoiser<float> model(b.config);
+  b.params = diffusion::testing::jittered_params<float>(model.layout(), 3);
+  diffusion::Sampler<float> sampler(model, pool, b.sampler);
+  for (int s = 0; s < count; ++s) {
+    Sample sample;
+    sample.track_id = "t" + std::to_string(s % 2);
+    sample.music = nn::testing::random_matrix(b.config.frames, b.config.music_channels, 100 + static_cast<uint64_t>(s)).cast<float>();
+    const auto chain = sampler.sample(b.params, sample.music, 40 + static_cast<uint64_t>(s));
+    sample.latents = chain.latents;
+    sample.log_probs = chain.log_probs;
+    b.samples.push_back(std::move(sample));
+    b.advantages.push_back(0.7 * s - 1.2);
+  }
+  return b;
+}
+
+TEST(PolicyGradient, GradientEqualsASampleBySampleReferenceOfEquation4) {
+  nn::ThreadPool pool(2);
+  const Batch b = make_batch(pool, 5);
+  // In double: the batched replay (chunks of 3 + 2 chains) against each sample alone.
+  const diffusion::Denoiser<double> model(b.config);
+  const nn::Buffer<double> params(b.params.begin(), b.params.end());
+  nn::Buffer<double> reference(params.size(), 0.0);
+  for (size_t s = 0; s < b.samples.size(); ++s) {
+    nn::Buffer<double> g;
+    const std::vector<double> one = {b.advantages[s]};
+    policy_gradient<double>(model, b.sampler, pool, 1, std::span<const Sample>(&b.samples[s], 1), one,
+                            params, g);
+    for (size_t i = 0; i < g.size(); ++i) reference[i] += g[i] / 5.0;  // J averages over B
+  }
+  nn::Buffer<double> chunked;
+  policy_gradient<double>(model, b.sampler, pool, 3, b.samples, b.advantages, params, chunked);
+  double scale = 0, worst = 0;
+  for (const double g : reference) scale = std::max(scale, std::abs(g));
+  for (size_t i = 0; i < reference.size(); ++i) worst = std::max(worst, std::abs(chunked[i] - reference[i]) / scale);
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(worst, 1e-10) << "worst relative difference " << worst;
+
+  // The float gradient the learner uses is close to it: steps near t = 0 have a small
+  // sigma, and 1/sigma^2 amplifies float rounding of the mean.
+  const diffusion::Denoiser<float> model_f(b.config);
+  nn::Buffer<float> g_float;
+  policy_gradient<float>(model_f, b.sampler, pool, 3, b.samples, b.advantages, b.params, g_float);
+  double worst_f = 0;
+  for (size_t i = 0; i < reference.size(); ++i) worst_f = std::max(worst_f, std::abs(g_float[i] - reference[i]) / scale);
+  EXPECT_LE(worst_f, 1e-2) << "float vs double " << worst_f;
+}
+
+TEST(PolicyGradient, UpdateIsOneAdamStepOnMinusTheGradient) {
+  nn::ThreadPool pool(2);
+  const Batch b = make_batch(pool, 5);
+  const diffusion::Denoiser<float> model(b.config);
+  UpdateConfig config;
+  config.max_grad_norm = 0;  // the reference below does not clip
+  config.chunk = 3;
+  config.adam.learning_rate = 1e-3;
+  // Reference: the gradient, negated, through a hand-written first Adam step in double.
+  nn::Buffer<float> g;
+  policy_gradient<float>(model, b.sampler, pool, config.chunk, b.samples, b.advantages, b.params, g);
+  std::vector<double> expected_delta(b.params.size());
+  const double lr = config.adam.learning_rate, b1 = 0.9, b2 = 0.999, eps = config.adam.epsilon;
+  for (size_t i = 0; i < g.size(); ++i) {
+    const double grad = -static_cast<double>(g[i]);
+    const double m_hat = (1 - b1) * grad / (1 - b1), v_hat = (1 - b2) * grad * grad / (1 - b2);
+    expected_delta[i] = -lr * m_hat / (std::sqrt(v_hat) + eps);
+  }
+  nn::Buffer<float> params = b.params;
+  nn::AdamState<float> adam;
+  const UpdateReport r = policy_gradient_step(model, b.sampler, pool, config, b.samples, b.advantages, params, adam);
+  ASSERT_FALSE(r.skipped);
+  EXPECT_LT(r.max_log_prob_diff, 1e-3);  // the replay reproduces the recorded chain
+  double worst = 0;
+  for (size_t i = 0; i < params.size(); ++i) {
+    const double delta = static_cast<double>(params[i]) - static_cast<double>(b.params[i]);
+    // float parameters round the step to ~1e-7 of the parameter itself
+    const double ulp = 2e-7 * std::max(1.0, std::abs(static_cast<double>(b.params[i])));
+    worst = std::max(worst, std::max(0.0, std::abs(delta - expected_delta[i]) - ulp) / lr);
+  }
+  EXPECT_LE(worst, 1e-5) << "worst difference / lr " << worst;
+  EXPECT_EQ(adam.step, 1);
+}
+
+TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
+  nn::ThreadPool pool(1);
+  Batch b = make_batch(pool, 2);
+  const diffusion::Denoiser<float> model(b.config);
+  b.advantages[1] = std::nan("");
+  nn::Buffer<float> params = b.params;
+  nn::AdamState<float> adam;
+  const UpdateReport r = policy_gradient_step(model, b.sampler, pool, {}, b.samples, b.advantages, params, adam);
+  EXPECT_TRUE(r.skipped);
+  EXPECT_TRUE(params == b.params);
+}
+
+TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
+  const std::string path = ::testing::TempDir() + "/dancerl_rl_state_" + std::to_string(getpid());
+  RlState s;
+  s.run_id = "r1";
+  s.seed = 9;
+  s.version = 4;
+  s.model.config = diffusion::testing::tiny_config(8);
+  s.model.normalizer = diffusion::testing::synthetic_normalizer();
+  const diffusion::Denoiser<float> model(s.model.config);
+  s.model.state.params = diffusion::testing::jittered_params<float>(model.layout(), 1);
+  s.model.state.adam = nn::AdamState<float>::zeros(model.parameter_count());
+  s.model.state.adam.step = 4;
+  s.imit_buffers["t01"] = {0.5, 0.25};
+  s.anti_buffers["t01"] = {3.0};
+  ASSERT_TRUE(save_rl_state(path, s).has_value());
+  const auto loaded = load_rl_state(path);
+  ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
+  EXPECT_EQ(loaded->run_id, "r1");
+  EXPECT_EQ(loaded->version, 4u);
+  EXPECT_TRUE(loaded->model.state.params == s.model.state.params);
+  EXPECT_EQ(loaded->model.state.adam.step, 4);
+  EXPECT_EQ(loaded->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
+  EXPECT_EQ(loaded->anti_buffers.at("t01"), s.anti_buffers.at("t01"));
+
+  auto bytes = read_file_bytes(path);
+  ASSERT_TRUE(bytes.has_value());
+  (*bytes)[bytes->size() / 2] ^= std::byte{1};
+  ASSERT_TRUE(write_file_atomic(path, *bytes).has_value());
+  const auto corrupt = load_rl_state(path);
+  ASSERT_FALSE(corrupt.has_value());
+  EXPECT_NE(corrupt.error().message.find("bad checksum"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace dancerl::learner
