@@ -1,0 +1,53 @@
+// Issue 8, acceptance 3: a 20 s generated dance (`dancerl generate` with a freshly trained
+// tiny model) exports to a BVH of exactly 600 frames at 30 fps, and to a glb.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "tests/support/run_command.hpp"
+
+namespace dancerl {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_dancerl;
+
+TEST(GeneratedExport, TwentySecondsBecomeSixHundredBvhFrames) {
+  const fs::path dir = fs::temp_directory_path() / ("dancerl_gen_export_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string corpus = (dir / "corpus").string(), ckpt = (dir / "tiny.ckpt").string();
+  ASSERT_EQ(run_dancerl("corpus make --out " + corpus + " --tracks 5 --dancers 1").exit_code, 0);
+  const auto trained = run_dancerl("pretrain --corpus " + corpus + " --out " + ckpt +
+                                   " --preset tiny --steps 2 --warmup 1 --validation-windows 0 --threads 1");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  // Every corpus track is 20-40 s long.
+  const std::string motion = (dir / "dance.motion").string(), bvh = (dir / "dance.bvh").string();
+  const auto generated = run_dancerl("generate --ckpt " + ckpt + " --music " + corpus + "/music/t00.wav --seconds 20 --out " +
+                                     motion + " --steps 4 --threads 1");
+  ASSERT_EQ(generated.exit_code, 0) << generated.output;
+  EXPECT_NE(generated.output.find("(600 frames)"), std::string::npos) << generated.output;
+  const auto exported = run_dancerl("export " + motion + " --out " + bvh);
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+
+  std::ifstream in(bvh);
+  std::string line, frames, frame_time;
+  while (std::getline(in, line)) {
+    if (line.rfind("Frames:", 0) == 0) frames = line;
+    if (line.rfind("Frame Time:", 0) == 0) frame_time = line;
+  }
+  EXPECT_EQ(frames, "Frames: 600");
+  ASSERT_FALSE(frame_time.empty());
+  EXPECT_NEAR(std::stod(frame_time.substr(11)), 1.0 / 30.0, 1e-6) << frame_time;
+
+  const auto glb = run_dancerl("export " + motion + " --out " + (dir / "dance.glb").string());
+  EXPECT_EQ(glb.exit_code, 0) << glb.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dancerl
