@@ -43,10 +43,11 @@ struct LaunchOptions {
   std::string run;
   std::string db;
   int domain = -1;  // -1: derived from the process id (runs on one machine do not mix)
-  int samples_per_iter = 32;
+  int samples_per_iter = 16;
   int samples_per_track = 4;
   double lr = 1e-5;
   int eval_every = 5;
+  int eval_windows = 4;  // held-out windows per test track in each evaluation
   int actor_threads = 1;
   int learner_threads = 2;
   int ddim_steps = 50;
@@ -169,7 +170,8 @@ int run_local(LaunchOptions o) {
   };
   bool ok = start("evaluator", {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
                                 o.corpus, "--eval-every", std::to_string(o.eval_every),
-                                "--exit-after-version", std::to_string(o.iterations)});
+                                "--exit-after-version", std::to_string(o.iterations),
+                                "--windows-per-track", std::to_string(o.eval_windows)});
   ok = ok && start("learner", {"learner", "--base", o.base, "--run", o.run, "--corpus", o.corpus,
                                "--domain", domain, "--state", (dir / "learner.state").string(),
                                "--samples-per-iter", std::to_string(o.samples_per_iter),
@@ -265,6 +267,7 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--samples-per-track", o->samples_per_track, "Samples of each track per iteration")->capture_default_str();
   local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
+  local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->capture_default_str();
   local->add_option("--learner-threads", o->learner_threads, "Learner threads")->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();

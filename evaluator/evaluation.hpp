@@ -16,7 +16,7 @@
 namespace dancerl::evaluator {
 
 struct EvaluationOptions {
-  int windows_per_track = 2;
+  int windows_per_track = 4;
   uint64_t seed = 7;
   std::string corpus_dir;  // ground truth for Div/FID (test clips); empty: those are skipped
 };

@@ -17,7 +17,7 @@ struct EvaluatorOptions {
   int domain = 0;
   std::string run;           // only this run (empty: every run)
   int eval_every = 5;        // versions between evaluations (0: never); version 0 always
-  int windows_per_track = 2;
+  int windows_per_track = 4;
   int threads = 1;
   std::string corpus_dir = "corpus";  // ground truth for Div/FID ("" or missing: skipped)
   int exit_after_version = -1;        // exit once this version is evaluated and archived

@@ -26,11 +26,11 @@ struct LearnerOptions {
   std::string corpus_dir = "corpus";
   std::string state;       // learner state file (default runs/<run>/learner.state)
   bool resume = false;
-  int samples_per_iter = 32;
+  int samples_per_iter = 16;
   int samples_per_track = 4;
   double learning_rate = 1e-5;
   double alpha = 1.0;      // weight of A_imit
-  double beta = 0.5;       // weight of A_anti
+  double beta = 1.0;       // weight of A_anti
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;

@@ -42,7 +42,7 @@ fs::path RlLoop::dir_;
 TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
   const std::string db = (dir_ / "metrics.db").string();
   const std::string cmd = "launch local --actors 2 --iterations 3 --samples-per-iter 8 --samples-per-track 2 "
-                          "--ddim-steps 8 --eval-every 3 --learner-threads 1 --run itest --base " +
+                          "--ddim-steps 8 --eval-every 3 --eval-windows 1 --learner-threads 1 --run itest --base " +
                           (dir_ / "tiny.ckpt").string() + " --corpus " + (dir_ / "corpus").string() +
                           " --db " + db + " --domain " + std::to_string(120 + getpid() % 80);
   // launch local writes runs/RUN/ under the working directory.
