@@ -2,3 +2,9 @@
 
 # core/nn: GFLOP/s of the layers against plain Eigen products of the same shapes.
 dancerl_bench(nn_bench SOURCES nn_bench.cpp DEPS dancerl_nn)
+# core/diffusion: the whole denoiser and a guided DDIM dance (bench/diffusion_vs_torch.sh).
+dancerl_bench(diffusion_bench SOURCES diffusion_bench.cpp DEPS dancerl_diffusion)
+# Acceptance 4: foot height, joint speed, contact ratio and BAS of a checkpoint's samples.
+dancerl_bench(base_model_stats SOURCES base_model_stats.cpp DEPS dancerl_diffusion dancerl_corpus dancerl_metrics)
+# core/physics: scoring one 5 s clip vs sampling it with the small denoiser; the corpus AUC.
+dancerl_bench(physics_bench SOURCES physics_bench.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
