@@ -7,5 +7,5 @@ dancerl_test(learner_tests
 add_dependencies(learner_tests dancerl)
 
 # learner/: reward normalization, the policy-gradient update, the learner state file.
-dancerl_test(learner_rl_tests SOURCES rl_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
+dancerl_test(learner_rl_tests SOURCES rl_test.cpp shipped_model_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_learner dancerl_diffusion)
