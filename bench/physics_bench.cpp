@@ -13,6 +13,20 @@
 //     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
 //     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
 //
+//   physics_bench diag [--repeats N]
+//     the first N windows of the corpus (150-frame stride, clean clips and artifact windows),
+//     one line each: the reference's fastest joint (m/s), r_imit, failure, residual, distance.
+//
+//   DANCERL_CLIP=ID physics_bench frames --stride START
+//     one window (clip ID, from frame START) frame by frame: mean and worst joint distance,
+//     reference and imitated root and lowest joint (DANCERL_EVERY=1: every frame).
+//
+//   Experiment knobs (environment; corpus, diag, frames): DANCERL_ID, DANCERL_NET,
+//   DANCERL_RESET (0/1: ImitatorConfig inverse_dynamics, limit_net_torque,
+//   reset_on_failure), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
+//   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
+//   DANCERL_NOSELF (no collisions between body parts).
+//
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
 
 #include <algorithm>
@@ -24,6 +38,7 @@
 #include <vector>
 
 #include "core/diffusion/sampler.hpp"
+#include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/score.hpp"
 #include "storage/corpus/manifest.hpp"
@@ -132,9 +147,104 @@ struct Group {
   int failed = 0;
 };
 
-int run_corpus(const corpus::Corpus& c, int stride) {
+// Experiment knobs (environment, for the corpus and diag modes): DANCERL_ID=0 turns the
+// inverse-dynamics feed-forward off, DANCERL_TORQUE=x scales the torque limits,
+// DANCERL_HZ=n sets the physics rate, DANCERL_FMAX=x the residual force bound.
+physics::ScoreConfig bench_config() {
   physics::ScoreConfig config;
   config.features = false;
+  if (std::getenv("DANCERL_NOSELF")) config.humanoid.self_collision = false;
+  if (const char* v = std::getenv("DANCERL_NET")) config.imitator.limit_net_torque = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_RESET")) config.imitator.reset_on_failure = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_ID")) config.imitator.inverse_dynamics = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_TORQUE"))
+    for (double& t : config.humanoid.torque_limit_nm) t *= std::atof(v);
+  if (const char* v = std::getenv("DANCERL_HZ")) config.humanoid.timestep_s = 1.0 / std::atof(v);
+  if (const char* v = std::getenv("DANCERL_FMAX"))
+    config.imitator.residual_force_max_bw = std::atof(v);
+  if (const char* v = std::getenv("DANCERL_KP"))
+    for (auto& g : config.humanoid.gains) {
+      g.kp *= std::atof(v);
+      g.kd *= std::atof(v);
+    }
+  return config;
+}
+
+// The first `count` windows of clean clips (stride 150), one line each.
+int run_diag(const corpus::Corpus& c, int count) {
+  physics::Scorer scorer(bench_config());
+  if (!scorer.ok()) return 1;
+  int done = 0;
+  for (const auto& clip : c.clips) {
+    if (done >= count) break;
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) return 1;
+    for (int start = 0; start + 150 <= m->frames() && done < count; start += 150) {
+      std::string type = "clean";
+      for (const auto& label : clip.artifacts)
+        if (label.start_frame < start + 150 && label.end_frame > start) type = label.type;
+      if (!clip.artifacts.empty() && type == "clean") continue;
+      auto s = scorer.score(motion::slice(*m, start, 150));
+      if (!s) return 1;
+      ++done;
+      const auto fk = motion::forward_kinematics(motion::slice(*m, start, 150),
+                                                 scorer.humanoid().skeleton()).positions;
+      double vmax = 0;
+      for (int f = 0; f + 1 < 150; ++f)
+        for (int j = 0; j < 24; ++j)
+          vmax = std::max(vmax, 30 * (fk.block<1, 3>(f + 1, 3 * j) - fk.block<1, 3>(f, 3 * j)).norm());
+      std::printf("vmax %5.1f ", vmax);
+      std::printf("%-14s %4d %-16s r_imit %.3f  %-11s @%4d  res max %.2f mean %.2f dist %.3f\n",
+                  clip.id.c_str(), start, type.c_str(), s->r_imit, s->failure.c_str(),
+                  s->first_failed_frame, *s->metric("max_residual_force"),
+                  *s->metric("mean_residual_force"), *s->metric("mean_body_distance"));
+    }
+  }
+  return 0;
+}
+
+// One window frame by frame: reference and imitated root, lowest joint, body distance.
+int run_frames(const corpus::Corpus& c, const std::string& id, int start) {
+  physics::Scorer scorer(bench_config());
+  for (const auto& clip : c.clips) {
+    if (clip.id != id) continue;
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) return 1;
+    const motion::Motion ref = motion::slice(*m, start, 150);
+    auto s = scorer.score(ref);
+    if (!s) return 1;
+    const auto fr = motion::forward_kinematics(ref, scorer.humanoid().skeleton()).positions;
+    const auto fs = motion::forward_kinematics(s->imitated, scorer.humanoid().skeleton()).positions;
+    for (int f = 0; f < 150; f += std::getenv("DANCERL_EVERY") ? 1 : 3) {
+      double lr = 9, ls = 9;
+      for (int j = 0; j < 24; ++j) {
+        lr = std::min(lr, fr(f, 3 * j + 2));
+        ls = std::min(ls, fs(f, 3 * j + 2));
+      }
+      double dist = 0, worst = 0;
+      int worst_j = 0;
+      for (int j = 0; j < 24; ++j) {
+        const double e = (fr.block<1, 3>(f, 3 * j) - fs.block<1, 3>(f, 3 * j)).norm();
+        dist += e / 24;
+        if (e > worst) {
+          worst = e;
+          worst_j = j;
+        }
+      }
+      std::printf("dist %.3f worst %s %.2f ref %.2f %.2f %.2f sim %.2f %.2f %.2f ", dist, motion::kJointNames[worst_j].data(), worst, fr(f, 3 * worst_j), fr(f, 3 * worst_j + 1), fr(f, 3 * worst_j + 2), fs(f, 3 * worst_j), fs(f, 3 * worst_j + 1), fs(f, 3 * worst_j + 2));
+      std::printf("%3d ref root %6.3f %6.3f %6.3f low %6.3f | sim root %6.3f %6.3f %6.3f low %6.3f\n",
+                  f, ref.root_position(f, 0), ref.root_position(f, 1), ref.root_position(f, 2), lr,
+                  s->imitated.root_position(f, 0), s->imitated.root_position(f, 1),
+                  s->imitated.root_position(f, 2), ls);
+    }
+    std::printf("r_imit %.3f %s @%d\n", s->r_imit, s->failure.c_str(), s->first_failed_frame);
+    return 0;
+  }
+  return 1;
+}
+
+int run_corpus(const corpus::Corpus& c, int stride) {
+  physics::ScoreConfig config = bench_config();
   physics::Scorer scorer(config);
   if (!scorer.ok()) return 1;
   Group clean, artifact;
@@ -220,6 +330,8 @@ int main(int argc, char** argv) {
   }
   if (mode == "timing") return run_timing(*c, repeats);
   if (mode == "corpus") return run_corpus(*c, stride);
+  if (mode == "diag") return run_diag(*c, repeats);
+  if (mode == "frames") return run_frames(*c, std::getenv("DANCERL_CLIP"), stride);
   std::fprintf(stderr,
                "usage: physics_bench timing|corpus [--corpus DIR] [--repeats N] "
                "[--stride FRAMES]\n");

@@ -108,14 +108,17 @@ std::string humanoid_mjcf(const Skeleton& skeleton, const HumanoidConfig& config
   x << "  <size njmax=\"300\" nconmax=\"100\"/>\n";
   x << "  <default>\n";
   x << "    <joint type=\"hinge\" limited=\"true\" armature=\"" << config.armature << "\"/>\n";
-  x << "    <geom contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"" << config.floor_friction
+  // Without self-collision, body geoms have conaffinity 2: they still meet the floor
+  // (conaffinity 1) but not each other.
+  x << "    <geom contype=\"1\" conaffinity=\"" << (config.self_collision ? 1 : 2)
+    << "\" condim=\"3\" friction=\"" << config.floor_friction
     << " 0.005 0.0001\" rgba=\"0.8 0.6 0.45 1\"/>\n";
   x << "    <motor ctrllimited=\"true\" gear=\"1\"/>\n";
   x << "  </default>\n";
   x << "  <visual><global offwidth=\"1280\" offheight=\"720\"/></visual>\n";
   x << "  <worldbody>\n";
   x << "    <light name=\"sun\" pos=\"0 0 4\" dir=\"0 0 -1\" directional=\"true\"/>\n";
-  x << "    <geom name=\"floor\" type=\"plane\" size=\"20 20 0.1\" rgba=\"0.55 0.6 0.65 1\"/>\n";
+  x << "    <geom name=\"floor\" conaffinity=\"1\" type=\"plane\" size=\"20 20 0.1\" rgba=\"0.55 0.6 0.65 1\"/>\n";
   write_body(x, kPelvis, skeleton, config, geoms, mass, 4);
   x << "  </worldbody>\n";
   x << "  <contact>\n";

@@ -86,6 +86,8 @@ struct HumanoidConfig {
   // reports huge accelerations (with 0, 105 clean 5 s corpus windows went unstable).
   double armature = 0.01;
   int solver_iterations = 50;
+  // Collisions between body parts (off: only the floor; for experiments, never for scoring).
+  bool self_collision = true;
 };
 
 // A joint's three hinges: axis order and ranges (radians, in that order), its group.

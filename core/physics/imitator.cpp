@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <string>
 
 #include "core/motion/fk.hpp"
@@ -52,6 +53,8 @@ struct Target {
   std::array<Quat, kNumJoints> rotation;
   std::array<Vec3, kNumJoints> angular_velocity;
   Vec3 root_position, root_velocity;
+  int frame = 0, next = 0;  // the interval [frame, next] and the fraction s within it
+  double s = 0;
 };
 
 void sample(const Reference& r, double t, Target& out) {
@@ -70,6 +73,9 @@ void sample(const Reference& r, double t, Target& out) {
   }
   out.root_position = (1 - s) * r.root.row(i).transpose() + s * r.root.row(i1).transpose();
   out.root_velocity = (r.root.row(i1) - r.root.row(i)).transpose() * r.fps;
+  out.frame = i;
+  out.next = i1;
+  out.s = s;
 }
 
 Vec3 clip_norm(const Vec3& v, double max_norm) {
@@ -83,6 +89,26 @@ Vec3 hinge_rates(const Mat3& jacobian, const Vec3& omega) {
   return a.inverse() * (jacobian.transpose() * omega);
 }
 
+
+// The hinge angles of a rotation that best fit the joint's limits: of the two Tait-Bryan
+// solutions (q0, q1, q2) and (q0 + pi, pi - q1, q2 + pi), wrapped, the one whose limit
+// violation is smaller (hinge_angles always returns |q1| <= pi/2, which for a hip twisted
+// past 90 degrees lies far outside the box while the other solution is inside or near it).
+Vec3 fitting_angles(const JointSpec& spec, const Mat3& rotation) {
+  const Vec3 a = hinge_angles(spec.axes, rotation);
+  auto wrap = [](double x) { return std::remainder(x, 2 * std::numbers::pi); };
+  const Vec3 b(wrap(a[0] + std::numbers::pi), wrap(std::numbers::pi - a[1]),
+               wrap(a[2] + std::numbers::pi));
+  auto violation = [&](const Vec3& q) {
+    double v = 0;
+    for (int i = 0; i < 3; ++i)
+      v += std::max(spec.range_rad[i].first - q[i], 0.0) +
+           std::max(q[i] - spec.range_rad[i].second, 0.0);
+    return v;
+  };
+  return violation(b) < violation(a) ? b : a;
+}
+
 Vec3 hinge_qpos(const mjData* d, const JointAddress& a) {
   return Vec3(d->qpos[a.qpos], d->qpos[a.qpos + 1], d->qpos[a.qpos + 2]);
 }
@@ -93,11 +119,15 @@ Quat root_quat(const mjData* d, const JointAddress& a) {
 }
 
 // Puts the body in the reference's first pose with its velocity.
-void set_initial_state(const Humanoid& h, const Reference& r, mjData* d) {
+// At time 0 (reset = true: a fresh mjData state) or at d->time (a reset after a failure:
+// only the state, the time and the applied forces stay).
+void set_initial_state(const Humanoid& h, const Reference& r, mjData* d, bool reset = true) {
   const mjModel* m = h.model();
-  mj_resetData(m, d);
+  if (reset) mj_resetData(m, d);
   Target t;
-  sample(r, 0.0, t);
+  sample(r, reset ? 0.0 : d->time, t);
+  if (!reset)
+    for (int i = 0; i < m->nv; ++i) d->qacc_warmstart[i] = 0;
   const JointAddress& root = h.joint(kPelvis);
   for (int c = 0; c < 3; ++c) d->qpos[root.qpos + c] = t.root_position[c];
   const Quat& q0 = t.rotation[kPelvis];
@@ -112,7 +142,7 @@ void set_initial_state(const Humanoid& h, const Reference& r, mjData* d) {
   }
   for (int j = 1; j < kNumJoints; ++j) {
     const JointAddress& a = h.joint(j);
-    Vec3 angles = hinge_angles(a.spec.axes, t.rotation[j].toRotationMatrix());
+    Vec3 angles = fitting_angles(a.spec, t.rotation[j].toRotationMatrix());
     for (int i = 0; i < 3; ++i)
       angles[i] = std::clamp(angles[i], a.spec.range_rad[i].first, a.spec.range_rad[i].second);
     const Vec3 rates = hinge_rates(hinge_jacobian(a.spec.axes, angles), t.angular_velocity[j]);
@@ -121,6 +151,193 @@ void set_initial_state(const Humanoid& h, const Reference& r, mjData* d) {
       d->qvel[a.dof + i] = rates[i];
     }
   }
+}
+
+
+// Inverse dynamics of the reference, per frame (ImitatorConfig::inverse_dynamics).
+struct FeedForward {
+  RowMatrixXd joint;  // (frames x nv) generalized forces for the hinge dofs (root dofs 0)
+  RowMatrixXd root;   // (frames x 6) what the supports cannot carry: world force (N), world
+                      // torque about the pelvis origin (N m)
+};
+
+// A point of the reference body near the floor.
+struct Support {
+  Vec3 point;
+  int body;
+};
+
+void collect_supports(const mjModel* m, const mjData* d, double height,
+                      std::vector<Support>& out) {
+  out.clear();
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int body = m->geom_bodyid[g];
+    if (body == 0) continue;  // the floor
+    const Vec3 c(d->geom_xpos + 3 * g);
+    const double* R = d->geom_xmat + 9 * g;  // row-major, columns = geom axes in world
+    const double* size = m->geom_size + 3 * g;
+    switch (m->geom_type[g]) {
+      case mjGEOM_BOX:
+        for (int corner = 0; corner < 8; ++corner) {
+          Vec3 p = c;
+          for (int a = 0; a < 3; ++a) {
+            const double sign = (corner >> a) & 1 ? 1.0 : -1.0;
+            for (int r = 0; r < 3; ++r) p[r] += sign * size[a] * R[3 * r + a];
+          }
+          if (p.z() < height) out.push_back({Vec3(p.x(), p.y(), std::min(p.z(), 0.0)), body});
+        }
+        break;
+      case mjGEOM_CAPSULE: {
+        const Vec3 axis(R[2], R[5], R[8]);
+        for (double sign : {-1.0, 1.0}) {
+          const Vec3 p = c + sign * size[1] * axis - Vec3(0, 0, size[0]);
+          if (p.z() < height) out.push_back({Vec3(p.x(), p.y(), std::min(p.z(), 0.0)), body});
+        }
+        break;
+      }
+      case mjGEOM_SPHERE: {
+        const Vec3 p = c - Vec3(0, 0, size[0]);
+        if (p.z() < height) out.push_back({Vec3(p.x(), p.y(), std::min(p.z(), 0.0)), body});
+        break;
+      }
+      default:
+        break;
+    }
+  }
+}
+
+// Contact forces at the supports that carry the wrench w (world force, world torque about
+// `origin`) as well as they can: weighted minimum-norm least squares (horizontal forces cost
+// 4x vertical ones), supports pulling (f_z < 0) dropped and the rest solved again, horizontal
+// forces clipped to the friction cone.
+void distribute(const std::vector<Support>& supports, const Vec3& origin,
+                const Eigen::Matrix<double, 6, 1>& w, double friction, std::vector<Vec3>& force) {
+  const int n = static_cast<int>(supports.size());
+  force.assign(n, Vec3::Zero());
+  std::vector<bool> active(n, true);
+  for (int round = 0; round < 4; ++round) {
+    Eigen::Matrix<double, 6, 6> a = 1e-4 * Eigen::Matrix<double, 6, 6>::Identity();
+    std::vector<Eigen::Matrix<double, 6, 3>> cols(n);
+    int count = 0;
+    for (int i = 0; i < n; ++i) {
+      if (!active[i]) continue;
+      ++count;
+      const Vec3 r = supports[i].point - origin;
+      Eigen::Matrix<double, 6, 3> c;
+      c.topRows<3>().setIdentity();
+      c.bottomRows<3>() << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+      const Eigen::Vector3d inv_weight(0.25, 0.25, 1.0);
+      cols[i] = c;
+      a += c * inv_weight.asDiagonal() * c.transpose();
+    }
+    if (count == 0) return;
+    const Eigen::Matrix<double, 6, 1> y = a.ldlt().solve(w);
+    bool dropped = false;
+    for (int i = 0; i < n; ++i) {
+      if (!active[i]) continue;
+      force[i] = Eigen::Vector3d(0.25, 0.25, 1.0).asDiagonal() * (cols[i].transpose() * y);
+      if (force[i].z() < 0) {
+        active[i] = false;
+        force[i].setZero();
+        dropped = true;
+      }
+    }
+    if (!dropped) break;
+  }
+  for (Vec3& f : force) {
+    const double horizontal = std::hypot(f.x(), f.y()), cap = friction * f.z();
+    if (horizontal > cap && horizontal > 0) {
+      f.x() *= cap / horizontal;
+      f.y() *= cap / horizontal;
+    }
+  }
+}
+
+FeedForward inverse_dynamics(const Humanoid& h, const Reference& r, const ImitatorConfig& config,
+                             mjData* d) {
+  const mjModel* m = h.model();
+  const int n = r.frames, nv = m->nv;
+  RowMatrixXd qpos(n, m->nq), qvel(n, nv);
+  const JointAddress& root = h.joint(kPelvis);
+  auto omega = [&](int f, int j) -> Vec3 {  // a frame's velocity: mean of its two intervals
+    if (n < 2) return Vec3::Zero();
+    if (f == 0) return r.w(0, j);
+    if (f == n - 1) return r.w(n - 2, j);
+    return 0.5 * (r.w(f - 1, j) + r.w(f, j));
+  };
+  for (int f = 0; f < n; ++f) {
+    const Quat& q0 = r.q(f, kPelvis);
+    for (int c = 0; c < 3; ++c) qpos(f, root.qpos + c) = r.root(f, c);
+    qpos(f, root.qpos + 3) = q0.w();
+    qpos(f, root.qpos + 4) = q0.x();
+    qpos(f, root.qpos + 5) = q0.y();
+    qpos(f, root.qpos + 6) = q0.z();
+    const int f0 = std::max(f - 1, 0), f1 = std::min(f + 1, n - 1);
+    const Vec3 v = f1 > f0 ? Vec3((r.root.row(f1) - r.root.row(f0)).transpose() * r.fps /
+                                  static_cast<double>(f1 - f0))
+                           : Vec3::Zero();
+    const Vec3 w_local = q0.conjugate() * omega(f, kPelvis);
+    for (int c = 0; c < 3; ++c) {
+      qvel(f, root.dof + c) = v[c];
+      qvel(f, root.dof + 3 + c) = w_local[c];
+    }
+    for (int j = 1; j < kNumJoints; ++j) {
+      const JointAddress& a = h.joint(j);
+      const Vec3 angles = fitting_angles(a.spec, r.q(f, j).toRotationMatrix());
+      const Vec3 rates = hinge_rates(hinge_jacobian(a.spec.axes, angles), omega(f, j));
+      for (int i = 0; i < 3; ++i) {
+        qpos(f, a.qpos + i) = angles[i];
+        qvel(f, a.dof + i) = rates[i];
+      }
+    }
+  }
+  FeedForward out;
+  out.joint = RowMatrixXd::Zero(n, nv);
+  out.root = RowMatrixXd::Zero(n, 6);
+  std::vector<double> result(nv), contact(nv);
+  std::vector<Support> supports;
+  std::vector<Vec3> forces;
+  for (int f = 0; f < n; ++f) {
+    const int f0 = std::max(f - 1, 0), f1 = std::min(f + 1, n - 1);
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] = qpos(f, i);
+    for (int i = 0; i < nv; ++i) {
+      d->qvel[i] = qvel(f, i);
+      d->qacc[i] = f1 > f0 ? (qvel(f1, i) - qvel(f0, i)) * r.fps / (f1 - f0) : 0.0;
+    }
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    mj_comVel(m, d);
+    mj_rne(m, d, 1, result.data());  // M qacc + bias (gravity, Coriolis)
+    const Quat q0 = r.q(f, kPelvis);
+    const Vec3 origin(d->xpos + 3 * root.body);
+    Eigen::Matrix<double, 6, 1> w;
+    const Vec3 torque_world =
+        q0 * Vec3(result[root.dof + 3], result[root.dof + 4], result[root.dof + 5]);
+    for (int c = 0; c < 3; ++c) {
+      w[c] = result[root.dof + c];
+      w[3 + c] = torque_world[c];
+    }
+    collect_supports(m, d, config.support_height_m, supports);
+    distribute(supports, origin, w, config.support_friction, forces);
+    std::fill(contact.begin(), contact.end(), 0.0);
+    Eigen::Matrix<double, 6, 1> carried = Eigen::Matrix<double, 6, 1>::Zero();
+    for (size_t i = 0; i < supports.size(); ++i) {
+      if (forces[i].isZero()) continue;
+      mjtNum point[3] = {supports[i].point.x(), supports[i].point.y(), supports[i].point.z()};
+      mjtNum force[3] = {forces[i].x(), forces[i].y(), forces[i].z()};
+      mjtNum zero[3] = {0, 0, 0};
+      mj_applyFT(m, d, force, zero, point, supports[i].body, contact.data());
+      const Vec3 moment = (supports[i].point - origin).cross(forces[i]);
+      for (int c = 0; c < 3; ++c) {
+        carried[c] += forces[i][c];
+        carried[3 + c] += moment[c];
+      }
+    }
+    for (int i = 0; i < nv; ++i) out.joint(f, i) = result[i] - contact[i];
+    for (int c = 0; c < 6; ++c) out.joint(f, root.dof + c) = 0;
+    out.root.row(f) = (w - carried).transpose();
+  }
+  return out;
 }
 
 struct Bounds {
@@ -153,10 +370,13 @@ std::uint32_t floor_contacts(const Humanoid& h, const mjData* d) {
 
 // Joint torques into ctrl and the residual wrench into xfrc_applied; returns the wrench.
 Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, const Bounds& b,
-                                    const Target& t, mjData* d) {
+                                    const Target& t, const FeedForward* ff, mjData* d) {
   const mjModel* m = h.model();
   static const std::array<std::uint32_t, kNumJoints> kSubtree = subtree_masks();
-  const std::uint32_t touching = c.gravity_compensation ? floor_contacts(h, d) : ~0u;
+  const std::uint32_t touching = c.gravity_compensation && !ff ? floor_contacts(h, d) : ~0u;
+  auto feed = [&](const RowMatrixXd& table, int column) {
+    return (1 - t.s) * table(t.frame, column) + t.s * table(t.next, column);
+  };
   for (int j = 1; j < kNumJoints; ++j) {
     const JointAddress& a = h.joint(j);
     const Vec3 angles = hinge_qpos(d, a);
@@ -170,9 +390,21 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
     // holds the subtree; a subtree on the floor is carried by the contacts instead.
     const bool hanging = (kSubtree[j] & touching) == 0;
     for (int i = 0; i < 3; ++i) {
-      double tau = p[i] + m->dof_damping[a.dof + i] * rates[i];
+      const double kd = m->dof_damping[a.dof + i], qdot = d->qvel[a.dof + i];
+      double tau = p[i] + kd * rates[i];
       if (hanging) tau += d->qfrc_bias[a.dof + i];
-      d->ctrl[a.actuator + i] = std::clamp(tau, -a.torque_limit_nm, a.torque_limit_nm);
+      if (ff) tau += feed(ff->joint, a.dof + i);
+      if (c.limit_net_torque) {
+        // The motor limit bounds the PD's whole output, kp e + kd (qdot_ref - qdot) + ff:
+        // MuJoCo's implicit damping -kd qdot is part of it, so the motor may add kd qdot on
+        // top (through qfrc_applied). Otherwise the damping eats the torque budget and caps
+        // every joint's speed at limit / kd (3 rad/s for a shoulder).
+        d->ctrl[a.actuator + i] =
+            std::clamp(tau - kd * qdot, -a.torque_limit_nm, a.torque_limit_nm);
+        d->qfrc_applied[a.dof + i] = kd * qdot;
+      } else {
+        d->ctrl[a.actuator + i] = std::clamp(tau, -a.torque_limit_nm, a.torque_limit_nm);
+      }
     }
   }
   const JointAddress& root = h.joint(kPelvis);
@@ -181,11 +413,17 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
   const Vec3 velocity(d->qvel[root.dof], d->qvel[root.dof + 1], d->qvel[root.dof + 2]);
   const Vec3 omega =
       orientation * Vec3(d->qvel[root.dof + 3], d->qvel[root.dof + 4], d->qvel[root.dof + 5]);
-  const Vec3 force = clip_norm(c.root_kp_n_per_m * (t.root_position - position) +
+  Vec3 force_ff = Vec3::Zero(), torque_ff = Vec3::Zero();
+  if (ff)
+    for (int k = 0; k < 3; ++k) {
+      force_ff[k] = feed(ff->root, k);
+      torque_ff[k] = feed(ff->root, 3 + k);
+    }
+  const Vec3 force = clip_norm(force_ff + c.root_kp_n_per_m * (t.root_position - position) +
                                    c.root_kd_ns_per_m * (t.root_velocity - velocity),
                                b.force_n);
   const Vec3 rot_error = rotation_vector(t.rotation[kPelvis] * orientation.conjugate());
-  const Vec3 torque = clip_norm(c.root_kp_nm_per_rad * rot_error +
+  const Vec3 torque = clip_norm(torque_ff + c.root_kp_nm_per_rad * rot_error +
                                     c.root_kd_nms_per_rad * (t.angular_velocity[kPelvis] - omega),
                                 b.torque_nm);
   // xfrc_applied acts at the body's centre of mass; the wrench is defined at the joint.
@@ -329,6 +567,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
   const mjModel* m = h.model();
   if (!workspace.data || workspace.model != m) {
     workspace.data = h.make_data();
+    workspace.inverse.reset();
     workspace.model = m;
   }
   mjData* d = workspace.data.get();
@@ -346,6 +585,13 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
   out.residual_wrench = RowMatrixXd::Zero(n, 6);
   out.body_distance_m.assign(n, 0.0);
 
+  FeedForward feed_forward;
+  const FeedForward* feed = nullptr;
+  if (config_.inverse_dynamics) {
+    if (!workspace.inverse) workspace.inverse = h.make_data();
+    feed_forward = inverse_dynamics(h, r, config_, workspace.inverse.get());
+    feed = &feed_forward;
+  }
   set_initial_state(h, r, d);
   const double dt = m->opt.timestep;
   Target target;
@@ -359,6 +605,19 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     }
     const double distance = record(h, r, d, k, out.imitated, sim);
     out.body_distance_m[k] = distance;
+    if (config_.reset_on_failure && distance > config_.fall_distance_m && k + 1 < n &&
+        !(config_.stop_at_failure && !out.failed)) {
+      // Put the body back onto the reference (its pose and velocity at this time) and go
+      // on: the frames it lagged are scored, the rest of the clip is not lost to one slip.
+      if (!out.failed) {
+        out.failed = true;
+        out.first_failed_frame = k;
+        out.failure = classify(sim, r, k);
+      }
+      ++out.resets;
+      set_initial_state(h, r, d, false);
+      mj_step1(m, d);
+    }
     if (!out.failed && distance > config_.fall_distance_m) {
       out.failed = true;
       out.first_failed_frame = k;
@@ -370,7 +629,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     }
     if (k + 1 == n) {
       sample(r, d->time, target);
-      out.residual_wrench.row(k) = control(h, config_, bounds, target, d).transpose();
+      out.residual_wrench.row(k) = control(h, config_, bounds, target, feed, d).transpose();
       break;
     }
     // Physics steps until the time of frame k + 1; the first step's mj_step1 ran above.
@@ -381,7 +640,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     do {
       if (steps > 0) mj_step1(m, d);
       sample(r, d->time, target);
-      wrench_sum += control(h, config_, bounds, target, d);
+      wrench_sum += control(h, config_, bounds, target, feed, d);
       mj_step2(m, d);
       ++steps;
       if (unstable(m, d)) {

@@ -9,7 +9,8 @@
 //   three hinges by the hinge Jacobian J (hinges.hpp): tau = kp J^T e + kd qdot_ref, where
 //   qdot_ref solves J qdot = omega_ref (damped least squares) and the -kd qdot half of the
 //   PD is the joint's damping, integrated implicitly by MuJoCo (SETUP.md); clipped to the
-//   motor's torque limit. Working on rotations rather than on three target Euler angles
+//   motor's torque limit (the net torque, damping included: limit_net_torque). Working on
+//   rotations rather than on three target Euler angles
 //   avoids jumps of the targets near gimbal lock and at +-pi.
 // - pelvis: a residual wrench (PD on the root: 5000 N/m, 500 N s/m; 1000 N m/rad,
 //   100 N m s/rad, SETUP.md), the force clipped at F_max and the torque at T_max. The bound
@@ -65,10 +66,33 @@ struct ImitatorConfig {
   // Add MuJoCo's bias force (gravity, Coriolis) to the joint torques of every joint whose
   // subtree does not touch the floor: removes the PD's steady sag (3 cm at the wrists in a
   // T-pose without it) so errors measure the reference, not the controller.
+  // (Only without inverse_dynamics: the feed-forward below contains gravity.)
   bool gravity_compensation = true;
+  // Feed-forward torques from inverse dynamics of the reference (mj_rne on its qpos, qvel and
+  // qacc by finite differences, per frame, interpolated in time), with the contact forces the
+  // reference implies: every corner of a foot, toe, palm, finger box and the bottom of every
+  // other volume within support_height_m of the floor is a support point; the pelvis wrench
+  // of the inverse dynamics is distributed over them (least squares, vertical forces >= 0,
+  // horizontal ones clipped to support_friction x vertical), the joints get the torques that
+  // carry those forces, and what the supports cannot carry (all of it for a floating body)
+  // is added to the residual wrench *before* it is clipped to F_max / T_max. The PD then
+  // only corrects (SETUP.md: PD alone saturates and falls on the corpus's dances).
+  bool inverse_dynamics = false;
+  // Clip the net joint torque (PD including its damping half, plus feed-forward) to the
+  // motor limit rather than the part without the damping (see control() in imitator.cpp).
+  bool limit_net_torque = true;
+  double support_height_m = 0.03;
+  double support_friction = 0.8;
   // Stop simulating at the first failed frame and hold that pose (faster for training);
   // by default the simulation runs to the end, so the imitated motion is all physics did.
   bool stop_at_failure = false;
+  // At every failed frame (mean distance > fall_distance_m) put the body back onto the
+  // reference and continue (PHC's reset on a fall, for scoring): a clip with one brief
+  // impossible moment (the corpus has joints jumping 0.5-1 m in a frame) loses the frames
+  // the body lagged, not the rest of the clip; a floating or skating stretch keeps failing
+  // and resetting for as long as it lasts. The first failure still sets failed,
+  // first_failed_frame and failure; Imitation::resets counts them.
+  bool reset_on_failure = false;
 };
 
 struct Imitation {
@@ -83,6 +107,7 @@ struct Imitation {
   double body_weight_n = 0;  // the humanoid's, to normalize the residual force
   double height_m = 0;
   long physics_steps = 0;
+  int resets = 0;  // ImitatorConfig::reset_on_failure
 
   // Largest residual force over the clip as a fraction of body weight.
   double max_residual_force_bw() const;
@@ -105,6 +130,7 @@ class Imitator {
 // too slow to pay per call.
 struct ImitationWorkspace {
   DataPtr data;
+  DataPtr inverse;  // the reference's state, for its inverse dynamics
   const mjModel* model = nullptr;  // the model `data` was made for
 };
 
