@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/run_command.hpp"
 #include "core/diffusion/checkpoint.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/audio.hpp"
@@ -27,24 +28,9 @@ using testing::small_corpus;
 using testing::temp_dir;
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code;  // -1: killed by a signal (a crash)
-  std::string output;
-};
+using dancerl::testing::CommandResult;
 
-CommandResult run(const std::string& args) {
-  const char* exe = std::getenv("DANCERL_EXE");
-  const std::string command = std::string(exe ? exe : DANCERL_EXE) + " " + args + " 2>&1";
-  CommandResult r{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CommandResult run(const std::string& args) { return dancerl::testing::run_dancerl(args); }
 
 // exit code 1 and a message holding `words`.
 void expect_clear_error(const CommandResult& r, const std::string& words) {

@@ -11,7 +11,7 @@
 namespace dancerl::testing {
 
 struct CommandResult {
-  int exit_code = -1;
+  int exit_code = -1;  // -1: it did not exit normally (killed by a signal: a crash)
   std::string output;
 };
 
@@ -20,8 +20,9 @@ inline std::string dancerl_exe() {
   return exe != nullptr ? exe : DANCERL_EXE;
 }
 
-inline CommandResult run_dancerl(const std::string& args) {
-  const std::string command = dancerl_exe() + " " + args + " 2>&1";
+// with_stderr = false drops stderr (progress lines) and keeps stdout alone.
+inline CommandResult run_dancerl(const std::string& args, bool with_stderr = true) {
+  const std::string command = dancerl_exe() + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   CommandResult r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;

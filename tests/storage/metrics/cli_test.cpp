@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "tests/support/run_command.hpp"
 #include "storage/metrics/store.hpp"
 #include "tests/storage/metrics/fixtures.hpp"
 
@@ -17,24 +18,10 @@ namespace {
 using testing::make_sample;
 using testing::TempDir;
 
-struct CommandResult {
-  int exit_code;
-  std::string output;
-};
+using dancerl::testing::CommandResult;
 
 CommandResult run(const std::string& args, bool with_stderr = true) {
-  const char* exe = std::getenv("DANCERL_EXE");
-  const std::string command =
-      std::string(exe ? exe : DANCERL_EXE) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  CommandResult r{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return dancerl::testing::run_dancerl(args, with_stderr);
 }
 
 // Run "a" (2 versions of samples, iterations, evaluations) and run "b" (one evaluation).
