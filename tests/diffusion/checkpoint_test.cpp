@@ -164,7 +164,7 @@ TEST_F(CheckpointTest, ResumedTrainingContinuesExactly) {
   TrainingState straight = trainer.initial_state(3);
   for (int i = 0; i < 4; ++i) trainer.step(straight, x0, music);
 
-  Checkpoint half{ck_.config, ck_.normalizer, trainer.initial_state(3), config.seed};
+  Checkpoint half{.config = ck_.config, .normalizer = ck_.normalizer, .state = trainer.initial_state(3), .seed = config.seed};
   for (int i = 0; i < 2; ++i) trainer.step(half.state, x0, music);
   ASSERT_TRUE(save_checkpoint(path("half.ckpt"), half).has_value());
   auto resumed = load_checkpoint(path("half.ckpt"));
