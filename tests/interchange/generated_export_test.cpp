@@ -6,8 +6,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cstdio>
 #include <string>
 
+#include "core/motion/fk.hpp"
+#include "core/motion/motion_file.hpp"
 #include "tests/support/run_command.hpp"
 
 namespace dancerl {
@@ -46,6 +49,26 @@ TEST(GeneratedExport, TwentySecondsBecomeSixHundredBvhFrames) {
 
   const auto glb = run_dancerl("export " + motion + " --out " + (dir / "dance.glb").string());
   EXPECT_EQ(glb.exit_code, 0) << glb.output;
+
+  // Acceptance 1 on a real corpus clip: export -> import keeps every joint within 1 mm,
+  // the frame count and the frame rate.
+  std::string clip;  // the first clip of the corpus (its dancers are drawn from a pool)
+  for (const auto& entry : fs::directory_iterator(corpus + "/motions"))
+    if (clip.empty() || entry.path().string() < clip) clip = entry.path().string();
+  const std::string clip_bvh = (dir / "clip.bvh").string(),
+                    back = (dir / "back.motion").string();
+  ASSERT_EQ(run_dancerl("export " + clip + " --out " + clip_bvh).exit_code, 0);
+  const auto imported = run_dancerl("import " + clip_bvh + " --out " + back);
+  ASSERT_EQ(imported.exit_code, 0) << imported.output;
+  const auto a = motion::read_motion(clip), b = motion::read_motion(back);
+  ASSERT_TRUE(a.has_value() && b.has_value());
+  ASSERT_EQ(a->frames(), b->frames());
+  EXPECT_EQ(a->fps, b->fps);
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  const double error = (motion::joint_positions(*a, skeleton) - motion::joint_positions(*b, skeleton)).cwiseAbs().maxCoeff();
+  std::printf("corpus clip %s: %d frames, BVH round trip max joint coordinate error %.4f mm\n", clip.c_str(), a->frames(),
+              error * 1e3);
+  EXPECT_LT(error, 1e-3);
   fs::remove_all(dir);
 }
 
