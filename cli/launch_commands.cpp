@@ -240,7 +240,16 @@ int run_local(LaunchOptions o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (evaluator.running) kill(evaluator.pid, SIGTERM);
-  for (Child& c : children) reap(c, true);
+  // Every process gets 10 s to stop after SIGTERM; one that hangs is killed, so the
+  // launcher itself never hangs.
+  for (Child& c : children) {
+    for (int i = 0; i < 100 && !reap(c, false); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (c.running) {
+      std::fprintf(stderr, "dancerl launch: the %s did not stop; killing it\n", c.role.c_str());
+      kill(c.pid, SIGKILL);
+      reap(c, true);
+    }
+  }
   if (auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true}); store) print_table(*store, o.run);
   std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(), code == 0 ? "done" : "FAILED", o.db.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
