@@ -1,6 +1,7 @@
 // models/base-small.ckpt, the base model the RL loop starts from, is in the repository:
-// it loads, checksum and all, is the `small` preset with both normalizers, and keeps its
-// optimizer state so that `dancerl pretrain --resume` can train it further.
+// it loads, checksum and all, is the `small` preset with both normalizers, and is the
+// weights-only form (the training run's EMA weights as its parameters, 7 MB; the Adam state
+// and the raw weights would make it 29 MB).
 
 #include <gtest/gtest.h>
 
@@ -15,8 +16,8 @@ TEST(ShippedModel, BaseSmallLoadsAndIsTheSmallPreset) {
   EXPECT_EQ(ck->config, DenoiserConfig::small());
   EXPECT_EQ(ck->normalizer.channels(), 151);
   EXPECT_EQ(ck->music_normalizer.channels(), 35);
-  EXPECT_FALSE(ck->state.adam.m.empty());
-  EXPECT_FALSE(ck->state.ema.empty());
+  EXPECT_TRUE(ck->state.adam.m.empty());
+  EXPECT_TRUE(ck->state.ema.empty());
   EXPECT_GE(ck->state.step, 7000);
 }
 
