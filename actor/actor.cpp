@@ -37,15 +37,6 @@ struct Current {
   std::set<uint32_t> mine;     // published by this actor for this version
 };
 
-// The beats of a track inside [start, start + frames), in seconds from the window's start.
-std::vector<double> window_beats(const msg::Track& track, long start, long frames) {
-  std::vector<double> out;
-  const double t0 = start / 30.0, t1 = (start + frames) / 30.0;
-  for (const double b : track.beat_times_s())
-    if (b >= t0 && b < t1) out.push_back(b - t0);
-  return out;
-}
-
 }  // namespace
 
 Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
@@ -79,15 +70,8 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   };
 
   auto send_heartbeat = [&] {
-    msg::Status s;
-    s.run_id(current ? current->run_id : "");
-    s.role("actor");
-    s.host(wire::host_name());
-    s.pid(static_cast<uint32_t>(getpid()));
-    s.seq(heartbeat++);
-    s.time_ns(static_cast<uint64_t>(wire::unix_now() * 1e9));
-    s.weights_version(current ? static_cast<int64_t>(current->version) : -1);
-    s.state(state);
+    const msg::Status s = wire::make_status(current ? current->run_id : "", "actor", heartbeat++,
+                                            current ? static_cast<int64_t>(current->version) : -1, state);
     (void)(*status_writer)->write(s);
     last_heartbeat = Clock::now();
   };
@@ -181,7 +165,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     const motion::RowMatrixXd frames =
         current->model.motion_normalizer.denormalize(chain.sample().cast<double>().eval());
     const motion::DecodedFrames decoded = motion::decode(frames, 30.0);
-    const auto score = scorer.score(decoded.motion, window_beats(*track, task.start_frame(), config.frames));
+    const auto score = scorer.score(decoded.motion, wire::window_beats(*track, task.start_frame(), config.frames));
     const double score_s = seconds_since(t_score);
     if (!score) {
       log_once("score", "scoring failed: " + score.error().message);

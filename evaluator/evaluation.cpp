@@ -120,10 +120,7 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
         model.params, wire::music_input(model, features), item.seed, {.record_latents = false});
     const motion::DecodedFrames decoded = motion::decode(
         model.motion_normalizer.denormalize(chain.sample().cast<double>().eval()), 30.0);
-    std::vector<double> beats;
-    for (const double b : item.track->beat_times_s())
-      if (b >= item.start / 30.0 && b < (item.start + frames) / 30.0) beats.push_back(b - item.start / 30.0);
-    auto score = scorer.score(decoded.motion, beats);
+    auto score = scorer.score(decoded.motion, wire::window_beats(*item.track, item.start, frames));
     if (!score) return std::unexpected(score.error());
     add("mean_r_imit", score->r_imit);
     add("mean_r_anti", score->r_anti);

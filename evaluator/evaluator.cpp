@@ -245,15 +245,8 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
           break;
         }
     if (Clock::now() - last_beat > std::chrono::seconds(1)) {
-      msg::Status s;
-      s.run_id(o.run);
-      s.role("evaluator");
-      s.host(wire::host_name());
-      s.pid(static_cast<uint32_t>(getpid()));
-      s.seq(seq++);
-      s.time_ns(static_cast<uint64_t>(wire::unix_now() * 1e9));
-      s.weights_version(-1);
-      s.state(worker.busy() ? "evaluating" : "archiving");
+      const msg::Status s =
+          wire::make_status(o.run, "evaluator", seq++, -1, worker.busy() ? "evaluating" : "archiving");
       (void)(*status_writer)->write(s);
       last_beat = Clock::now();
     }

@@ -192,15 +192,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   std::thread heart([&] {
     uint64_t seq = 0;
     while (beating.load()) {
-      msg::Status s;
-      s.run_id(o.run);
-      s.role("learner");
-      s.host(wire::host_name());
-      s.pid(static_cast<uint32_t>(getpid()));
-      s.seq(seq++);
-      s.time_ns(static_cast<uint64_t>(wire::unix_now() * 1e9));
-      s.weights_version(shown_version.load());
-      s.state(state_code.load() == 0 ? "collecting" : "updating");
+      const msg::Status s = wire::make_status(o.run, "learner", seq++, shown_version.load(),
+                                              state_code.load() == 0 ? "collecting" : "updating");
       (void)(*status_writer)->write(s);
       for (int i = 0; i < 10 && beating.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }

@@ -231,6 +231,28 @@ std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& t) {
   return out;
 }
 
+std::vector<double> window_beats(const msg::Track& track, long start, long frames) {
+  std::vector<double> out;
+  const double t0 = start / 30.0, t1 = (start + frames) / 30.0;
+  for (const double b : track.beat_times_s())
+    if (b >= t0 && b < t1) out.push_back(b - t0);
+  return out;
+}
+
+msg::Status make_status(const std::string& run_id, const std::string& role, uint64_t seq,
+                        int64_t weights_version, const std::string& state) {
+  msg::Status s;
+  s.run_id(run_id);
+  s.role(role);
+  s.host(host_name());
+  s.pid(static_cast<uint32_t>(getpid()));
+  s.seq(seq);
+  s.time_ns(static_cast<uint64_t>(unix_now() * 1e9));
+  s.weights_version(weights_version);
+  s.state(state);
+  return s;
+}
+
 std::string host_name() {
   char name[256] = {};
   if (gethostname(name, sizeof name - 1) != 0) return "unknown";

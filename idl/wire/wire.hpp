@@ -13,6 +13,7 @@
 #include "core/diffusion/checkpoint.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "idl/rl.h"
+#include "idl/status.h"
 
 namespace dancerl::wire {
 
@@ -77,6 +78,14 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const
 
 // The latents of a checked trajectory: (K+1) of (F x C).
 std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory);
+
+// The beats of a track inside frames [start, start + frames) at 30 fps, in seconds from the
+// window's start (what the scorer's BAS takes).
+std::vector<double> window_beats(const msg::Track& track, long start, long frames);
+
+// A heartbeat of this process (host, pid, wall clock filled in).
+msg::Status make_status(const std::string& run_id, const std::string& role, uint64_t seq,
+                        int64_t weights_version, const std::string& state);
 
 // "host:pid" of this process.
 std::string process_id();
