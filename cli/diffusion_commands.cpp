@@ -1,6 +1,7 @@
 // `dancerl generate --ckpt FILE --music WAV --seconds S --out MOTION [--seed N]`: a dance for
 // a piece of music from a trained denoiser (guided DDIM, long dances in overlapping 5 s
-// windows). The checkpoint is any `dancerl pretrain` output or a learner's snapshot.
+// windows). The model is a `dancerl pretrain` checkpoint or a learner state file (its
+// fine-tuned weights).
 
 #include <chrono>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "core/motion/motion_file.hpp"
 #include "core/music/features.hpp"
 #include "core/nn/thread_pool.hpp"
+#include "learner/rl_state.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -43,7 +45,7 @@ int run_generate(const GenerateOptions& o) {
   if (o.threads < 1 || o.steps < 1 || o.guidance < 0 || o.eta < 0 || o.seconds < 0)
     return report(Error{"generate: --threads and --steps must be positive, --guidance, --eta "
                         "and --seconds non-negative"});
-  const auto ck = diffusion::load_checkpoint(o.checkpoint);
+  const auto ck = learner::load_model(o.checkpoint);
   if (!ck) return report(ck.error());
   const auto features = music::load_music_features(o.music);
   if (!features) return report(features.error());
@@ -86,7 +88,7 @@ void add_diffusion_commands(CLI::App& app) {
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* cmd = app.add_subcommand(
       "generate", "Generate a dance for a piece of music with a trained diffusion model");
-  cmd->add_option("--ckpt", o->checkpoint, "Model checkpoint (dancerl pretrain)")
+  cmd->add_option("--ckpt", o->checkpoint, "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--music", o->music, "Music file (WAV, FLAC, ...)")

@@ -10,6 +10,7 @@
 #include "core/nn/random.hpp"
 #include "core/nn/thread_pool.hpp"
 #include "core/diffusion/training.hpp"
+#include "learner/rl_state.hpp"
 #include "storage/corpus/dataset.hpp"
 
 namespace dancerl::learner {
@@ -99,6 +100,8 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
   const bool exists = std::filesystem::exists(o.out);
   if (o.resume && !exists)
     return fail_file(o.out, "no checkpoint to resume (drop --resume to start a new run)");
+  if (o.resume && !o.init.empty())
+    return fail("pretrain: --init starts a new run and --resume continues one: pass one of them");
   if (!o.resume && exists)
     return fail_file(o.out, "exists already: pass --resume to continue it, or choose another --out");
   // Fail now rather than at the first checkpoint, minutes or hours of training later.
@@ -126,6 +129,16 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
                                   ", past --steps " + std::to_string(o.steps) +
                                   " (--steps counts the whole run: raise it to continue)");
     ck = std::move(*loaded);
+  } else if (!o.init.empty()) {
+    auto from = load_model(o.init);
+    if (!from) return std::unexpected(from.error());
+    if (auto same = diffusion::check_config(*from, *config, o.init); !same)
+      return std::unexpected(same.error());
+    if (from->music_normalizer.channels() != music::kFeatureDim)
+      return fail_file(o.init, "has no music normalizer (not written by dancerl pretrain)");
+    ck = weights_only(*from);
+    ck.seed = o.seed;
+    ck.state.step = 0;
   } else {
     ck.config = *config;
     ck.seed = o.seed;
@@ -156,7 +169,14 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
   diffusion::TrainingConfig tc;
   tc.seed = ck.seed;
   diffusion::Trainer trainer(model, ck.normalizer, skeleton, tc, pool);
-  if (!o.resume) ck.state = trainer.initial_state(ck.seed);
+  if (!o.resume && o.init.empty()) {
+    ck.state = trainer.initial_state(ck.seed);
+  } else if (!o.resume) {  // --init: its weights, a fresh optimizer and EMA
+    diffusion::TrainingState fresh = trainer.initial_state(ck.seed);
+    fresh.params = std::move(ck.state.params);
+    if (!fresh.ema.empty()) fresh.ema = fresh.params;
+    ck.state = std::move(fresh);
+  }
 
   PretrainReport report;
   LossTerms interval_sum;

@@ -22,6 +22,10 @@ struct PretrainOptions {
   int64_t steps = 20000;         // total optimizer steps of the run (a resumed run included)
   int batch = 16;                // 5 s windows per step
   bool resume = false;           // continue `out` (an error when it does not exist)
+  // A new run that starts from these weights (a weights-only model such as
+  // models/base-small.ckpt, or any checkpoint's sampling weights) and their normalizers,
+  // with a fresh optimizer, EMA and schedule: how training continues from a shipped model.
+  std::string init;
   int threads = 2;
   uint64_t seed = 1;
   int64_t checkpoint_every = 250;  // steps; also when stopped by a signal and at the end

@@ -73,6 +73,10 @@ void add_pretrain_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--batch", options->batch, "5 s windows per step")->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue the run saved in --out");
+  cmd->add_option("--init", options->init,
+                  "Start a new run from this model's weights (e.g. models/base-small.ckpt): fresh "
+                  "optimizer, EMA and schedule")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--threads", options->threads, "Worker threads (results depend on it)")
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Seed of a new run")->capture_default_str();

@@ -1,6 +1,7 @@
 #include "learner/rl_state.hpp"
 
 #include <array>
+#include <cstdio>
 #include <cstring>
 
 #include "core/common/binary_io.hpp"
@@ -87,6 +88,33 @@ Result<RlState> load_rl_state(const std::string& path) {
     return fail_file(path, "truncated reward statistics");
   if (r.remaining() != 0) return fail_file(path, "unexpected trailing bytes");
   return s;
+}
+
+Result<diffusion::Checkpoint> load_model(const std::string& path) {
+  std::array<char, 8> magic{};
+  {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr) return fail_file(path, "cannot be opened");
+    const size_t got = std::fread(magic.data(), 1, magic.size(), f);
+    std::fclose(f);
+    if (got != magic.size()) return fail_file(path, "too short to be a model");
+  }
+  if (magic != kMagic) return diffusion::load_checkpoint(path);
+  auto state = load_rl_state(path);
+  if (!state) return std::unexpected(state.error());
+  return std::move(state->model);
+}
+
+diffusion::Checkpoint weights_only(const diffusion::Checkpoint& checkpoint) {
+  diffusion::Checkpoint out;
+  out.config = checkpoint.config;
+  out.normalizer = checkpoint.normalizer;
+  out.music_normalizer = checkpoint.music_normalizer;
+  out.seed = checkpoint.seed;
+  out.state.step = checkpoint.state.step;
+  const std::span<const float> weights = checkpoint.inference_params();
+  out.state.params.assign(weights.begin(), weights.end());
+  return out;
 }
 
 }  // namespace dancerl::learner

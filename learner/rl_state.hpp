@@ -27,4 +27,12 @@ struct RlState {
 Status save_rl_state(const std::string& path, const RlState& state);
 Result<RlState> load_rl_state(const std::string& path);
 
+// A model to sample with from either kind of file: a `dancerl pretrain` checkpoint, or a
+// learner state (its fine-tuned weights at state.version, as `step`). Told apart by magic.
+Result<diffusion::Checkpoint> load_model(const std::string& path);
+
+// The weights the checkpoint samples with (its EMA when it has one) as the parameters, no
+// optimizer state and no EMA: what a published model needs (flags 0), ~1/4 of the size.
+diffusion::Checkpoint weights_only(const diffusion::Checkpoint& checkpoint);
+
 }  // namespace dancerl::learner

@@ -18,6 +18,7 @@
 #include "core/diffusion/checkpoint.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/audio.hpp"
+#include "learner/rl_state.hpp"
 #include "storage/corpus/manifest.hpp"
 #include "tests/learner/learner_test_util.hpp"
 
@@ -196,6 +197,50 @@ TEST_F(CommandsCli, GenerateRefusesANonCheckpointAndBadFlags) {
                               " --seconds 5 --steps 0 --out " + out.string());
   expect_clear_error(r, "--steps");
   EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace dancerl::learner
+
+namespace dancerl::learner {
+namespace {
+
+// `dancerl model export`: the weights-only form samples exactly what the checkpoint
+// sampled (same dance bit for bit), is smaller, and `model info` tells the two apart;
+// `generate` also takes a learner state; export refuses to overwrite without --force.
+TEST_F(CommandsCli, ModelExportKeepsTheSamplingWeights) {
+  const fs::path exported = dir_ / "weights.ckpt";
+  const CommandResult r = run("model export " + checkpoint_.string() + " --out " + exported.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_LT(fs::file_size(exported), fs::file_size(checkpoint_) / 2);
+  const CommandResult info = run("model info " + exported.string());
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("none (weights only)"), std::string::npos) << info.output;
+  EXPECT_NE(run("model info " + checkpoint_.string()).output.find("Adam moments"), std::string::npos);
+  expect_clear_error(run("model export " + checkpoint_.string() + " --out " + exported.string()), "--force");
+  expect_clear_error(run("model info " + track_), track_);
+
+  const std::string dance = " --music " + track_ + " --seconds 5 --steps 3 --threads 1 --seed 4 --out ";
+  ASSERT_EQ(run("generate --ckpt " + checkpoint_.string() + dance + (dir_ / "a.motion").string()).exit_code, 0);
+  ASSERT_EQ(run("generate --ckpt " + exported.string() + dance + (dir_ / "b.motion").string()).exit_code, 0);
+  const auto a = motion::read_motion((dir_ / "a.motion").string());
+  const auto b = motion::read_motion((dir_ / "b.motion").string());
+  ASSERT_TRUE(a.has_value() && b.has_value());
+  EXPECT_EQ(a->root_position, b->root_position);
+  EXPECT_EQ(a->local_rotation, b->local_rotation);
+
+  // A learner state holding the same weights.
+  RlState state;
+  state.run_id = "cli";
+  auto ck = diffusion::load_checkpoint(checkpoint_.string());
+  ASSERT_TRUE(ck.has_value());
+  state.model = std::move(*ck);
+  const fs::path state_file = dir_ / "learner.state";
+  ASSERT_TRUE(save_rl_state(state_file.string(), state).has_value());
+  ASSERT_EQ(run("generate --ckpt " + state_file.string() + dance + (dir_ / "c.motion").string()).exit_code, 0);
+  const auto c = motion::read_motion((dir_ / "c.motion").string());
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(a->local_rotation, c->local_rotation);
 }
 
 }  // namespace

@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
+#include <span>
 
+#include "learner/rl_state.hpp"
 #include "tests/learner/learner_test_util.hpp"
 
 namespace dancerl::learner {
@@ -92,6 +95,54 @@ TEST(Pretrain, ResumedRunEqualsUninterruptedRunBitForBit) {
   other.seed = 2;
   ASSERT_TRUE(pretrain(other).has_value());
   EXPECT_FALSE(same_bits(diffusion::load_checkpoint(other.out)->state.params, ca->state.params));
+  std::filesystem::remove_all(dir);
+}
+
+// --init: a weights-only export of a run seeds a new run (fresh optimizer, EMA = those
+// weights), which trains on from them; wrong preset and --init with --resume are errors.
+TEST(Pretrain, InitStartsANewRunFromAWeightsOnlyModel) {
+  ASSERT_FALSE(small_corpus().empty());
+  const auto dir = temp_dir("init");
+  const PretrainOptions first = tiny_run((dir / "first.ckpt").string());
+  ASSERT_TRUE(pretrain(first).has_value());
+  const auto trained = diffusion::load_checkpoint(first.out);
+  ASSERT_TRUE(trained.has_value());
+  const diffusion::Checkpoint exported = weights_only(*trained);
+  EXPECT_TRUE(exported.state.adam.m.empty());
+  EXPECT_TRUE(exported.state.ema.empty());
+  const std::span<const float> sampled = trained->inference_params();
+  EXPECT_TRUE(same_bits(exported.state.params, nn::Buffer<float>(sampled.begin(), sampled.end())));
+  ASSERT_TRUE(diffusion::save_checkpoint((dir / "weights.ckpt").string(), exported).has_value());
+
+  PretrainOptions next = tiny_run((dir / "next.ckpt").string());
+  next.init = (dir / "weights.ckpt").string();
+  next.steps = 2;
+  const auto r = pretrain(next);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  const auto continued = diffusion::load_checkpoint(next.out);
+  ASSERT_TRUE(continued.has_value());
+  EXPECT_EQ(continued->state.step, 2);
+  EXPECT_EQ(continued->state.adam.step, 2);
+  EXPECT_EQ(continued->normalizer.to_bytes(), trained->normalizer.to_bytes());
+  // Trained on from the exported weights: moved, but not far (2 steps at a warm-up rate).
+  EXPECT_FALSE(same_bits(continued->state.params, exported.state.params));
+  double moved = 0, size = 0;
+  for (size_t i = 0; i < exported.state.params.size(); ++i) {
+    moved += std::abs(continued->state.params[i] - exported.state.params[i]);
+    size += std::abs(exported.state.params[i]);
+  }
+  EXPECT_LT(moved, 0.05 * size);
+
+  PretrainOptions both = tiny_run((dir / "both.ckpt").string());
+  both.init = next.init;
+  both.resume = true;
+  EXPECT_FALSE(pretrain(both).has_value());
+  PretrainOptions other_preset = tiny_run((dir / "preset.ckpt").string());
+  other_preset.init = next.init;
+  other_preset.preset = "small";
+  const auto mismatch = pretrain(other_preset);
+  ASSERT_FALSE(mismatch.has_value());
+  EXPECT_FALSE(std::filesystem::exists(other_preset.out));
   std::filesystem::remove_all(dir);
 }
 
