@@ -1,7 +1,8 @@
 // `dancerl render MOTION --out FILE`: a .motion clip as a video (.mp4 / .avi, with the
 // music muxed in when given) or, with --frame, one still (.png / .jpg). Body parts that
 // penetrate a non-adjacent part (core/metrics/penetration.hpp) are painted red; with
-// --imitated the humanoid's imitation (core/physics) is drawn beside the reference.
+// --imitated the humanoid's imitation (core/physics) is drawn beside the reference, with
+// --beside OTHER a second clip (e.g. base model against fine-tuned, same music).
 
 #include <cmath>
 #include <cstdio>
@@ -21,6 +22,7 @@ namespace {
 
 struct RenderArgs {
   std::string motion_path, out, music;
+  std::string beside;          // a second clip drawn on the right
   int width = 640, height = 480;
   double seconds = 0;  // 0: the whole clip
   int frame = -1;      // >= 0: a still of this frame
@@ -64,6 +66,12 @@ Result<std::vector<render::BodyTrack>> make_tracks(const RenderArgs& args,
                     : "");
     imitated = std::move(score->imitated);
     motions.push_back(&imitated);
+  } else if (!args.beside.empty()) {
+    auto other = motion::read_motion(args.beside);
+    if (!other) return std::unexpected(other.error());
+    if (other->frames() == 0) return fail(args.beside + ": the clip has no frames");
+    imitated = std::move(*other);
+    motions.push_back(&imitated);
   }
   for (size_t i = 0; i < motions.size(); ++i) {
     render::BodyTrack track = render::make_track(*motions[i], skeleton, options.fps);
@@ -72,7 +80,7 @@ Result<std::vector<render::BodyTrack>> make_tracks(const RenderArgs& args,
       if (!parts) return std::unexpected(parts.error());
       track.highlighted_parts = std::move(*parts);
     }
-    if (motions.size() == 2)  // the reference on the left of the picture, the imitation right
+    if (motions.size() == 2)  // the reference on the left of the picture, the other right
       track.style.offset = render::Vec3((i == 0 ? -1.0 : 1.0) * args.side_offset_m, 0, 0);
     tracks.push_back(std::move(track));
   }
@@ -145,6 +153,9 @@ void add_render_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--imitated", args->imitated,
                 "draw the simulated humanoid's imitation beside the reference (right)");
+  cmd->add_option("--beside", args->beside,
+                  "a second .motion drawn on the right (the shorter clip holds its last frame)")
+      ->excludes("--imitated");
   cmd->add_flag("!--no-highlight", args->highlight, "do not paint penetrating body parts red");
   on_run(cmd, [args] {
     try {

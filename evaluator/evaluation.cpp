@@ -80,6 +80,25 @@ Result<GroundTruth> load_ground_truth(const std::string& corpus_dir) {
   return GroundTruth{stack(f.kinetic), stack(f.geometric)};
 }
 
+Result<std::vector<std::pair<std::string, double>>> distribution_against(
+    const std::vector<const motion::Motion*>& motions, const GroundTruth& truth) {
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  Features generated;
+  for (const motion::Motion* m : motions)
+    for (int start = 0; start + static_cast<int>(kWindow) <= m->frames(); start += static_cast<int>(kWindow))
+      if (auto ok = add_features(motion::slice(*m, start, static_cast<int>(kWindow)), skeleton, generated); !ok)
+        return std::unexpected(ok.error());
+  if (generated.kinetic.size() < 2) return fail("Div/FID: fewer than 2 windows of 5 s");
+  const auto [gen_k, truth_k] = varying_columns(stack(generated.kinetic), truth.kinetic);
+  const auto [gen_g, truth_g] = varying_columns(stack(generated.geometric), truth.geometric);
+  auto k = metrics::distribution_metrics(gen_k, truth_k);
+  if (!k) return std::unexpected(k.error());
+  auto g = metrics::distribution_metrics(gen_g, truth_g);
+  if (!g) return std::unexpected(g.error());
+  return std::vector<std::pair<std::string, double>>{
+      {"div_k", k->diversity}, {"div_g", g->diversity}, {"fid_k", k->fid}, {"fid_g", g->fid}};
+}
+
 Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
                                                  const wire::WireModel& model,
                                                  const std::string& run_id, uint32_t version,
@@ -107,19 +126,18 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   const diffusion::Denoiser<float> denoiser(model.config);
   diffusion::Sampler<float> sampler(denoiser, pool, model.sampler);
   physics::Scorer scorer;
-  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   std::map<std::string, std::pair<double, int>> sums;
   auto add = [&](const std::string& name, double v) {
     sums[name].first += v;
     ++sums[name].second;
   };
-  Features generated;
+  std::vector<motion::Motion> generated;
   for (const Item& item : items) {
     const Matrix<float> features = wire::track_features(*item.track).middleRows(item.start, frames);
     const diffusion::Chain<float> chain = sampler.sample(
         model.params, wire::music_input(model, features), item.seed, {.record_latents = false});
     const motion::DecodedFrames decoded = motion::decode(
-        model.motion_normalizer.denormalize(chain.sample().cast<double>().eval()), 30.0);
+        model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval()), 30.0);  // as the actors score
     auto score = scorer.score(decoded.motion, wire::window_beats(*item.track, item.start, frames));
     if (!score) return std::unexpected(score.error());
     add("mean_r_imit", score->r_imit);
@@ -127,7 +145,7 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
     add("mean_r_policy", score->r_policy);
     add("fall_rate", score->failed ? 1.0 : 0.0);
     for (const auto& [name, value] : score->metrics) add(name, value);
-    if (auto ok = add_features(decoded.motion, skeleton, generated); !ok) return std::unexpected(ok.error());
+    generated.push_back(decoded.motion);
   }
   metrics_store::EvaluationRecord record;
   record.run_id = run_id;
@@ -135,16 +153,10 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   record.samples = static_cast<int64_t>(items.size());
   for (const auto& [name, sum] : sums) record.metrics.emplace_back(name, sum.first / sum.second);
   if (ground_truth != nullptr) {
-    const auto [gen_k, truth_k] = varying_columns(stack(generated.kinetic), ground_truth->kinetic);
-    const auto [gen_g, truth_g] = varying_columns(stack(generated.geometric), ground_truth->geometric);
-    auto k = metrics::distribution_metrics(gen_k, truth_k);
-    auto g = metrics::distribution_metrics(gen_g, truth_g);
-    if (k && g) {
-      record.metrics.emplace_back("div_k", k->diversity);
-      record.metrics.emplace_back("div_g", g->diversity);
-      record.metrics.emplace_back("fid_k", k->fid);
-      record.metrics.emplace_back("fid_g", g->fid);
-    }
+    std::vector<const motion::Motion*> set;
+    for (const motion::Motion& m : generated) set.push_back(&m);
+    if (auto d = distribution_against(set, *ground_truth); d)
+      for (const auto& metric : *d) record.metrics.push_back(metric);
   }
   record.finished_unix_s = wire::unix_now();
   return record;

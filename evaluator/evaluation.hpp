@@ -27,6 +27,13 @@ struct GroundTruth {
 };
 Result<GroundTruth> load_ground_truth(const std::string& corpus_dir);
 
+// Div_k, Div_g, FID_k, FID_g of a set of motions against the ground truth: every motion is
+// cut into 5 s windows (back to back, the tail shorter than 5 s dropped) like the truth,
+// and only the feature columns where the truth varies are used. Fails with fewer than 2
+// windows.
+Result<std::vector<std::pair<std::string, double>>> distribution_against(
+    const std::vector<const motion::Motion*>& motions, const GroundTruth& truth);
+
 // Metrics: mean_r_imit, mean_r_anti, mean_r_policy, fall_rate, mean of every per-sample
 // metric of the scorer under its own name (penetration_rate, pfc, bas, magnitude, ...),
 // div_k, div_g (and fid_k, fid_g) when ground truth is given.

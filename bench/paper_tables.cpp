@@ -1,0 +1,304 @@
+// Issue 6: the paper's table on the embedded corpus. For every held-out (test) track and
+// fixed seeds, a long dance (default 20 s, overlapping 5 s windows) from each model, scored
+// in MuJoCo by the same Scorer the actors use, against the corpus's own clean test clips:
+//   Ground truth      the clean test clips (their first --seconds)
+//   Base              the base model's dances
+//   Base w/ Proj      the base model's dances replaced by the humanoid's imitation of them
+//                     (the paper's "EDGE w/ Proj"); its r_imit is that of imitating the
+//                     projected motion again
+//   NAME              each --model NAME=FILE (a learner state or any checkpoint)
+// Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, BAS (the
+// track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
+// magnitude of motion, mean r_imit, falls; the means carry their standard error. Writes a
+// markdown table (--out) and, with --motions DIR, every dance as DIR/<row>-<track>-<seed>.motion.
+//
+//   paper_tables --corpus DIR --base CKPT [--model NAME=FILE ...] [--seconds 20] [--seeds 4]
+//                [--threads 2] [--steps 50] [--guidance 2] [--out FILE.md] [--motions DIR]
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/diffusion/checkpoint.hpp"
+#include "core/diffusion/long_dance.hpp"
+#include "core/motion/edge_frame.hpp"
+#include "core/motion/motion_file.hpp"
+#include "core/music/features.hpp"
+#include "core/nn/random.hpp"
+#include "core/nn/thread_pool.hpp"
+#include "core/physics/score.hpp"
+#include "evaluator/evaluation.hpp"
+#include "learner/rl_state.hpp"
+#include "storage/corpus/manifest.hpp"
+
+namespace {
+
+using namespace dancerl;
+
+struct Options {
+  std::string corpus, base, out, motions;
+  std::vector<std::string> models;  // NAME=FILE
+  double seconds = 20;
+  int seeds = 4;
+  int threads = 2;
+  int steps = 50;
+  double guidance = 2;
+};
+
+// Per-dance values of one row, in the column order below.
+const std::vector<std::string> kColumns = {"penetration_rate", "pfc", "bas", "magnitude", "r_imit"};
+
+struct Row {
+  std::string name;
+  std::map<std::string, std::vector<double>> values;
+  std::vector<motion::Motion> dances;
+  int falls = 0;
+  std::vector<std::pair<std::string, double>> distribution;
+};
+
+struct TestTrack {
+  const corpus::TrackInfo* info;
+  music::FeatureMatrix features;
+};
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
+}
+
+double standard_error(const std::vector<double>& v) {
+  if (v.size() < 2) return 0;
+  const double m = mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+}
+
+// Beats of the track inside [0, seconds).
+std::vector<double> beats_within(const corpus::TrackInfo& track, double seconds) {
+  std::vector<double> out;
+  for (double b : track.beat_times_s)
+    if (b < seconds) out.push_back(b);
+  return out;
+}
+
+dancerl::Status add_scored(Row& row, physics::Scorer& scorer, const motion::Motion& m,
+                           const std::vector<double>& beats, motion::Motion* imitated) {
+  auto score = scorer.score(m, beats);
+  if (!score) return std::unexpected(score.error());
+  for (const std::string& c : kColumns) {
+    if (c == "r_imit") {
+      row.values[c].push_back(score->r_imit);
+    } else if (const double* v = score->metric(c)) {
+      row.values[c].push_back(*v);
+    }
+  }
+  if (score->failed) ++row.falls;
+  row.dances.push_back(m);
+  if (imitated != nullptr) *imitated = std::move(score->imitated);
+  return {};
+}
+
+std::string cell(const Row& row, const std::string& column) {
+  const auto it = row.values.find(column);
+  if (it == row.values.end() || it->second.empty()) return "–";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.4g ± %.2g", mean(it->second), standard_error(it->second));
+  return text;
+}
+
+double row_mean(const Row& row, const std::string& column) {
+  const auto it = row.values.find(column);
+  return it == row.values.end() ? std::nan("") : mean(it->second);
+}
+
+std::string distribution_cell(const Row& row, const std::string& name) {
+  for (const auto& [n, v] : row.distribution)
+    if (n == name) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.3g", v);
+      return text;
+    }
+  return "–";
+}
+
+std::string percent_change(double now, double before) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%+.1f%%", 100.0 * (now - before) / std::abs(before));
+  return text;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto corpus = corpus::load_corpus(o.corpus);
+  if (!corpus) return std::fprintf(stderr, "paper_tables: %s\n", corpus.error().message.c_str()), 1;
+  auto truth = evaluator::load_ground_truth(o.corpus);
+  if (!truth) return std::fprintf(stderr, "paper_tables: %s\n", truth.error().message.c_str()), 1;
+  const auto frames = static_cast<Eigen::Index>(std::lround(o.seconds * music::kFps));
+
+  std::vector<TestTrack> tracks;
+  for (const corpus::TrackInfo& info : corpus->tracks) {
+    if (info.split != corpus::Split::kTest) continue;
+    auto f = music::load_music_features(corpus->track_path(info));
+    if (!f) return std::fprintf(stderr, "paper_tables: %s\n", f.error().message.c_str()), 1;
+    if (f->frames < frames) {
+      std::fprintf(stderr, "paper_tables: test track %s is %.1f s, shorter than --seconds; skipped\n",
+                   info.id.c_str(), f->frames / static_cast<double>(music::kFps));
+      continue;
+    }
+    tracks.push_back({&info, f->values});
+  }
+  std::sort(tracks.begin(), tracks.end(),
+            [](const TestTrack& a, const TestTrack& b) { return a.info->id < b.info->id; });
+  if (tracks.empty()) return std::fprintf(stderr, "paper_tables: no test track of --seconds\n"), 1;
+  if (!o.motions.empty()) std::filesystem::create_directories(o.motions);
+
+  physics::ScoreConfig score_config;
+  score_config.features = false;
+  physics::Scorer scorer(score_config);
+  nn::ThreadPool pool(o.threads);
+  std::vector<Row> rows;
+
+  // Ground truth: the clean test clips.
+  {
+    Row gt{.name = "Ground truth (test clips)"};
+    for (const corpus::ClipInfo& clip : corpus->clips) {
+      const corpus::TrackInfo* track = corpus->find_track(clip.track);
+      if (track == nullptr || track->split != corpus::Split::kTest || !clip.artifacts.empty()) continue;
+      auto m = motion::read_motion(corpus->clip_path(clip));
+      if (!m) return std::fprintf(stderr, "paper_tables: %s\n", m.error().message.c_str()), 1;
+      const int n = std::min(m->frames(), static_cast<int>(frames));
+      if (auto ok = add_scored(gt, scorer, motion::slice(*m, 0, n), beats_within(*track, n / 30.0), nullptr); !ok)
+        return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+    }
+    std::fprintf(stderr, "paper_tables: ground truth, %zu clean test clips scored\n", gt.dances.size());
+    rows.push_back(std::move(gt));
+  }
+
+  struct Model {
+    std::string name, file;
+  };
+  std::vector<Model> models = {{"Base", o.base}};
+  for (const std::string& spec : o.models) {
+    const size_t eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+      return std::fprintf(stderr, "paper_tables: --model takes NAME=FILE, got '%s'\n", spec.c_str()), 1;
+    models.push_back({spec.substr(0, eq), spec.substr(eq + 1)});
+  }
+  auto file_name = [](std::string s) {
+    for (char& c : s)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    return s;
+  };
+
+  for (size_t mi = 0; mi < models.size(); ++mi) {
+    auto ck = learner::load_model(models[mi].file);
+    if (!ck) return std::fprintf(stderr, "paper_tables: %s\n", ck.error().message.c_str()), 1;
+    const diffusion::Denoiser<float> denoiser(ck->config);
+    diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
+    Row row{.name = models[mi].name};
+    Row projected{.name = models[mi].name + " w/ Proj"};
+    for (const TestTrack& t : tracks) {
+      const std::vector<double> beats = beats_within(*t.info, o.seconds);
+      for (int s = 0; s < o.seeds; ++s) {
+        // The same seeds for every model: differences are the weights', not the noise's.
+        const uint64_t seed = nn::random_bits(20261214, std::hash<std::string>{}(t.info->id), static_cast<uint64_t>(s));
+        const nn::Matrix<float> music = t.features.topRows(frames);
+        auto dance = diffusion::generate_long_dance(sampler, ck->inference_params(), ck->normalizer,
+                                                    diffusion::music_input(*ck, music), seed);
+        if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
+        const motion::Motion m = motion::decode(*dance, music::kFps).motion;
+        motion::Motion imitated;
+        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 ? &imitated : nullptr); !ok)
+          return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        if (mi == 0)
+          if (auto ok = add_scored(projected, scorer, imitated, beats, nullptr); !ok)
+            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        if (!o.motions.empty()) {
+          const std::string stem = o.motions + "/" + file_name(models[mi].name) + "-" + t.info->id + "-" + std::to_string(s);
+          if (auto ok = motion::write_motion(stem + ".motion", m); !ok)
+            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        }
+        std::fprintf(stderr, "paper_tables: %s, %s seed %d: penetration %.3f, r_imit %.3f (%.0f s elapsed)\n",
+                     models[mi].name.c_str(), t.info->id.c_str(), s, row.values["penetration_rate"].back(),
+                     row.values["r_imit"].back(),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+    }
+    rows.push_back(std::move(row));
+    if (mi == 0) rows.push_back(std::move(projected));
+  }
+
+  for (Row& row : rows) {
+    std::vector<const motion::Motion*> set;
+    for (const motion::Motion& m : row.dances) set.push_back(&m);
+    if (auto d = evaluator::distribution_against(set, *truth); d) row.distribution = *d;
+  }
+
+  // The table.
+  std::string md;
+  md += "| Method | Penetration rate ↓ | PFC ↓ | BAS ↑ | Div_k → | Div_g → | Magnitude | mean r_imit ↑ | falls | dances |\n";
+  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const Row& row : rows) {
+    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " + cell(row, "pfc") + " | " +
+          cell(row, "bas") + " | " + distribution_cell(row, "div_k") + " | " + distribution_cell(row, "div_g") +
+          " | " + cell(row, "magnitude") + " | " + cell(row, "r_imit") + " | " + std::to_string(row.falls) +
+          " | " + std::to_string(row.dances.size()) + " |\n";
+  }
+  // Against the base (rows[1]).
+  md += "\nChange against the base model (means):\n\n| Method | Penetration rate | PFC | BAS | Magnitude | mean r_imit |\n| --- | --- | --- | --- | --- | --- |\n";
+  const Row& base = rows[1];
+  for (size_t i = 2; i < rows.size(); ++i) {
+    md += "| " + rows[i].name + " |";
+    for (const std::string& c : kColumns)
+      md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " |";
+    md += "\n";
+  }
+  char footer[256];
+  std::snprintf(footer, sizeof footer,
+                "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
+                "%.0f s of wall time.\n",
+                tracks.size(), o.seeds, o.seconds, o.steps, o.guidance,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  md += footer;
+  std::fputs(md.c_str(), stdout);
+  if (!o.out.empty()) {
+    std::ofstream out(o.out);
+    out << md;
+    if (!out) return std::fprintf(stderr, "paper_tables: cannot write %s\n", o.out.c_str()), 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app("The paper's table on the embedded corpus: ground truth, base, base with projection "
+               "and fine-tuned models on the held-out music");
+  app.add_option("--corpus", o.corpus, "Corpus folder")->required();
+  app.add_option("--base", o.base, "Base model checkpoint")->required();
+  app.add_option("--model", o.models, "NAME=FILE: a fine-tuned model (learner state or checkpoint), repeatable");
+  app.add_option("--seconds", o.seconds, "Length of each dance")->capture_default_str();
+  app.add_option("--seeds", o.seeds, "Dances per test track and model")->capture_default_str();
+  app.add_option("--threads", o.threads, "Sampling threads")->capture_default_str();
+  app.add_option("--steps", o.steps, "DDIM steps")->capture_default_str();
+  app.add_option("--guidance", o.guidance, "Classifier-free guidance w")->capture_default_str();
+  app.add_option("--out", o.out, "Markdown table to write");
+  app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
+  CLI11_PARSE(app, argc, argv);
+  if (o.seconds < 5 || o.seeds < 1 || o.threads < 1 || o.steps < 1)
+    return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads, --steps >= 1\n"), 1;
+  return run(o);
+}
