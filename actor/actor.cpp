@@ -21,6 +21,9 @@ namespace dancerl::actor {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// Seconds after its last publication before an idle actor redoes its tasks the learner has
+// not accepted (the learner accepts within a second when it hears them).
+constexpr double kRedoAfterS = 10.0;
 using nn::Matrix;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -41,7 +44,7 @@ struct Current {
 
 Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
   if (o.threads < 1) return fail("actor: --threads must be at least 1");
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl actor"});
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl actor", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
   auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_reader");
   if (!catalog_reader) return std::unexpected(catalog_reader.error());
@@ -55,6 +58,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   if (!status_writer) return std::unexpected(status_writer.error());
 
   const std::string actor_id = wire::process_id();
+  const auto started = Clock::now();
   nn::ThreadPool pool(o.threads);
   physics::Scorer scorer;
   ActorReport report;
@@ -63,6 +67,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   uint64_t heartbeat = 0;
   auto last_heartbeat = Clock::now() - std::chrono::seconds(10);
   auto last_weights = Clock::now();
+  auto last_published = Clock::now();  // or the last redo of unaccepted tasks
   std::string state = "waiting for the catalog and weights";
   std::set<std::string> logged;  // refusal kinds logged once
   auto log_once = [&](const std::string& kind, const std::string& message) {
@@ -70,8 +75,15 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   };
 
   auto send_heartbeat = [&] {
-    const msg::Status s = wire::make_status(current ? current->run_id : "", "actor", heartbeat++,
-                                            current ? static_cast<int64_t>(current->version) : -1, state);
+    const msg::Status s = wire::make_status(
+        current ? current->run_id : "", "actor", heartbeat++,
+        current ? static_cast<int64_t>(current->version) : -1, state,
+        {{"published", static_cast<double>(report.published)},
+         {"stale", static_cast<double>(report.stale)},
+         {"failed_writes", static_cast<double>(report.failed_writes)},
+         {"refused_weights", static_cast<double>(report.refused_weights)},
+         {"sample_s", report.sample_s}, {"score_s", report.score_s}, {"idle_s", report.idle_s},
+         {"uptime_s", seconds_since(started)}});
     (void)(*status_writer)->write(s);
     last_heartbeat = Clock::now();
   };
@@ -93,7 +105,22 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     (*weights_reader)->take(weights);
     for (const msg::Weights& w : weights) {
       if (!o.run.empty() && w.run_id() != o.run) continue;
-      if (current && current->run_id == w.run_id() && w.version() <= current->version) continue;
+      if (current && current->run_id == w.run_id() && w.version() == current->version) {
+        // The same version again: a learner restarted with --resume (a new writer; the
+        // same writer rediscovered after a network cut does not resend what this reader
+        // already had). What this actor sent the dead learner is lost, so its tasks are
+        // open again (the new learner drops what it already has as duplicates).
+        current->mine.clear();
+        current->done.clear();
+        log_once("again", "weights v" + std::to_string(w.version()) +
+                              " again (the learner restarted): its open tasks are redone");
+        continue;
+      }
+      // An older version means the learner resumed from an older checkpoint: it is the
+      // version the learner collects now, so it is taken like a new one.
+      if (current && current->run_id == w.run_id() && w.version() < current->version)
+        log_once("back", "weights v" + std::to_string(w.version()) + " after v" + std::to_string(current->version) +
+                             ": the learner resumed from an older checkpoint");
       auto model = wire::read_weights(w);
       if (!model) {
         ++report.refused_weights;
@@ -137,6 +164,26 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       for (const msg::Task& t : current->tasks)
         if (!current->done.count(t.id()) && !current->mine.count(t.id())) open.push_back(&t);
     if (open.empty()) {
+      // Tasks this actor published that the learner has not accepted after kRedoAfterS
+      // were lost: a network cut longer than the participant lease unmatches the writer,
+      // and what it wrote meanwhile is never resent. Once a reader is matched again they
+      // are redone (a copy the learner already has is dropped as a duplicate).
+      if (ready && seconds_since(last_published) > kRedoAfterS && (*trajectory_writer)->matched() > 0) {
+        size_t redo = 0;
+        for (auto it = current->mine.begin(); it != current->mine.end();)
+          if (current->done.count(*it) == 0) {
+            it = current->mine.erase(it);
+            ++redo;
+          } else {
+            ++it;
+          }
+        last_published = Clock::now();
+        if (redo > 0) {
+          std::fprintf(stderr, "dancerl actor %s: %zu tasks of v%u not accepted after %.0f s: redoing them\n",
+                       actor_id.c_str(), redo, current->version, kRedoAfterS);
+          continue;
+        }
+      }
       state = ready ? "waiting for new weights" : "waiting for the catalog and weights";
       const auto idle = Clock::now();
       (*weights_reader)->wait(std::chrono::milliseconds(100));
@@ -162,8 +209,11 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     const double sample_s = seconds_since(t_sample);
 
     const auto t_score = Clock::now();
+    // The dance this chain stands for is its last step's clamped prediction (EDGE returns
+    // it at the last step); x_0 itself carries sigma_K z more, ~0.006 per normalized value,
+    // which is ~2 cm of per-frame jitter of the root and would be scored as foot sliding.
     const motion::RowMatrixXd frames =
-        current->model.motion_normalizer.denormalize(chain.sample().cast<double>().eval());
+        current->model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval());
     const motion::DecodedFrames decoded = motion::decode(frames, 30.0);
     const auto score = scorer.score(decoded.motion, wire::window_beats(*track, task.start_frame(), config.frames));
     const double score_s = seconds_since(t_score);
@@ -215,6 +265,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       continue;
     }
     report.publish_s += seconds_since(t_publish);
+    last_published = Clock::now();
     report.sample_s += sample_s;
     report.score_s += score_s;
     ++report.published;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "idl/bus/security.hpp"
 
 namespace dancerl::actor {
 
@@ -20,6 +21,7 @@ struct ActorOptions {
   int64_t max_samples = 0;    // stop after publishing this many (0: run until stopped)
   double exit_idle_s = 0;     // stop after this long without weights (0: never)
   bool verbose = false;
+  bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")
 };
 
 struct ActorReport {

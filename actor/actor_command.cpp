@@ -6,6 +6,7 @@
 
 #include "actor/actor.hpp"
 #include "cli/command.hpp"
+#include "cli/security_options.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -26,6 +27,7 @@ void add_actor_commands(CLI::App& app) {
   cmd->add_option("--max-samples", o->max_samples, "Exit after publishing this many (0: never)")->capture_default_str();
   cmd->add_option("--exit-idle", o->exit_idle_s, "Exit after this many seconds without new weights (0: never)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o->verbose, "One line per sample");
+  add_security_options(cmd, o->security, "actor");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_actor_signal);
     std::signal(SIGTERM, on_actor_signal);

@@ -16,6 +16,8 @@ void add_learner_commands(CLI::App& app);  // learner/learner_command.cpp
 void add_actor_commands(CLI::App& app);  // actor/actor_command.cpp
 void add_evaluator_commands(CLI::App& app);  // evaluator/evaluator_command.cpp
 void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
+void add_model_commands(CLI::App& app);  // cli/model_commands.cpp
+void add_monitor_commands(CLI::App& app);  // cli/monitor_commands.cpp (monitor, topics)
 
 void add_all_commands(CLI::App& app) {
   add_motion_commands(app);
@@ -30,7 +32,9 @@ void add_all_commands(CLI::App& app) {
   add_actor_commands(app);
   add_evaluator_commands(app);
   add_launch_commands(app);
+  add_monitor_commands(app);
   add_diffusion_commands(app);
+  add_model_commands(app);
   add_metrics_commands(app);
 }
 

@@ -46,11 +46,14 @@ struct LaunchOptions {
   int samples_per_iter = 16;
   int samples_per_track = 4;
   double lr = 1e-5;
+  double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
   int eval_every = 5;
   int eval_windows = 4;  // held-out windows per test track in each evaluation
   int actor_threads = 1;
   int learner_threads = 2;
   int ddim_steps = 50;
+  // --secure DIR: every role gets it and uses its own identity there; this process is "launch".
+  bus::SecurityOptions security{.identity = "launch"};
 };
 
 std::atomic<bool> g_launch_stop{false};
@@ -153,13 +156,14 @@ int run_local(LaunchOptions o) {
 
   std::fprintf(stderr, "dancerl launch: run %s, domain %s, %d actors, %d iterations; logs in %s\n",
                o.run.c_str(), domain.c_str(), o.actors, o.iterations, dir.c_str());
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl launch"});
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl launch", .security = o.security});
   if (!participant) return report(participant.error());
   auto iterations = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
   if (!iterations) return report(iterations.error());
 
   std::vector<Child> children;
-  auto start = [&](const std::string& role, const std::vector<std::string>& args) -> bool {
+  auto start = [&](const std::string& role, std::vector<std::string> args) -> bool {
+    if (o.security.enabled()) args.insert(args.end(), {"--secure", o.security.dir});
     auto c = spawn(role, args, (dir / (role + ".log")).string());
     if (!c) {
       report(c.error());
@@ -176,7 +180,8 @@ int run_local(LaunchOptions o) {
                                "--domain", domain, "--state", (dir / "learner.state").string(),
                                "--samples-per-iter", std::to_string(o.samples_per_iter),
                                "--samples-per-track", std::to_string(o.samples_per_track),
-                               "--lr", std::to_string(o.lr), "--iterations", std::to_string(o.iterations),
+                               "--lr", std::to_string(o.lr), "--alpha", std::to_string(o.alpha),
+                               "--beta", std::to_string(o.beta), "--iterations", std::to_string(o.iterations),
                                "--threads", std::to_string(o.learner_threads),
                                "--ddim-steps", std::to_string(o.ddim_steps)});
   for (int i = 0; ok && i < o.actors; ++i)
@@ -258,6 +263,8 @@ int run_local(LaunchOptions o) {
 
 }  // namespace
 
+void add_launch_cluster_command(CLI::App* launch);  // cli/launch_cluster_commands.cpp
+
 void add_launch_commands(CLI::App& app) {
   CLI::App* launch = app.add_subcommand("launch", "Start the whole system");
   launch->require_subcommand(1);
@@ -275,12 +282,17 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--samples-per-iter", o->samples_per_iter, "Trajectories per update")->capture_default_str();
   local->add_option("--samples-per-track", o->samples_per_track, "Samples of each track per iteration")->capture_default_str();
   local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
+  local->add_option("--alpha", o->alpha, "Weight of the imitation advantage")->capture_default_str();
+  local->add_option("--beta", o->beta, "Weight of the anti-freezing advantage (0: none)")->capture_default_str();
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->capture_default_str();
   local->add_option("--learner-threads", o->learner_threads, "Learner threads")->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
+  local->add_option("--secure", o->security.dir,
+                    "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
   on_run(local, [o] { return run_local(*o); });
+  add_launch_cluster_command(launch);
 }
 
 }  // namespace dancerl::cli

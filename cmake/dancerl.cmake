@@ -17,10 +17,11 @@ function(dancerl_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
 endfunction()
 
-# dancerl_test(NAME SOURCES ... [DEPS ...]): one GoogleTest binary registered with ctest.
+# dancerl_test(NAME SOURCES ... [DEPS ...] [PROPERTIES ...]): one GoogleTest binary
+# registered with ctest; PROPERTIES (e.g. LABELS cluster TIMEOUT 120) go to every test of it.
 # Tests are discovered when ctest runs, so building never executes a test binary.
 function(dancerl_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
@@ -30,7 +31,7 @@ function(dancerl_test name)
     DANCERL_BINARY_DIR="${PROJECT_BINARY_DIR}"
     DANCERL_EXE="$<TARGET_FILE:dancerl>")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30 TEST_PREFIX "${name}."
-    PROPERTIES ENVIRONMENT "DANCERL_EXE=$<TARGET_FILE:dancerl>")
+    PROPERTIES ENVIRONMENT "DANCERL_EXE=$<TARGET_FILE:dancerl>" ${ARG_PROPERTIES})
 endfunction()
 
 # dancerl_bench(NAME SOURCES ... [DEPS ...]): a benchmark binary, never run by ctest.

@@ -20,6 +20,8 @@ packages=(
   libopenblas0-pthread
   # multi-host tests (network namespaces, nftables), plotting
   iproute2 nftables procps openssl
+  # dancerl launch cluster (ssh, scp)
+  openssh-client
 )
 
 export DEBIAN_FRONTEND=noninteractive

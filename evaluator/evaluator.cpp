@@ -79,7 +79,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
     if (!gt) return std::unexpected(gt.error());
     truth = std::move(*gt);
   }
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl evaluator"});
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl evaluator", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
   auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_reader");
   if (!catalog_reader) return std::unexpected(catalog_reader.error());
@@ -246,7 +246,11 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
         }
     if (Clock::now() - last_beat > std::chrono::seconds(1)) {
       const msg::Status s =
-          wire::make_status(o.run, "evaluator", seq++, -1, worker.busy() ? "evaluating" : "archiving");
+          wire::make_status(o.run, "evaluator", seq++, -1, worker.busy() ? "evaluating" : "archiving",
+                            {{"samples", static_cast<double>(report.samples)},
+                             {"iterations", static_cast<double>(report.iterations)},
+                             {"evaluations", static_cast<double>(report.evaluations)},
+                             {"refused", static_cast<double>(report.refused)}});
       (void)(*status_writer)->write(s);
       last_beat = Clock::now();
     }

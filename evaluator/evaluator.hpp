@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "idl/bus/security.hpp"
 
 namespace dancerl::evaluator {
 
@@ -22,6 +23,7 @@ struct EvaluatorOptions {
   std::string corpus_dir = "corpus";  // ground truth for Div/FID ("" or missing: skipped)
   int exit_after_version = -1;        // exit once this version is evaluated and archived
   bool verbose = false;
+  bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
 };
 
 struct EvaluatorReport {

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/command.hpp"
+#include "cli/security_options.hpp"
 #include "evaluator/evaluator.hpp"
 
 namespace dancerl::cli {
@@ -29,6 +30,7 @@ void add_evaluator_commands(CLI::App& app) {
   cmd->add_option("--corpus", o->corpus_dir, "Corpus whose test clips are the ground truth of Div/FID")->capture_default_str();
   cmd->add_option("--exit-after-version", o->exit_after_version, "Exit once this version is archived (and evaluated)");
   cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
+  add_security_options(cmd, o->security, "evaluator");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_evaluator_signal);
     std::signal(SIGTERM, on_evaluator_signal);

@@ -31,9 +31,11 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${profiles_xml})
 file(READ ${profiles_xml} DANCERL_PROFILES_XML)
 configure_file(bus/embedded_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp @ONLY)
 
+# bus/security.cpp checks the DDS-Security files with OpenSSL (libssl-dev comes with libfastrtps-dev).
+find_package(OpenSSL REQUIRED)
 dancerl_library(dancerl_bus
-  SOURCES bus/bus.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
-  DEPS dancerl_idl_types dancerl_common)
+  SOURCES bus/bus.cpp bus/security.cpp bus/shm_cleanup.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
+  DEPS dancerl_idl_types dancerl_common OpenSSL::Crypto)
 
 # Between the messages and the core types: checksums, conversions, receivers' checks.
 dancerl_library(dancerl_wire SOURCES wire/wire.cpp DEPS dancerl_idl_types dancerl_diffusion dancerl_common)

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <numeric>
 #include <set>
 #include <thread>
@@ -158,7 +159,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   auto music = load_music(o.corpus_dir, o.run);
   if (!music) return std::unexpected(music.error());
 
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl learner"});
+  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl learner", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
   auto catalog_writer = bus::Writer<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_writer");
   if (!catalog_writer) return std::unexpected(catalog_writer.error());
@@ -189,11 +190,18 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   std::atomic<bool> beating{true};
   std::atomic<uint32_t> shown_version{rl.version};
   std::atomic<int> state_code{0};
+  std::mutex counters_mutex;
+  wire::Counters counters;  // the heartbeat's figures, set by the collecting loop
   std::thread heart([&] {
     uint64_t seq = 0;
     while (beating.load()) {
+      wire::Counters now;
+      {
+        std::lock_guard lock(counters_mutex);
+        now = counters;
+      }
       const msg::Status s = wire::make_status(o.run, "learner", seq++, shown_version.load(),
-                                              state_code.load() == 0 ? "collecting" : "updating");
+                                              state_code.load() == 0 ? "collecting" : "updating", now);
       (void)(*status_writer)->write(s);
       for (int i = 0; i < 10 && beating.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -223,14 +231,29 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
 
   LearnerReport report;
   std::map<std::string, int64_t> dropped_total;
+  std::map<std::string, int64_t> rejected_by_actor;  // every drop, by the trajectory's actor
+  int64_t received = 0;
   std::set<std::string> logged;
-  auto drop = [&](std::map<std::string, int64_t>& counts, const std::string& kind,
-                  const std::string& detail) {
+  auto drop = [&](std::map<std::string, int64_t>& counts, const std::string& actor_id,
+                  const std::string& kind, const std::string& detail) {
     ++counts[kind];
     ++dropped_total[kind];
+    ++rejected_by_actor[actor_id];
     if (logged.insert(kind).second)
       std::fprintf(stderr, "dancerl learner: dropped a trajectory (%s): %s (logged once per kind)\n",
                    kind.c_str(), detail.c_str());
+  };
+  // Collected of needed for the current version, iterations done, drops by reason and by actor.
+  auto set_counters = [&](size_t collected, size_t needed) {
+    wire::Counters c = {{"iterations", static_cast<double>(report.iterations)},
+                        {"collected", static_cast<double>(collected)},
+                        {"needed", static_cast<double>(needed)},
+                        {"received", static_cast<double>(received)}};
+    for (const auto& [kind, n] : dropped_total) c.emplace_back("dropped." + kind, static_cast<double>(n));
+    for (const auto& [actor_id, n] : rejected_by_actor)
+      c.emplace_back("rejected." + actor_id, static_cast<double>(n));
+    std::lock_guard lock(counters_mutex);
+    counters = std::move(c);
   };
   auto save = [&]() -> Status {
     rl.imit_buffers = imit.buffers();
@@ -265,39 +288,41 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     std::vector<bool> have(tasks.size(), false);
     std::vector<NamedValues> sample_metrics(tasks.size());
     size_t accepted = 0;
+    set_counters(accepted, tasks.size());
     std::vector<msg::Trajectory> incoming;
     while (accepted < tasks.size() && !stop.load()) {
       if (!(*trajectory_reader)->wait(std::chrono::milliseconds(200))) continue;
       incoming.clear();
       (*trajectory_reader)->take(incoming);
+      received += static_cast<int64_t>(incoming.size());
       bool changed = false;
       for (const msg::Trajectory& t : incoming) {
         if (t.run_id() != o.run) {
-          drop(dropped, "wrong_run", "run '" + t.run_id() + "' from " + t.actor_id());
+          drop(dropped, t.actor_id(), "wrong_run", "run '" + t.run_id() + "' from " + t.actor_id());
           continue;
         }
         if (t.version() != rl.version) {
-          drop(dropped, "stale", "version " + std::to_string(t.version()) + " while collecting " +
+          drop(dropped, t.actor_id(), "stale", "version " + std::to_string(t.version()) + " while collecting " +
                                      std::to_string(rl.version) + ", from " + t.actor_id());
           continue;
         }
         if (t.task_id() >= tasks.size()) {
-          drop(dropped, "unknown_task", "task " + std::to_string(t.task_id()) + " from " + t.actor_id());
+          drop(dropped, t.actor_id(), "unknown_task", "task " + std::to_string(t.task_id()) + " from " + t.actor_id());
           continue;
         }
         const msg::Task& task = tasks[t.task_id()];
         if (t.track_id() != task.track_id() || t.start_frame() != task.start_frame() ||
             t.seed() != task.seed()) {
-          drop(dropped, "unknown_music", "task " + std::to_string(t.task_id()) + " is " +
+          drop(dropped, t.actor_id(), "unknown_music", "task " + std::to_string(t.task_id()) + " is " +
                                              task.track_id() + ", the trajectory says " + t.track_id());
           continue;
         }
         if (auto refusal = wire::check_trajectory(t, o.run, rl.model.config, o.ddim_steps)) {
-          drop(dropped, refusal->kind, refusal->detail);
+          drop(dropped, t.actor_id(), refusal->kind, refusal->detail);
           continue;
         }
         if (have[t.task_id()]) {
-          drop(dropped, "duplicate", "task " + std::to_string(t.task_id()) + " again, from " + t.actor_id());
+          drop(dropped, t.actor_id(), "duplicate", "task " + std::to_string(t.task_id()) + " again, from " + t.actor_id());
           continue;
         }
         Sample& s = samples[t.task_id()];
@@ -315,6 +340,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         changed = true;
       }
       if (changed) (void)(*progress_writer)->write(progress);
+      set_counters(accepted, tasks.size());
     }
     if (stop.load()) {
       report.interrupted = true;

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "idl/bus/security.hpp"
 
 namespace dancerl::learner {
 
@@ -41,6 +42,7 @@ struct LearnerOptions {
   int domain = 0;
   uint64_t seed = 1;
   std::string preset;      // optional: the base must be this preset
+  bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "learner")
 };
 
 struct IterationSummary {

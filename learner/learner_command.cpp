@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/command.hpp"
+#include "cli/security_options.hpp"
 #include "learner/learner.hpp"
 
 namespace dancerl::cli {
@@ -59,6 +60,7 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the tasks")->capture_default_str();
   cmd->add_option("--preset", o->preset, "Refuse a base model of another preset");
+  add_security_options(cmd, o->security, "learner");
   on_run(cmd, [o] {
     if (!o->resume && o->base.empty()) return report(Error{"learner: --base is required for a new run"});
     return run(*o);

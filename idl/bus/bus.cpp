@@ -1,4 +1,5 @@
 #include "idl/bus/bus.hpp"
+#include "idl/bus/shm_cleanup.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
@@ -40,6 +41,7 @@ Status load_profiles(const std::string& profiles_file) {
 }
 
 Result<std::shared_ptr<Participant>> Participant::create(const BusOptions& options) {
+  clean_stale_shared_memory_once();  // files left in /dev/shm by killed processes (shm_cleanup.hpp)
   if (auto loaded = load_profiles(options.profiles_file); !loaded)
     return std::unexpected(loaded.error());
   if (options.domain < 0 || options.domain > 232)
@@ -50,12 +52,23 @@ Result<std::shared_ptr<Participant>> Participant::create(const BusOptions& optio
       ReturnCode_t::RETCODE_OK)
     return fail("no participant profile '" + options.participant_profile + "' in the XML profiles");
   qos.name(options.name);
+  if (options.security.enabled()) {
+    // Checked with OpenSSL first: a bad file is one clear error, not a Fast DDS log.
+    auto properties = security_properties(options.security);
+    if (!properties) return std::unexpected(properties.error());
+    for (const auto& [name, value] : *properties) qos.properties().properties().emplace_back(name, value);
+  }
   std::shared_ptr<Participant> p(new Participant());
   p->domain_ = options.domain;
+  p->identity_ = options.security.enabled() ? options.security.identity : std::string();
   // StatusMask::none(): a participant listener would otherwise swallow the readers'
   // on_data_available (SETUP.md).
   p->participant_ = factory->create_participant(options.domain, qos, nullptr,
                                                 dds::StatusMask::none());
+  if (p->participant_ == nullptr && options.security.enabled())
+    return fail("cannot create a secure DDS participant on domain " + std::to_string(options.domain) +
+                " with identity '" + options.security.identity + "' of " + options.security.dir +
+                " (Fast DDS refused the security material; see its log above)");
   if (p->participant_ == nullptr)
     return fail("cannot create a DDS participant on domain " + std::to_string(options.domain));
   p->publisher_ = p->participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);

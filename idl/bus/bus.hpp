@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "idl/bus/security.hpp"
 
 namespace dancerl::bus {
 
@@ -35,6 +36,8 @@ struct BusOptions {
   std::string profiles_file;
   std::string participant_profile = "dancerl_participant";
   std::string name = "dancerl";  // participant name, shown by discovery tools
+  // DDS-Security (security.hpp): empty dir means an unsecured participant.
+  SecurityOptions security;
 };
 
 // Loads the XML profiles once per process; later calls return the first result.
@@ -54,6 +57,14 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return domain_; }
+  // The DDS-Security identity ("actor", ...); empty for an unsecured participant.
+  const std::string& identity() const { return identity_; }
+  // Why creating a reader or writer can fail, for its error message.
+  std::string entity_failure_hint() const {
+    return identity_.empty() ? "is it in the XML profiles?"
+                             : "is it in the XML profiles, and do the permissions of identity '" + identity_ +
+                                   "' allow it?";
+  }
 
   // Registers the type (once) and returns the topic of that name (created once).
   Result<eprosima::fastdds::dds::Topic*> topic(const std::string& name,
@@ -63,6 +74,7 @@ class Participant {
   Participant() = default;
   std::mutex mutex_;
   int domain_ = 0;
+  std::string identity_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -81,8 +93,8 @@ class Writer {
     if (!topic) return std::unexpected(topic.error());
     auto* writer = participant->publisher()->create_datawriter_with_profile(*topic, profile);
     if (writer == nullptr)
-      return fail("cannot create a writer on " + topic_name + " with QoS profile '" + profile +
-                  "' (is it in the XML profiles?)");
+      return fail("cannot create a writer on " + topic_name + " with QoS profile '" + profile + "' (" +
+                  participant->entity_failure_hint() + ")");
     return std::unique_ptr<Writer>(new Writer(std::move(participant), writer, topic_name));
   }
   ~Writer() { participant_->publisher()->delete_datawriter(writer_); }
@@ -131,8 +143,8 @@ class Reader {
     reader->reader_ = participant->subscriber()->create_datareader_with_profile(
         *topic, profile, &reader->listener_, eprosima::fastdds::dds::StatusMask::data_available());
     if (reader->reader_ == nullptr)
-      return fail("cannot create a reader on " + topic_name + " with QoS profile '" + profile +
-                  "' (is it in the XML profiles?)");
+      return fail("cannot create a reader on " + topic_name + " with QoS profile '" + profile + "' (" +
+                  participant->entity_failure_hint() + ")");
     return reader;
   }
   ~Reader() {

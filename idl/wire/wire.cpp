@@ -198,11 +198,12 @@ const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id)
 }
 
 std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::string& run_id,
-                                        const diffusion::DenoiserConfig& config, int ddim_steps) {
+                                        const diffusion::DenoiserConfig& config, int ddim_steps,
+                                        size_t max_floats) {
   const std::string what = "trajectory of task " + std::to_string(t.task_id()) + " from " + t.actor_id();
   if (t.run_id() != run_id)
     return Refusal{"wrong_run", what + ": run '" + t.run_id() + "', expected '" + run_id + "'"};
-  if (t.latents().size() > kMaxTrajectoryFloats)
+  if (t.latents().size() > max_floats)
     return Refusal{"oversized", what + ": " + std::to_string(t.latents().size()) + " latent values"};
   if (t.steps() != ddim_steps || t.frames() != config.frames ||
       t.channels() != config.motion_channels ||
@@ -240,7 +241,8 @@ std::vector<double> window_beats(const msg::Track& track, long start, long frame
 }
 
 msg::Status make_status(const std::string& run_id, const std::string& role, uint64_t seq,
-                        int64_t weights_version, const std::string& state) {
+                        int64_t weights_version, const std::string& state,
+                        const Counters& counters) {
   msg::Status s;
   s.run_id(run_id);
   s.role(role);
@@ -250,6 +252,12 @@ msg::Status make_status(const std::string& run_id, const std::string& role, uint
   s.time_ns(static_cast<uint64_t>(unix_now() * 1e9));
   s.weights_version(weights_version);
   s.state(state);
+  for (const auto& [name, value] : counters) {
+    msg::Counter c;
+    c.name(name);
+    c.value(value);
+    s.counters().push_back(std::move(c));
+  }
   return s;
 }
 

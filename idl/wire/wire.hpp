@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/common/error.hpp"
@@ -72,9 +73,11 @@ const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id)
 
 // --- trajectories ----------------------------------------------------------------------
 // Checks a trajectory against what its version's weights say: run id, shapes, sizes,
-// finite values, checksum. Returns the refusal or nothing.
+// finite values, checksum. Returns the refusal or nothing. More than `max_floats` latent
+// values is "oversized" (no model makes that many), checked before anything is read.
 std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const std::string& run_id,
-                                        const diffusion::DenoiserConfig& config, int ddim_steps);
+                                        const diffusion::DenoiserConfig& config, int ddim_steps,
+                                        size_t max_floats = kMaxTrajectoryFloats);
 
 // The latents of a checked trajectory: (K+1) of (F x C).
 std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory);
@@ -83,9 +86,12 @@ std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory)
 // window's start (what the scorer's BAS takes).
 std::vector<double> window_beats(const msg::Track& track, long start, long frames);
 
-// A heartbeat of this process (host, pid, wall clock filled in).
+// A heartbeat of this process (host, pid, wall clock filled in), with its counters
+// (name -> value: totals such as "published", "dropped.nan"; the monitor shows them).
+using Counters = std::vector<std::pair<std::string, double>>;
 msg::Status make_status(const std::string& run_id, const std::string& role, uint64_t seq,
-                        int64_t weights_version, const std::string& state);
+                        int64_t weights_version, const std::string& state,
+                        const Counters& counters = {});
 
 // "host:pid" of this process.
 std::string process_id();

@@ -20,9 +20,8 @@ inline std::string dancerl_exe() {
   return exe != nullptr ? exe : DANCERL_EXE;
 }
 
-// with_stderr = false drops stderr (progress lines) and keeps stdout alone.
-inline CommandResult run_dancerl(const std::string& args, bool with_stderr = true) {
-  const std::string command = dancerl_exe() + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+// A shell command line: what it printed (as the line redirects it) and its exit code.
+inline CommandResult run_shell(const std::string& command) {
   CommandResult r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -32,6 +31,11 @@ inline CommandResult run_dancerl(const std::string& args, bool with_stderr = tru
   const int status = pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// with_stderr = false drops stderr (progress lines) and keeps stdout alone.
+inline CommandResult run_dancerl(const std::string& args, bool with_stderr = true) {
+  return run_shell(dancerl_exe() + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 }  // namespace dancerl::testing

@@ -1,0 +1,150 @@
+#include "monitor/listener.hpp"
+
+#include "idl/bus/bus.hpp"
+#include "idl/rlPubSubTypes.h"
+#include "idl/statusPubSubTypes.h"
+#include "idl/wire/wire.hpp"
+#include "monitor/topics.hpp"
+
+namespace dancerl::monitor {
+
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+
+// A sample whose source timestamp is this much older than the monitor's start was in a
+// durable (transient-local) history, not published while the monitor listened.
+constexpr double kHistorySlack_s = 1.0;
+
+const TopicSpec& spec(const std::string& topic) {
+  for (const TopicSpec& s : topic_specs())
+    if (s.topic == topic) return s;
+  return topic_specs().front();  // not reached: every topic used here is in the table
+}
+
+template <class PubSubType>
+Result<std::unique_ptr<bus::Reader<PubSubType>>> reader(const std::shared_ptr<bus::Participant>& p,
+                                                        const std::string& topic) {
+  return bus::Reader<PubSubType>::create(p, topic, spec(topic).reader_profile);
+}
+
+}  // namespace
+
+struct Listener::Impl {
+  std::shared_ptr<bus::Participant> participant;
+  std::unique_ptr<bus::Reader<msg::StatusPubSubType>> status;
+  std::unique_ptr<bus::Reader<msg::CatalogPubSubType>> catalog;
+  std::unique_ptr<bus::Reader<msg::WeightsPubSubType>> weights;
+  std::unique_ptr<bus::Reader<msg::ProgressPubSubType>> progress;
+  std::unique_ptr<bus::Reader<msg::TrajectoryPubSubType>> trajectories;
+  std::unique_ptr<bus::Reader<msg::IterationPubSubType>> iterations;
+  std::unique_ptr<bus::Writer<msg::StatusPubSubType>> status_writer;
+  double started_s = 0;
+  double last_beat_s = -1e300;
+  uint64_t seq = 0;
+  uint64_t messages = 0;
+  int64_t newest_weights = -1;
+
+  // Takes every waiting sample of one reader: counts it (serialized size), then `on` checks
+  // and records it.
+  template <class PubSubType, class On>
+  void drain(bus::Reader<PubSubType>& r, const std::string& topic, Tracker& tracker, double now_s,
+             On on) {
+    using Message = typename PubSubType::type;
+    Message m;
+    dds::SampleInfo info;
+    while (r.dds()->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const double source_s =
+          info.source_timestamp.seconds() + info.source_timestamp.nanosec() * 1e-9;
+      const size_t bytes = Message::getCdrSerializedSize(m) + 4;  // + the CDR encapsulation
+      tracker.count(topic, bytes, now_s, source_s < started_s - kHistorySlack_s);
+      ++messages;
+      on(m);
+      m = Message();
+    }
+  }
+};
+
+Listener::Listener(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Listener::~Listener() = default;
+
+Result<std::unique_ptr<Listener>> Listener::create(const ListenOptions& o, double started_s) {
+  auto impl = std::make_unique<Impl>();
+  impl->started_s = started_s;
+  auto participant = bus::Participant::create({.domain = o.domain,
+                                               .profiles_file = o.profiles_file,
+                                               .name = "dancerl monitor",
+                                               .security = o.security});
+  if (!participant) return std::unexpected(participant.error());
+  impl->participant = *participant;
+  auto& p = impl->participant;
+  auto status = reader<msg::StatusPubSubType>(p, wire::kStatusTopic);
+  if (!status) return std::unexpected(status.error());
+  impl->status = std::move(*status);
+  auto catalog = reader<msg::CatalogPubSubType>(p, wire::kCatalogTopic);
+  if (!catalog) return std::unexpected(catalog.error());
+  impl->catalog = std::move(*catalog);
+  auto weights = reader<msg::WeightsPubSubType>(p, wire::kWeightsTopic);
+  if (!weights) return std::unexpected(weights.error());
+  impl->weights = std::move(*weights);
+  auto progress = reader<msg::ProgressPubSubType>(p, wire::kProgressTopic);
+  if (!progress) return std::unexpected(progress.error());
+  impl->progress = std::move(*progress);
+  auto trajectories = reader<msg::TrajectoryPubSubType>(p, wire::kTrajectoriesTopic);
+  if (!trajectories) return std::unexpected(trajectories.error());
+  impl->trajectories = std::move(*trajectories);
+  auto iterations = reader<msg::IterationPubSubType>(p, wire::kIterationsTopic);
+  if (!iterations) return std::unexpected(iterations.error());
+  impl->iterations = std::move(*iterations);
+  if (o.heartbeat) {
+    auto writer = bus::Writer<msg::StatusPubSubType>::create(
+        p, wire::kStatusTopic, spec(wire::kStatusTopic).writer_profile);
+    if (!writer) return std::unexpected(writer.error());
+    impl->status_writer = std::move(*writer);
+  }
+  return std::unique_ptr<Listener>(new Listener(std::move(impl)));
+}
+
+void Listener::poll(Tracker& tracker, double now_s) {
+  Impl& s = *impl_;
+  for (const TopicSpec& t : topic_specs()) tracker.add_topic(t.topic);
+  s.drain(*s.status, wire::kStatusTopic, tracker, now_s, [&](const msg::Status& m) {
+    if (m.role().empty() || m.host().empty() || m.pid() == 0)
+      tracker.invalid(wire::kStatusTopic, "identity");
+    else
+      tracker.on_status(m, now_s);
+  });
+  s.drain(*s.catalog, wire::kCatalogTopic, tracker, now_s, [&](const msg::Catalog& m) {
+    if (!wire::check_catalog(m)) tracker.invalid(wire::kCatalogTopic, "checksum");
+  });
+  s.drain(*s.weights, wire::kWeightsTopic, tracker, now_s, [&](const msg::Weights& m) {
+    if (wire::params_checksum(m.params()) != m.params_checksum())
+      tracker.invalid(wire::kWeightsTopic, "checksum");
+    else
+      s.newest_weights = std::max<int64_t>(s.newest_weights, m.version());
+  });
+  s.drain(*s.progress, wire::kProgressTopic, tracker, now_s, [&](const msg::Progress& m) {
+    for (const uint32_t id : m.done())
+      if (id >= m.tasks()) {
+        tracker.invalid(wire::kProgressTopic, "shape");
+        return;
+      }
+    tracker.on_progress(m);
+  });
+  s.drain(*s.trajectories, wire::kTrajectoriesTopic, tracker, now_s, [&](const msg::Trajectory& m) {
+    if (wire::trajectory_checksum(m) != m.checksum())
+      tracker.invalid(wire::kTrajectoriesTopic, "checksum");
+    tracker.on_trajectory(m, now_s);
+  });
+  s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s,
+          [&](const msg::Iteration& m) { tracker.on_iteration(m); });
+  if (s.status_writer && now_s - s.last_beat_s >= 1.0) {
+    (void)s.status_writer->write(
+        wire::make_status("", "monitor", s.seq++, s.newest_weights, "watching",
+                          {{"messages", static_cast<double>(s.messages)}}));
+    s.last_beat_s = now_s;
+  }
+}
+
+}  // namespace dancerl::monitor
