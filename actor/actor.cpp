@@ -169,14 +169,8 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       // and what it wrote meanwhile is never resent. Once a reader is matched again they
       // are redone (a copy the learner already has is dropped as a duplicate).
       if (ready && seconds_since(last_published) > kRedoAfterS && (*trajectory_writer)->matched() > 0) {
-        size_t redo = 0;
-        for (auto it = current->mine.begin(); it != current->mine.end();)
-          if (current->done.count(*it) == 0) {
-            it = current->mine.erase(it);
-            ++redo;
-          } else {
-            ++it;
-          }
+        const size_t redo =
+            std::erase_if(current->mine, [&](uint32_t id) { return current->done.count(id) == 0; });
         last_published = Clock::now();
         if (redo > 0) {
           std::fprintf(stderr, "dancerl actor %s: %zu tasks of v%u not accepted after %.0f s: redoing them\n",

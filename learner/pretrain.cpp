@@ -136,9 +136,8 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
       return std::unexpected(same.error());
     if (from->music_normalizer.channels() != music::kFeatureDim)
       return fail_file(o.init, "has no music normalizer (not written by dancerl pretrain)");
-    ck = weights_only(*from);
+    ck = weights_only(*from);  // its step is reset with the fresh state below
     ck.seed = o.seed;
-    ck.state.step = 0;
   } else {
     ck.config = *config;
     ck.seed = o.seed;

@@ -201,6 +201,15 @@ bool ClusterRun::wait_log(const std::string& name, const std::string& text,
   return wait_for([&] { return log(name).find(text) != std::string::npos; }, timeout);
 }
 
+::testing::AssertionResult ClusterRun::archived_iterations(size_t n,
+                                                          std::chrono::milliseconds timeout) const {
+  if (wait_for([&] { return iterations().size() >= n; }, timeout)) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "the evaluator archived " << iterations().size() << " of " << n
+                                       << " iterations; its log:\n"
+                                       << log("evaluator") << "\nthe learner's log:\n"
+                                       << log("learner");
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

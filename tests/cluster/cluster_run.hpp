@@ -3,6 +3,8 @@
 // binary, a tiny model and a small corpus (made once per test binary), a run folder of its
 // own, and read-only looks at the evaluator's SQLite database while it runs.
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -64,6 +66,9 @@ class ClusterRun {
   // Waits until NAME.log contains `text`.
   bool wait_log(const std::string& name, const std::string& text,
                 std::chrono::milliseconds timeout) const;
+  // Waits until the evaluator has archived at least `n` iterations; on timeout a failure
+  // that says how many it has, with the evaluator's and the learner's logs.
+  ::testing::AssertionResult archived_iterations(size_t n, std::chrono::milliseconds timeout) const;
 
   Hosts& hosts() { return hosts_; }
 

@@ -41,9 +41,7 @@ double three_iterations(ClusterRun& run, const std::vector<std::string>& server_
                             << run.log("actor1");
   const double wall = testing::seconds_since(t0);
   EXPECT_EQ(hosts.status(learner), 0) << run.log("learner");
-  EXPECT_TRUE(ClusterRun::wait_for([&] { return run.iterations().size() >= kIterations; }, 45s))
-      << "the evaluator archived " << run.iterations().size() << " iterations; its log:\n"
-      << run.log("evaluator");
+  EXPECT_TRUE(run.archived_iterations(kIterations, 45s));
   for (pid_t p : {a1, a2, evaluator}) hosts.stop(p, SIGTERM);
 
   const auto iterations = run.iterations();

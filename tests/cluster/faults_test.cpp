@@ -143,9 +143,7 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
                                              << run.log("learner") << run.log("actor2");
   EXPECT_EQ(hosts.status(learner), 0);
   const double done_s = testing::seconds_since(t0);
-  ASSERT_TRUE(ClusterRun::wait_for([&] { return run.iterations().size() >= 2; }, 45s))
-      << run.iterations().size() << " iterations archived; the evaluator's log:\n"
-      << run.log("evaluator") << "\nthe learner's log:\n" << run.log("learner");
+  ASSERT_TRUE(run.archived_iterations(2, 45s));
   hosts.stop(survivor, SIGTERM);
   hosts.stop(evaluator, SIGTERM);
 
@@ -218,9 +216,7 @@ TEST(ClusterFaults, LearnerKilledThenResumedContinuesAtTheNextVersion) {
                                              << run.log("learner");
   EXPECT_EQ(hosts.status(resumed), 0) << run.log("learner");
   const double resumed_s = testing::seconds_since(t_restart);
-  ASSERT_TRUE(ClusterRun::wait_for([&] { return run.iterations().size() >= 2; }, 45s))
-      << run.iterations().size() << " iterations archived; the evaluator's log:\n"
-      << run.log("evaluator") << "\nthe learner's log:\n" << run.log("learner");
+  ASSERT_TRUE(run.archived_iterations(2, 45s));
   for (pid_t p : {a1, a2, evaluator}) hosts.stop(p, SIGTERM);
 
   const std::string after = run.log("learner").substr(log_at_kill);
@@ -279,9 +275,7 @@ TEST(ClusterFaults, EvaluatorKilledThenRestartedLosesNoIteration) {
   ASSERT_GT(restarted, 0);
   ASSERT_TRUE(hosts.wait_exit(learner, 90s)) << run.log("learner");
   EXPECT_EQ(hosts.status(learner), 0);
-  ASSERT_TRUE(ClusterRun::wait_for([&] { return run.iterations().size() >= 3; }, 45s))
-      << run.iterations().size() << " iterations archived; the evaluator's log:\n"
-      << run.log("evaluator");
+  ASSERT_TRUE(run.archived_iterations(3, 45s));
   const double caught_up_s = testing::seconds_since(t_restart);
   for (pid_t p : {a1, a2, restarted}) hosts.stop(p, SIGTERM);
 
@@ -353,9 +347,7 @@ TEST(ClusterFaults, NetworkCutFor20sActorsResumeWithoutRestart) {
       << run.log("learner") << run.log("actor1");
   EXPECT_EQ(hosts.status(learner), 0);
   const double done_s = testing::seconds_since(t_restore);
-  ASSERT_TRUE(ClusterRun::wait_for([&] { return run.iterations().size() >= 2; }, 45s))
-      << run.iterations().size() << " iterations archived; the evaluator's log:\n"
-      << run.log("evaluator") << "\nthe learner's log:\n" << run.log("learner");
+  ASSERT_TRUE(run.archived_iterations(2, 45s));
   const bool a1_alive = hosts.running(a1), a2_alive = hosts.running(a2);
   for (pid_t p : {a1, a2, evaluator}) hosts.stop(p, SIGTERM);
 
