@@ -425,8 +425,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       if (auto saved = save(); !saved) return std::unexpected(saved.error());
   }
   if (auto saved = save(); !saved) return std::unexpected(saved.error());
-  // Let late readers take the last weights before the participant goes.
-  for (int i = 0; i < 10 && (*weights_writer)->dds()->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
+  // Let late readers take the last weights, and the evaluator the last iteration record,
+  // before the participant goes (a reliable sample not yet acknowledged dies with it).
+  for (eprosima::fastdds::dds::DataWriter* writer : {(*weights_writer)->dds(), (*iteration_writer)->dds()})
+    for (int i = 0; i < 10 && writer->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
   return report;
 }
 
