@@ -17,6 +17,10 @@
 //     the first N windows of the corpus (150-frame stride, clean clips and artifact windows),
 //     one line each: the reference's fastest joint (m/s), r_imit, failure, residual, distance.
 //
+//   physics_bench speeds
+//     every clean clip's reference speeds: percentiles of the fastest joint per frame
+//     (m/s), frames above 4..10 m/s, the fastest frame of the 12 fastest clips and its move.
+//
 //   DANCERL_CLIP=ID physics_bench frames --stride START
 //     one window (clip ID, from frame START) frame by frame: mean and worst joint distance,
 //     reference and imitated root and lowest joint (DANCERL_EVERY=1: every frame).
@@ -243,6 +247,61 @@ int run_frames(const corpus::Corpus& c, const std::string& id, int start) {
   return 1;
 }
 
+// Every clean clip's reference speeds: the fastest joint per frame (finite differences of
+// FK positions), its percentiles and the fastest frames with the move being danced.
+int run_speeds(const corpus::Corpus& c) {
+  physics::Scorer scorer(bench_config());
+  if (!scorer.ok()) return 1;
+  std::vector<double> fastest;  // per frame, all clean clips
+  struct Peak {
+    double v;
+    std::string where;
+  };
+  std::vector<Peak> peaks;  // per clip
+  for (const auto& clip : c.clips) {
+    if (!clip.artifacts.empty()) continue;
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) return 1;
+    const auto fk = motion::forward_kinematics(*m, scorer.humanoid().skeleton()).positions;
+    Peak peak{0, ""};
+    for (int f = 0; f + 1 < m->frames(); ++f) {
+      double v = 0;
+      int jv = 0;
+      for (int j = 0; j < 24; ++j) {
+        const double s = 30 * (fk.block<1, 3>(f + 1, 3 * j) - fk.block<1, 3>(f, 3 * j)).norm();
+        if (s > v) {
+          v = s;
+          jv = j;
+        }
+      }
+      fastest.push_back(v);
+      if (v > peak.v) {
+        std::string move;
+        for (const auto& seg : clip.moves)
+          if (f >= seg.start_frame && f < seg.end_frame) move = seg.name;
+        peak = {v, clip.id + " @" + std::to_string(f) + " " +
+                       std::string(motion::kJointNames[jv]) + " (" + move + ")"};
+      }
+    }
+    peaks.push_back(peak);
+  }
+  std::vector<double> sorted = fastest;
+  std::sort(sorted.begin(), sorted.end());
+  const auto pct = [&](double p) {
+    return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(p * (sorted.size() - 1))];
+  };
+  std::printf("clean clips: %zu frames; fastest joint per frame: p50 %.2f p90 %.2f p99 %.2f "
+              "p99.9 %.2f max %.2f m/s\n",
+              sorted.size(), pct(0.5), pct(0.9), pct(0.99), pct(0.999), pct(1.0));
+  for (double limit : {4.0, 6.0, 8.0, 10.0})
+    std::printf("  frames above %4.1f m/s: %ld\n", limit,
+                std::count_if(sorted.begin(), sorted.end(), [&](double v) { return v > limit; }));
+  std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.v > b.v; });
+  for (size_t i = 0; i < std::min<size_t>(12, peaks.size()); ++i)
+    std::printf("  %5.2f m/s  %s\n", peaks[i].v, peaks[i].where.c_str());
+  return 0;
+}
+
 int run_corpus(const corpus::Corpus& c, int stride) {
   physics::ScoreConfig config = bench_config();
   physics::Scorer scorer(config);
@@ -331,9 +390,10 @@ int main(int argc, char** argv) {
   if (mode == "timing") return run_timing(*c, repeats);
   if (mode == "corpus") return run_corpus(*c, stride);
   if (mode == "diag") return run_diag(*c, repeats);
+  if (mode == "speeds") return run_speeds(*c);
   if (mode == "frames") return run_frames(*c, std::getenv("DANCERL_CLIP"), stride);
   std::fprintf(stderr,
-               "usage: physics_bench timing|corpus [--corpus DIR] [--repeats N] "
+               "usage: physics_bench timing|corpus|diag|speeds|frames [--corpus DIR] [--repeats N] "
                "[--stride FRAMES]\n");
   return 2;
 }

@@ -6,12 +6,22 @@
 #include <numbers>
 
 #include "storage/corpus/clearance.hpp"
+#include "storage/corpus/smoothing.hpp"
 #include "storage/corpus/rng.hpp"
 
 namespace dancerl::corpus {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+// The fastest a joint of the upper body turns relative to its parent: 8 rad/s, a 90 degree
+// arm swing in 0.2 s. Before this cap, 3 % of the clean frames had a joint faster than
+// 10 m/s (a hand flipping 1 m in one frame), which no bounded controller can track.
+constexpr double kMaxTurnRate = 8.0;  // rad/s
+constexpr int kUpperBodyJoints[] = {motion::kSpine1,      motion::kSpine2,      motion::kSpine3,
+                                    motion::kNeck,        motion::kLeftCollar,  motion::kRightCollar,
+                                    motion::kHead,        motion::kLeftShoulder, motion::kRightShoulder,
+                                    motion::kLeftElbow,   motion::kRightElbow,  motion::kLeftWrist,
+                                    motion::kRightWrist,  motion::kLeftHand,    motion::kRightHand};
 
 // The dancer's timing: a lag behind the beat and a swung off-beat (the half-beat point
 // comes `swing` beats late; x - s sin^2(pi x) is smooth and monotone for s < 1/pi).
@@ -197,9 +207,17 @@ Dance synthesize_dance(const DanceRequest& request, const motion::Skeleton& skel
 
   dance.poses = grounder.poses();
   dance.roots = grounder.roots();
+  // An arm's frame flips where its direction meets the twist hint, blends snap at move
+  // changes: cap how fast the upper body's joints turn (before clearance, and again after
+  // it, whose per-frame arm IK can jump between neighbouring frames). The legs are left
+  // alone: grounding pins their feet.
+  limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / request.fps);
   // Blends of arm poses can cross the arms or put a hand into the body: push them out.
-  for (size_t f = 0; f < dance.poses.size(); ++f)
-    separate_arms(dance.poses[f], dance.roots[f], skeleton);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t f = 0; f < dance.poses.size(); ++f)
+      separate_arms(dance.poses[f], dance.roots[f], skeleton);
+    if (pass == 0) limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / request.fps);
+  }
   dance.planted = grounder.planted();
   dance.airborne = grounder.airborne();
   dance.max_plant_yaw_error = grounder.max_plant_yaw_error();

@@ -15,7 +15,7 @@
 
 namespace dancerl::corpus {
 
-inline constexpr std::string_view kGeneratorVersion = "dancerl-corpus 1";
+inline constexpr std::string_view kGeneratorVersion = "dancerl-corpus 2";
 inline constexpr std::string_view kManifestName = "manifest.json";
 
 // Artifact types.

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -75,6 +76,7 @@ TEST(CorpusIntegration, DefaultCorpusIsMadeInUnderAMinuteAndEveryClipChecksOut) 
   // Clips: several dancers per track, the whole track long; ~15% labelled imperfect.
   std::map<std::string, int> dancers_per_track, events;
   int imperfect = 0;
+  double overall_fastest = 0;
   const motion::Skeleton sk = motion::make_skeleton(1.70);
   for (const ClipInfo& c : corpus->clips) {
     ++dancers_per_track[c.track];
@@ -114,7 +116,19 @@ TEST(CorpusIntegration, DefaultCorpusIsMadeInUnderAMinuteAndEveryClipChecksOut) 
       }
       begin = f + 1;
     }
+    // Performable speeds: no joint of a clean clip faster than a kicking foot (before the
+    // turn-rate cap of choreography.cpp, hands flipped at up to 35 m/s).
+    if (c.artifacts.empty()) {
+      const auto p = motion::forward_kinematics(*m, sk).positions;
+      double fastest = 0;
+      for (int f = 0; f + 1 < c.frames; ++f)
+        for (int j = 0; j < motion::kNumJoints; ++j)
+          fastest = std::max(fastest, 30.0 * (p.block<1, 3>(f + 1, 3 * j) - p.block<1, 3>(f, 3 * j)).norm());
+      EXPECT_LT(fastest, 15.0) << c.id;
+      overall_fastest = std::max(overall_fastest, fastest);
+    }
   }
+  std::printf("fastest joint of any clean clip: %.1f m/s\n", overall_fastest);
   for (const auto& [track, n] : dancers_per_track) EXPECT_GE(n, 3) << track;
   const int clips = static_cast<int>(corpus->clips.size());
   EXPECT_NEAR(imperfect, 0.15 * clips, 1.0);
