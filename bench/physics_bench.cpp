@@ -26,8 +26,8 @@
 //     reference and imitated root and lowest joint (DANCERL_EVERY=1: every frame).
 //
 //   Experiment knobs (environment; corpus, diag, frames): DANCERL_ID, DANCERL_NET,
-//   DANCERL_RESET (0/1: ImitatorConfig inverse_dynamics, limit_net_torque,
-//   reset_on_failure), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
+//   DANCERL_RESET, DANCERL_HINGEPD (0/1: ImitatorConfig inverse_dynamics, limit_net_torque,
+//   reset_on_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
 //   DANCERL_NOSELF (no collisions between body parts).
 //
@@ -161,6 +161,7 @@ physics::ScoreConfig bench_config() {
   if (const char* v = std::getenv("DANCERL_NET")) config.imitator.limit_net_torque = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_RESET")) config.imitator.reset_on_failure = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_ID")) config.imitator.inverse_dynamics = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_HINGEPD")) config.imitator.hinge_space_pd = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_TORQUE"))
     for (double& t : config.humanoid.torque_limit_nm) t *= std::atof(v);
   if (const char* v = std::getenv("DANCERL_HZ")) config.humanoid.timestep_s = 1.0 / std::atof(v);

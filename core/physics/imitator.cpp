@@ -381,9 +381,20 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
     const JointAddress& a = h.joint(j);
     const Vec3 angles = hinge_qpos(d, a);
     const Quat current = hinge_quat(a.spec.axes, angles);
-    const Vec3 error = rotation_vector(current.conjugate() * t.rotation[j]);
     const Mat3 jac = hinge_jacobian(a.spec.axes, angles);
-    const Vec3 p = a.gains.kp * (jac.transpose() * error);
+    Vec3 p;
+    if (c.hinge_space_pd) {
+      // Per hinge, towards the reference's hinge angles clamped to the limits.
+      Vec3 goal = fitting_angles(a.spec, t.rotation[j].toRotationMatrix());
+      for (int i = 0; i < 3; ++i) {
+        goal[i] = std::clamp(goal[i], a.spec.range_rad[i].first, a.spec.range_rad[i].second);
+        p[i] = a.gains.kp * std::remainder(goal[i] - angles[i], 2 * std::numbers::pi);
+      }
+    } else {
+      // Along the rotation from the current to the reference orientation (body frame).
+      const Vec3 error = rotation_vector(current.conjugate() * t.rotation[j]);
+      p = a.gains.kp * (jac.transpose() * error);
+    }
     const Vec3 rates = hinge_rates(jac, t.angular_velocity[j]);
     // Gravity and velocity-product compensation (MuJoCo's bias force, from the RNE of
     // mj_step1) for joints whose subtree hangs free: there it is exactly the torque that
