@@ -20,8 +20,8 @@ packages=(
   libopenblas0-pthread
   # multi-host tests (network namespaces, nftables), plotting
   iproute2 nftables procps openssl
-  # dancerl launch cluster (ssh, scp)
-  openssh-client
+  # dancerl launch cluster (ssh, scp); its test runs an sshd of its own
+  openssh-client openssh-server
 )
 
 export DEBIAN_FRONTEND=noninteractive
