@@ -11,7 +11,7 @@ using motion::Joint;
 constexpr double kPelvisRadius = 0.053;
 constexpr double kThighRadius = 0.035;
 constexpr double kShinRadius = 0.026;
-constexpr double kFootHalfWidth = 0.029;
+constexpr double kFootHalfWidth = 0.023;
 constexpr double kHeelBehindAnkle = 0.22;  // of foot length (skeleton.cpp: ankle 22% from heel)
 constexpr double kToeHeight = 0.020;
 constexpr double kSpine1HalfLength = 0.025, kSpine1Radius = 0.045;
@@ -19,12 +19,12 @@ constexpr double kSpine2HalfLength = 0.025, kSpine2Radius = 0.046;
 constexpr double kChestHalfLength = 0.045, kChestRadius = 0.058;
 constexpr double kNeckRadius = 0.026;
 constexpr double kCollarStart = 0.4;  // of the way from the collar joint to the shoulder
-constexpr double kCollarRadius = 0.026;
-constexpr double kHeadCentreAbove = 0.065, kHeadRadius = 0.060;
-constexpr double kUpperArmRadius = 0.027;
-constexpr double kForearmRadius = 0.021;
-constexpr double kPalmHalfWidth = 0.025, kPalmHalfThickness = 0.0075;
-constexpr double kFingersLength = 0.054, kFingersHalfWidth = 0.024, kFingersHalfThickness = 0.006;
+constexpr double kCollarRadius = 0.020;
+constexpr double kHeadCentreAbove = 0.065, kHeadCentreForward = 0.010, kHeadRadius = 0.056;
+constexpr double kUpperArmRadius = 0.026;
+constexpr double kForearmRadius = 0.019;
+constexpr double kPalmHalfWidth = 0.022, kPalmHalfThickness = 0.0075;
+constexpr double kFingersLength = 0.054, kFingersHalfWidth = 0.020, kFingersHalfThickness = 0.006;
 
 BodyPart capsule(int joint, const Vec3& from, const Vec3& to, double radius) {
   BodyPart p;
@@ -102,7 +102,8 @@ BodyModel default_body_model(const motion::Skeleton& skeleton) {
   torso(motion::kSpine2, motion::kSpine3, kSpine2HalfLength, kSpine2Radius);
   torso(motion::kSpine3, motion::kNeck, kChestHalfLength, kChestRadius);
   parts.push_back(capsule(motion::kNeck, Vec3::Zero(), offset(motion::kHead), kNeckRadius * h));
-  parts.push_back(sphere(motion::kHead, Vec3(0, 0, kHeadCentreAbove * h), kHeadRadius * h));
+  parts.push_back(sphere(motion::kHead, Vec3(0, -kHeadCentreForward * h, kHeadCentreAbove * h),
+                         kHeadRadius * h));
 
   for (int side = 0; side < 2; ++side) {
     const int collar = side == 0 ? motion::kLeftCollar : motion::kRightCollar;

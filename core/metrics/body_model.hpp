@@ -14,29 +14,34 @@
 // Winter); thicknesses are our choices, made so that (a) the T-pose and an A-pose have no
 // face of a part inside a non-adjacent part (tests/metrics/penetration_test.cpp) and (b)
 // they stay near adult girths (radius ~ circumference / 2 pi, thinned where neighbours sit
-// closer than real tissue would: the SMPL joint centres, not the skin, fix the spacing).
+// closer than real tissue would: the SMPL joint centres, not the skin, fix the spacing), and
+// (c) every volume lies inside the physics humanoid's volume of the same part
+// (core/physics/humanoid_spec.cpp part_geoms, 0.001-0.004 H inside), so parts the simulation
+// holds in contact (feet side by side, forearms crossed, a hand on the chest) count 0: before
+// (c) the feet were 0.003 H wider than the humanoid's, and the humanoid's imitation of a
+// dance standing with its feet together counted 3.7 faces a frame of foot inside foot.
 //   part (joint)        shape    placement in the joint frame               size (fraction of H)
 //   Pelvis              sphere   centre at the joint                        r 0.053 (0.090 m)
 //   L/R_Hip (thigh)     capsule  joint -> knee                              r 0.035 (0.060 m)
 //   L/R_Knee (shin)     capsule  joint -> ankle                             r 0.026 (0.044 m)
-//   L/R_Ankle (foot)    box      heel (0.22 foot lengths behind the ankle)  half width 0.029
+//   L/R_Ankle (foot)    box      heel (0.22 foot lengths behind the ankle)  half width 0.023
 //                                -> ball (Foot joint); sole -> ankle height
-//   L/R_Foot (toes)     box      ball -> toe tip (0.27 foot lengths);       half width 0.029
+//   L/R_Foot (toes)     box      ball -> toe tip (0.27 foot lengths);       half width 0.023
 //                                sole -> 0.020 above the sole
 //   Spine1 (waist)      capsule  along x, half-way to Spine2       half length 0.025, r 0.045
 //   Spine2 (belly)      capsule  along x, half-way to Spine3       half length 0.025, r 0.046
 //   Spine3 (chest)      capsule  along x, half-way to the Neck     half length 0.045, r 0.058
 //   Neck                capsule  joint -> Head joint                        r 0.026 (0.044 m)
-//   L/R_Collar          capsule  40% of the way to the shoulder -> shoulder r 0.026
-//   Head                sphere   centre 0.065 above the joint (chin)        r 0.060 (0.102 m)
-//   L/R_Shoulder        capsule  joint -> elbow (upper arm)                 r 0.027 (0.046 m)
-//   L/R_Elbow           capsule  joint -> wrist (forearm)                   r 0.021 (0.036 m)
-//   L/R_Wrist (palm)    box      joint -> Hand joint                        half width 0.025,
+//   L/R_Collar          capsule  40% of the way to the shoulder -> shoulder r 0.020
+//   Head                sphere   centre 0.065 above the joint, 0.010 forward r 0.056 (0.095 m)
+//   L/R_Shoulder        capsule  joint -> elbow (upper arm)                 r 0.026 (0.044 m)
+//   L/R_Elbow           capsule  joint -> wrist (forearm)                   r 0.019 (0.032 m)
+//   L/R_Wrist (palm)    box      joint -> Hand joint                        half width 0.022,
 //                                                                           half thickness 0.0075
-//   L/R_Hand (fingers)  box      joint -> fingertip (0.054)                 half width 0.024,
+//   L/R_Hand (fingers)  box      joint -> fingertip (0.054)                 half width 0.020,
 //                                                                           half thickness 0.006
 // Known contact that counts: arms hanging straight down (shoulders turned 90 deg) put the
-// forearms against the thighs (34 faces, as real arms touch the legs); 85 deg gives 0, and
+// forearms against the thighs (24 faces, as real arms touch the legs); 85 deg gives 0, and
 // so do hips and knees flexed up to 115 deg.
 
 #include <Eigen/Core>
