@@ -29,6 +29,7 @@
 //   DANCERL_RESET, DANCERL_HINGEPD (0/1: ImitatorConfig inverse_dynamics, limit_net_torque,
 //   reset_on_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
+//   DANCERL_TMAX (residual torque bound x weight x height),
 //   DANCERL_NOSELF (no collisions between body parts).
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
@@ -167,6 +168,8 @@ physics::ScoreConfig bench_config() {
   if (const char* v = std::getenv("DANCERL_HZ")) config.humanoid.timestep_s = 1.0 / std::atof(v);
   if (const char* v = std::getenv("DANCERL_FMAX"))
     config.imitator.residual_force_max_bw = std::atof(v);
+  if (const char* v = std::getenv("DANCERL_TMAX"))
+    config.imitator.residual_torque_max_bw_h = std::atof(v);
   if (const char* v = std::getenv("DANCERL_KP"))
     for (auto& g : config.humanoid.gains) {
       g.kp *= std::atof(v);

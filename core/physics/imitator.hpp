@@ -54,11 +54,13 @@ const char* failure_name(Failure failure);
 struct ImitatorConfig {
   double fall_distance_m = 0.25;  // PHC: mean body distance to the reference > 0.25 m
   // Residual wrench bounds: F_max = residual_force_max_bw x body weight (N); T_max =
-  // residual_torque_max_bw_h x body weight x height (N m; 0.1 x 637 N x 1.70 m = 108 N m,
-  // about what holding a body leaning 10 degrees on nothing takes, so balance on nothing
-  // cannot be faked with the torque either).
+  // residual_torque_max_bw_h x body weight x height (N m; 0.2 x 637 N x 1.70 m = 217 N m,
+  // what holding a body (centre of mass 0.9 m up) leaning 22 degrees on nothing takes: a
+  // stumble is caught, falling over is not, and the force bound leaves flight untrackable).
+  // 0.1 (a 10 degree lean) made 111 of 333 clean corpus windows fall or fall behind, 0.2
+  // 63, 0.3 44, with the same AUC of r_imit (physics README, round 3).
   double residual_force_max_bw = 0.2;
-  double residual_torque_max_bw_h = 0.1;
+  double residual_torque_max_bw_h = 0.2;
   double root_kp_n_per_m = 5000;
   double root_kd_ns_per_m = 500;
   double root_kp_nm_per_rad = 1000;
