@@ -12,7 +12,8 @@
 // and shifted BAS are printed for scale.
 //
 //   base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] [--threads 2]
-//                    [--steps 50] [--guidance 2] [--ground-truth 1]
+//                    [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1]
+// --eta 1 is what EDGE and the RL loop sample with; 0 is deterministic DDIM.
 // --ground-truth 1 checks the tool itself: the "samples" are then the corpus windows the
 // samples would be drawn for, normalized and denormalized like the model's output and
 // measured by the same code, so every ratio must be ~1.
@@ -113,6 +114,7 @@ struct Options {
   int threads = 2;
   int steps = 50;
   double guidance = 2.0;
+  double eta = 1.0;
   bool ground_truth = false;
 };
 
@@ -138,13 +140,15 @@ bool parse(int argc, char** argv, Options& o) {
       o.steps = std::atoi(value.c_str());
     else if (key == "--guidance")
       o.guidance = std::atof(value.c_str());
+    else if (key == "--eta")
+      o.eta = std::atof(value.c_str());
     else if (key == "--ground-truth")
       o.ground_truth = value == "1";
     else
       return false;
   }
   return argc % 2 == 1 && !o.checkpoint.empty() && !o.corpus.empty() && o.samples > 0 &&
-         o.threads > 0 && o.steps > 0;
+         o.threads > 0 && o.steps > 0 && o.eta >= 0 && o.eta <= 1;
 }
 
 void print_row(const char* name, double corpus, double samples, bool check, bool* all) {
@@ -162,7 +166,7 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
                  "usage: base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] "
-                 "[--threads 2] [--steps 50] [--guidance 2]\n");
+                 "[--threads 2] [--steps 50] [--guidance 2] [--eta 1]\n");
     return 1;
   }
   const auto start_time = std::chrono::steady_clock::now();
@@ -218,7 +222,8 @@ int main(int argc, char** argv) {
   } else {
     const diffusion::Denoiser<float> model(ck->config);
     nn::ThreadPool pool(o.threads);
-    diffusion::Sampler<float> sampler(model, pool, {.steps = o.steps, .guidance = o.guidance});
+    diffusion::Sampler<float> sampler(model, pool,
+                                      {.steps = o.steps, .eta = o.eta, .guidance = o.guidance});
     x0_hat =
         sampler.sample(ck->inference_params(), music, o.seed, {.record_latents = false}).x0_hat;
   }
@@ -244,9 +249,9 @@ int main(int argc, char** argv) {
               static_cast<long long>(ck->state.step), diffusion::describe(ck->config).c_str());
   std::printf(
       "corpus %s: %zu test windows of %zu test clips; %zu samples of %lld frames, "
-      "%d DDIM steps, guidance %.2g, seed %llu%s\n\n",
+      "%d DDIM steps, guidance %.2g, eta %.2g, seed %llu%s\n\n",
       o.corpus.c_str(), test->windows.size(), test->clips.size(), n, static_cast<long long>(frames),
-      o.steps, o.guidance, static_cast<unsigned long long>(o.seed),
+      o.steps, o.guidance, o.eta, static_cast<unsigned long long>(o.seed),
       o.ground_truth ? "; GROUND TRUTH as samples (self-check)" : "");
   std::printf("%-22s %10s %10s %8s\n", "", "corpus", "samples", "ratio");
   bool all = true;

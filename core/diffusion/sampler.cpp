@@ -43,7 +43,7 @@ Sampler<T>::Sampler(const Denoiser<T>& denoiser, nn::ThreadPool& pool, const Sam
       runner_(denoiser, pool),
       worker_grads_(pool.size(), denoiser.parameter_count()) {
   DANCERL_NN_CHECK(config.steps >= 1 && config.steps < config.train_steps, "DDIM steps");
-  DANCERL_NN_CHECK(config.eta > 0, "eta must be > 0 for a log-probability");
+  DANCERL_NN_CHECK(config.eta >= 0, "DDIM eta must be >= 0");
 }
 
 template <class T>
@@ -145,7 +145,8 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
       x_prev = mean_ + static_cast<T>(c.sigma) * z;
     }
     if (options.after_step) options.after_step(k, x_prev);
-    append_log_probs(c, x_prev, chain.log_probs);
+    // Deterministic DDIM (eta 0) has no density: the chain keeps no log-probabilities.
+    if (config_.eta > 0) append_log_probs(c, x_prev, chain.log_probs);
     if (!options.record_latents) x_t = x_prev;
   }
   chain.x0_hat = x0_;
@@ -156,6 +157,7 @@ template <class T>
 std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>& chain,
                                        const Matrix<T>& music, std::span<const double> advantages,
                                        nn::GradsView<T>* grads) {
+  DANCERL_NN_CHECK(config_.eta > 0, "eta must be > 0 for a log-probability");
   DANCERL_NN_CHECK(chain.timesteps == grid_, "chain from another DDIM grid");
   DANCERL_NN_CHECK(chain.latents.size() == grid_.size(), "chain latents");
   encode(params, music);

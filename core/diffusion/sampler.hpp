@@ -57,7 +57,7 @@ struct Chain {
   std::vector<Matrix<T>> latents;  // (steps + 1) of (S*F x 151): x_T .. x_0 (only x_T, x_0
                                    // without SampleOptions::record_latents)
   std::vector<double> log_probs;   // (steps * S): log p(latents[k+1] | latents[k]) of
-                                   // sequence s at [k * S + s]
+                                   // sequence s at [k * S + s]; empty when eta = 0
   Matrix<T> x0_hat;                // (S*F x 151) the last step's clamped guided prediction
 
   int steps() const { return static_cast<int>(timesteps.size()) - 1; }

@@ -54,6 +54,22 @@ TEST(Sampler, ChainHasEveryLatentAndLogProb) {
   EXPECT_GT((other.sample() - chain.sample()).cwiseAbs().maxCoeff(), 1e-2f);
 }
 
+TEST(Sampler, DeterministicDdimSamplesWithoutLogProbs) {
+  const Denoiser<float> model(tiny_config(kFrames));
+  const Buffer<float> params = jittered_params<float>(model.layout(), 1);
+  nn::ThreadPool pool(2);
+  Sampler<float> sampler(model, pool, {.steps = 10, .eta = 0.0});
+  const Mf music = random_matrix(kFrames, kMusicChannels, 2).cast<float>();
+  const Chain<float> chain = sampler.sample(params, music, 7);
+  EXPECT_TRUE(chain.log_probs.empty());
+  ASSERT_EQ(chain.latents.size(), 11u);
+  EXPECT_EQ(sampler.sample(params, music, 7).sample(), chain.sample());
+  EXPECT_GT((sampler.sample(params, music, 8).sample() - chain.sample()).cwiseAbs().maxCoeff(),
+            1e-2f);
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH((void)sampler.log_probs(params, chain, music), "eta must be > 0");
+}
+
 TEST(Sampler, RecomputedLogProbsEqualTheRecordedOnes) {
   const Denoiser<float> model(tiny_config(kFrames));
   const Buffer<float> params = jittered_params<float>(model.layout(), 3);
