@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -28,6 +29,42 @@
 namespace dancerl::learner {
 
 namespace {
+
+// The last iteration record, CDR-serialized beside the state file (written like it: a
+// temporary file, then renamed). A resumed learner republishes it: the learner can die
+// before a late-matching evaluator took the record, and the evaluator upserts iterations.
+std::string last_iteration_path(const std::string& state_path) {
+  return state_path + ".last_iteration";
+}
+
+void save_last_iteration(const std::string& state_path, msg::Iteration& it) {
+  msg::IterationPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&it)());
+  if (!type.serialize(&it, &payload)) return;
+  const std::string path = last_iteration_path(state_path), tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr) return;
+  const bool ok = std::fwrite(payload.data, 1, payload.length, f) == payload.length;
+  if (std::fclose(f) == 0 && ok) std::filesystem::rename(tmp, path);
+}
+
+std::optional<msg::Iteration> load_last_iteration(const std::string& state_path, const std::string& run) {
+  std::FILE* f = std::fopen(last_iteration_path(state_path).c_str(), "rb");
+  if (f == nullptr) return std::nullopt;
+  std::vector<unsigned char> bytes;
+  unsigned char buffer[4096];
+  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) bytes.insert(bytes.end(), buffer, buffer + n);
+  std::fclose(f);
+  if (bytes.empty()) return std::nullopt;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<uint32_t>(bytes.size());
+  msg::IterationPubSubType type;
+  msg::Iteration it;
+  if (!type.deserialize(&payload, &it) || it.run_id() != run) return std::nullopt;
+  return it;
+}
+
 
 using Clock = std::chrono::steady_clock;
 using NamedValues = std::vector<std::pair<std::string, double>>;
@@ -175,6 +212,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   if (!status_writer) return std::unexpected(status_writer.error());
 
   if (auto w = (*catalog_writer)->write(music->catalog); !w) return std::unexpected(w.error());
+  if (o.resume)
+    if (auto last = load_last_iteration(state_path, o.run)) (void)(*iteration_writer)->write(*last);
 
   const diffusion::Denoiser<float> model(rl.model.config);
   nn::ThreadPool pool(o.threads);
@@ -416,6 +455,12 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     it.params(std::move(settings));
     it.time_unix_s(wire::unix_now());
     (void)(*iteration_writer)->write(it);
+    save_last_iteration(state_path, it);
+    // The record reaches the evaluator before the next version's weights reach the actors
+    // (up to 1 s): a learner killed while the actors sample that version would otherwise
+    // take an unacknowledged record with it (ClusterFaults.LearnerKilledThenResumed, under
+    // load). No matched evaluator: returns at once.
+    (void)(*iteration_writer)->dds()->wait_for_acknowledgments({1, 0});
     if (on_iteration) on_iteration(summary);
 
     ++rl.version;
@@ -426,7 +471,11 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   }
   if (auto saved = save(); !saved) return std::unexpected(saved.error());
   // Let late readers take the last weights, and the evaluator the last iteration record,
-  // before the participant goes (a reliable sample not yet acknowledged dies with it).
+  // before the participant goes (a reliable sample not yet acknowledged dies with it). A
+  // learner resumed for a short run can end before the evaluator has even matched its
+  // record writer (acknowledgments are then "complete" at once): give it up to 3 s to match.
+  for (int i = 0; i < 30 && (*iteration_writer)->matched() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   for (eprosima::fastdds::dds::DataWriter* writer : {(*weights_writer)->dds(), (*iteration_writer)->dds()})
     for (int i = 0; i < 10 && writer->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
   return report;

@@ -204,8 +204,11 @@ bool ClusterRun::wait_log(const std::string& name, const std::string& text,
 ::testing::AssertionResult ClusterRun::archived_iterations(size_t n,
                                                           std::chrono::milliseconds timeout) const {
   if (wait_for([&] { return iterations().size() >= n; }, timeout)) return ::testing::AssertionSuccess();
+  std::string versions;
+  for (const auto& it : iterations()) versions += " v" + std::to_string(it.version);
   return ::testing::AssertionFailure() << "the evaluator archived " << iterations().size() << " of " << n
-                                       << " iterations; its log:\n"
+                                       << " iterations (" << (versions.empty() ? " none" : versions)
+                                       << " ); its log:\n"
                                        << log("evaluator") << "\nthe learner's log:\n"
                                        << log("learner");
 }
