@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -13,6 +14,7 @@
 #include <set>
 #include <thread>
 
+#include "core/common/binary_io.hpp"
 #include "core/music/features.hpp"
 #include "core/nn/random.hpp"
 #include "idl/bus/bus.hpp"
@@ -41,24 +43,16 @@ void save_last_iteration(const std::string& state_path, msg::Iteration& it) {
   msg::IterationPubSubType type;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&it)());
   if (!type.serialize(&it, &payload)) return;
-  const std::string path = last_iteration_path(state_path), tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) return;
-  const bool ok = std::fwrite(payload.data, 1, payload.length, f) == payload.length;
-  if (std::fclose(f) == 0 && ok) std::filesystem::rename(tmp, path);
+  (void)write_file_atomic(last_iteration_path(state_path),
+                          std::as_bytes(std::span(payload.data, payload.length)));
 }
 
 std::optional<msg::Iteration> load_last_iteration(const std::string& state_path, const std::string& run) {
-  std::FILE* f = std::fopen(last_iteration_path(state_path).c_str(), "rb");
-  if (f == nullptr) return std::nullopt;
-  std::vector<unsigned char> bytes;
-  unsigned char buffer[4096];
-  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) bytes.insert(bytes.end(), buffer, buffer + n);
-  std::fclose(f);
-  if (bytes.empty()) return std::nullopt;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes.size()));
-  std::copy(bytes.begin(), bytes.end(), payload.data);
-  payload.length = static_cast<uint32_t>(bytes.size());
+  const auto bytes = read_file_bytes(last_iteration_path(state_path));
+  if (!bytes || bytes->empty()) return std::nullopt;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes->size()));
+  std::memcpy(payload.data, bytes->data(), bytes->size());
+  payload.length = static_cast<uint32_t>(bytes->size());
   msg::IterationPubSubType type;
   msg::Iteration it;
   if (!type.deserialize(&payload, &it) || it.run_id() != run) return std::nullopt;

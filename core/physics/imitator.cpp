@@ -380,7 +380,6 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
   for (int j = 1; j < kNumJoints; ++j) {
     const JointAddress& a = h.joint(j);
     const Vec3 angles = hinge_qpos(d, a);
-    const Quat current = hinge_quat(a.spec.axes, angles);
     const Mat3 jac = hinge_jacobian(a.spec.axes, angles);
     Vec3 p;
     if (c.hinge_space_pd) {
@@ -392,6 +391,7 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
       }
     } else {
       // Along the rotation from the current to the reference orientation (body frame).
+      const Quat current = hinge_quat(a.spec.axes, angles);
       const Vec3 error = rotation_vector(current.conjugate() * t.rotation[j]);
       p = a.gains.kp * (jac.transpose() * error);
     }
