@@ -148,7 +148,7 @@ bool parse(int argc, char** argv, Options& o) {
       return false;
   }
   return argc % 2 == 1 && !o.checkpoint.empty() && !o.corpus.empty() && o.samples > 0 &&
-         o.threads > 0 && o.steps > 0 && o.eta >= 0 && o.eta <= 1;
+         o.threads > 0 && o.steps > 0 && o.steps < 1000 && o.eta >= 0 && o.eta <= 1;
 }
 
 void print_row(const char* name, double corpus, double samples, bool check, bool* all) {

@@ -45,6 +45,9 @@ int run_generate(const GenerateOptions& o) {
   if (o.threads < 1 || o.steps < 1 || o.guidance < 0 || o.eta < 0 || o.seconds < 0)
     return report(Error{"generate: --threads and --steps must be positive, --guidance, --eta "
                         "and --seconds non-negative"});
+  const diffusion::SamplerConfig sampler_config{.steps = o.steps, .eta = o.eta, .guidance = o.guidance};
+  if (auto ok = diffusion::check_sampler_config(sampler_config); !ok)
+    return report(Error{"generate: " + ok.error().message});
   const auto ck = learner::load_model(o.checkpoint);
   if (!ck) return report(ck.error());
   const auto features = music::load_music_features(o.music);
@@ -65,8 +68,7 @@ int run_generate(const GenerateOptions& o) {
 
   const diffusion::Denoiser<float> model(ck->config);
   nn::ThreadPool pool(o.threads);
-  diffusion::Sampler<float> sampler(
-      model, pool, {.steps = o.steps, .eta = o.eta, .guidance = o.guidance});
+  diffusion::Sampler<float> sampler(model, pool, sampler_config);
   const auto dance = diffusion::generate_long_dance(
       sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, raw), o.seed);
   if (!dance) return report(dance.error());

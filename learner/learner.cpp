@@ -152,6 +152,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       o.ddim_steps < 1 || !(o.eta > 0) || !(o.learning_rate > 0))
     return fail("learner: --samples-per-iter, --samples-per-track, --threads, --checkpoint-every, "
                 "--ddim-steps, --eta and --lr must be positive");
+  if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
+    return fail("learner: " + ok.error().message);
   const std::string state_path =
       o.state.empty() ? (std::filesystem::path("runs") / o.run / "learner.state").string() : o.state;
 

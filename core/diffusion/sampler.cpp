@@ -1,6 +1,7 @@
 #include "core/diffusion/sampler.hpp"
 
 #include <cmath>
+#include <string>
 #include <numbers>
 #include <type_traits>
 
@@ -32,6 +33,17 @@ void fill_normal(Matrix<T>& m, uint64_t seed, uint64_t stream) {
 }
 
 }  // namespace
+
+Status check_sampler_config(const SamplerConfig& c) {
+  if (c.steps < 1 || c.steps >= c.train_steps)
+    return fail("DDIM steps must be 1 to " + std::to_string(c.train_steps - 1) + " (the schedule's T = " +
+                std::to_string(c.train_steps) + "), got " + std::to_string(c.steps));
+  if (!(c.eta >= 0) || !std::isfinite(c.eta))
+    return fail("DDIM eta must be a finite number >= 0");
+  if (!(c.guidance >= 0) || !std::isfinite(c.guidance))
+    return fail("the guidance weight must be a finite number >= 0");
+  return {};
+}
 
 template <class T>
 Sampler<T>::Sampler(const Denoiser<T>& denoiser, nn::ThreadPool& pool, const SamplerConfig& config)

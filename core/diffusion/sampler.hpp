@@ -24,6 +24,7 @@
 #include <span>
 #include <vector>
 
+#include "core/common/error.hpp"
 #include "core/diffusion/ddim_step.hpp"
 #include "core/diffusion/parallel_denoiser.hpp"
 #include "core/diffusion/schedule.hpp"
@@ -38,6 +39,11 @@ struct SamplerConfig {
   bool clamp = true;       // x0_hat to [-1, 1] (EDGE's clip_denoised)
   bool operator==(const SamplerConfig&) const = default;
 };
+
+// Whether a sampler can be built with `config` (1 <= steps < train_steps, eta >= 0,
+// guidance >= 0, all finite), as a message naming the bad value: what a command checks
+// before it builds one (the constructor aborts on these, as on any broken invariant).
+Status check_sampler_config(const SamplerConfig& config);
 
 template <class T>
 struct SampleOptions {

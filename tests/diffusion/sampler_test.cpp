@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "core/nn/optimizer.hpp"
@@ -26,6 +27,20 @@ using testing::random_matrix;
 using testing::tiny_config;
 
 constexpr Index kFrames = 8;
+
+// The checks a command runs before it builds a sampler (whose constructor aborts on them).
+TEST(Sampler, ConfigCheckNamesWhatIsWrong) {
+  EXPECT_TRUE(check_sampler_config({}).has_value());
+  EXPECT_TRUE(check_sampler_config({.steps = 999}).has_value());
+  EXPECT_TRUE(check_sampler_config({.steps = 1, .eta = 0, .guidance = 0}).has_value());
+  const auto too_many = check_sampler_config({.steps = 1000});
+  ASSERT_FALSE(too_many.has_value());
+  EXPECT_NE(too_many.error().message.find("1 to 999"), std::string::npos) << too_many.error().message;
+  EXPECT_FALSE(check_sampler_config({.steps = 0}).has_value());
+  EXPECT_FALSE(check_sampler_config({.eta = -0.5}).has_value());
+  EXPECT_FALSE(check_sampler_config({.eta = std::nan("")}).has_value());
+  EXPECT_FALSE(check_sampler_config({.guidance = std::numeric_limits<double>::infinity()}).has_value());
+}
 
 TEST(Sampler, ChainHasEveryLatentAndLogProb) {
   const Denoiser<float> model(tiny_config(kFrames));

@@ -196,6 +196,10 @@ TEST_F(CommandsCli, GenerateRefusesANonCheckpointAndBadFlags) {
   const CommandResult r = run("generate --ckpt " + checkpoint_.string() + " --music " + track_ +
                               " --seconds 5 --steps 0 --out " + out.string());
   expect_clear_error(r, "--steps");
+  // More DDIM steps than the schedule has (T = 1000) aborted on an internal check before.
+  const CommandResult many = run("generate --ckpt " + checkpoint_.string() + " --music " + track_ +
+                                 " --seconds 5 --steps 1000 --out " + out.string());
+  expect_clear_error(many, "DDIM steps must be 1 to 999");
   EXPECT_FALSE(fs::exists(out));
 }
 
