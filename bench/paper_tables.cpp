@@ -9,7 +9,9 @@
 //   NAME              each --model NAME=FILE (a learner state or any checkpoint)
 // Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, BAS (the
 // track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
-// magnitude of motion, mean r_imit, falls; the means carry their standard error. Writes a
+// magnitude of motion, mean r_imit, falls; the means carry their standard error, the
+// penetration rate also its median (a few dances penetrate a lot, most not at all), and the
+// change against the base its paired t (the same track and seed in both rows). Writes a
 // markdown table (--out) and, with --motions DIR, every dance as DIR/<row>-<track>-<seed>.motion.
 //
 //   paper_tables --corpus DIR --base CKPT [--model NAME=FILE ...] [--seconds 20] [--seeds 4]
@@ -139,6 +141,32 @@ std::string percent_change(double now, double before) {
   return text;
 }
 
+std::string median_cell(const Row& row, const std::string& column) {
+  const auto it = row.values.find(column);
+  if (it == row.values.end() || it->second.empty()) return "–";
+  std::vector<double> v = it->second;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+  return text;
+}
+
+// The change of a column's mean as a multiple of the standard error of the paired
+// per-dance differences (dance k of both rows: the same track and seed): |t| < 2 is noise.
+std::string paired_t(const Row& now, const Row& before, const std::string& column) {
+  const auto a = now.values.find(column), b = before.values.find(column);
+  if (a == now.values.end() || b == before.values.end() || a->second.size() != b->second.size() ||
+      a->second.size() < 2)
+    return "–";
+  std::vector<double> d(a->second.size());
+  for (size_t k = 0; k < d.size(); ++k) d[k] = a->second[k] - b->second[k];
+  const double se = standard_error(d);
+  char text[32];
+  std::snprintf(text, sizeof text, "%+.1f", se > 0 ? mean(d) / se : 0.0);
+  return text;
+}
+
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   auto corpus = corpus::load_corpus(o.corpus);
@@ -248,21 +276,24 @@ int run(const Options& o) {
 
   // The table.
   std::string md;
-  md += "| Method | Penetration rate ↓ | PFC ↓ | BAS ↑ | Div_k → | Div_g → | Magnitude | mean r_imit ↑ | falls | dances |\n";
-  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md += "| Method | Penetration rate ↓ | (median) | PFC ↓ | BAS ↑ | Div_k → | Div_g → | Magnitude | mean r_imit ↑ | falls | dances |\n";
+  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const Row& row : rows) {
-    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " + cell(row, "pfc") + " | " +
+    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " + median_cell(row, "penetration_rate") +
+          " | " + cell(row, "pfc") + " | " +
           cell(row, "bas") + " | " + distribution_cell(row, "div_k") + " | " + distribution_cell(row, "div_g") +
           " | " + cell(row, "magnitude") + " | " + cell(row, "r_imit") + " | " + std::to_string(row.falls) +
           " | " + std::to_string(row.dances.size()) + " |\n";
   }
   // Against the base (rows[1]).
-  md += "\nChange against the base model (means):\n\n| Method | Penetration rate | PFC | BAS | Magnitude | mean r_imit |\n| --- | --- | --- | --- | --- | --- |\n";
+  md += "\nChange against the base model (means; in brackets the change over the standard error of the "
+        "paired per-dance differences, same track and seed: |t| < 2 is within noise):\n\n"
+        "| Method | Penetration rate | PFC | BAS | Magnitude | mean r_imit |\n| --- | --- | --- | --- | --- | --- |\n";
   const Row& base = rows[1];
   for (size_t i = 2; i < rows.size(); ++i) {
     md += "| " + rows[i].name + " |";
     for (const std::string& c : kColumns)
-      md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " |";
+      md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " (t " + paired_t(rows[i], base, c) + ") |";
     md += "\n";
   }
   char footer[256];
@@ -298,7 +329,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "Markdown table to write");
   app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
   CLI11_PARSE(app, argc, argv);
-  if (o.seconds < 5 || o.seeds < 1 || o.threads < 1 || o.steps < 1)
-    return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads, --steps >= 1\n"), 1;
+  if (o.seconds < 5 || o.seeds < 1 || o.threads < 1 || o.steps < 1 || o.steps >= 1000)
+    return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1, --steps 1 to 999\n"), 1;
   return run(o);
 }

@@ -16,7 +16,9 @@
 #    track, base on the left, fine-tuned on the right, penetrating parts red, with its music).
 #
 # Needs the corpus at ./corpus (made when missing) and models/base-small.ckpt. Extra
-# settings for both fine-tuning runs go in PAPER_LAUNCH_OPTIONS (e.g. "--lr 3e-5").
+# settings for both fine-tuning runs go in PAPER_LAUNCH_OPTIONS (e.g. "--lr 3e-5"); the first
+# run's anti-freezing weight in PAPER_BETA (default: the learner's), the number of seeds per
+# test track in PAPER_SEEDS (default 4).
 set -euo pipefail
 build=${1:-build}
 iterations=${2:-20}
@@ -33,10 +35,13 @@ mkdir -p "$dir" bench/results
 db="$dir/metrics.db"
 start=$(date +%s)
 read -r -a extra <<< "${PAPER_LAUNCH_OPTIONS:-}"
+beta_option=()
+[ -n "${PAPER_BETA:-}" ] && beta_option=(--beta "$PAPER_BETA")
+seeds=${PAPER_SEEDS:-4}
 
 echo "== fine-tuning with imitation + anti-freezing rewards ($iterations iterations)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-anti" --db "$db" \
-  --base "$base" "${extra[@]}"
+  --base "$base" "${beta_option[@]}" "${extra[@]}"
 echo "== fine-tuning with the imitation reward only (beta = 0)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-only" --db "$db" \
   --base "$base" --beta 0 "${extra[@]}"
@@ -46,7 +51,7 @@ echo "== the table"
 "$tables" --corpus corpus --base "$base" \
   --model "RL fine-tuned (imitation + anti-freezing)=runs/paper-$stamp-imit-anti/learner.state" \
   --model "RL fine-tuned, no anti-freezing=runs/paper-$stamp-imit-only/learner.state" \
-  --seconds 20 --seeds 4 --motions "$dir/motions" --out "$dir/table.md"
+  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md"
 end=$(date +%s)
 
 "$dancerl" plot --db "$db" --metric eval.penetration_rate --metric eval.magnitude \
@@ -64,7 +69,7 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`bench/paper_tables.sh $build $iterations\`${PAPER_LAUNCH_OPTIONS:+ with PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\"};"
+  echo "Command: \`bench/paper_tables.sh $build $iterations\`${PAPER_LAUNCH_OPTIONS:+ with PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\"}${PAPER_BETA:+ PAPER_BETA=$PAPER_BETA}${PAPER_SEEDS:+ PAPER_SEEDS=$PAPER_SEEDS};"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
   echo
   cat "$dir/table.md"
