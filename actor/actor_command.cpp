@@ -22,7 +22,7 @@ void add_actor_commands(CLI::App& app) {
       "actor", "The actor role: samples dances from the newest weights, scores them in MuJoCo, "
                "publishes trajectories (needs nothing but this binary)");
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Sampler threads")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Sampler threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   cmd->add_option("--run", o->run, "Work only for this run id");
   cmd->add_option("--max-samples", o->max_samples, "Exit after publishing this many (0: never)")->capture_default_str();
   cmd->add_option("--exit-idle", o->exit_idle_s, "Exit after this many seconds without new weights (0: never)")->capture_default_str();

@@ -1,6 +1,7 @@
 #include "cli/command.hpp"
 
 #include <cstdio>
+#include <exception>
 
 namespace dancerl::cli {
 namespace {
@@ -8,7 +9,13 @@ int g_exit_code = 0;
 }
 
 void on_run(CLI::App* command, Body body) {
-  command->callback([body = std::move(body)] { g_exit_code = body(); });
+  command->callback([command, body = std::move(body)] {
+    try {
+      g_exit_code = body();
+    } catch (const std::exception& e) {
+      g_exit_code = report(Error{command->get_name() + ": " + e.what()});
+    }
+  });
 }
 
 int exit_code() { return g_exit_code; }

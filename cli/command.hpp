@@ -11,10 +11,16 @@
 
 namespace dancerl::cli {
 
+// The most worker threads a --threads option takes (a 256-core host; more would only fail
+// to start threads).
+inline constexpr int kMaxThreads = 256;
+
 // The body of a command: returns the process exit code.
 using Body = std::function<int()>;
 
-// Runs `body` when `command` is selected; its return value becomes the exit code.
+// Runs `body` when `command` is selected; its return value becomes the exit code. An
+// exception escaping `body` (the system refusing a thread, memory) is reported as
+// "dancerl: error: COMMAND: ..." with exit code 1 instead of an abort.
 void on_run(CLI::App* command, Body body);
 
 // The exit code of the command that ran (0 when none set one).

@@ -99,7 +99,7 @@ void add_diffusion_commands(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Worker threads")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   cmd->add_option("--steps", o->steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance weight w")
       ->capture_default_str();

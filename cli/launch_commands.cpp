@@ -286,8 +286,8 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--beta", o->beta, "Weight of the anti-freezing advantage (0: none)")->capture_default_str();
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
-  local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->capture_default_str();
-  local->add_option("--learner-threads", o->learner_threads, "Learner threads")->capture_default_str();
+  local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
+  local->add_option("--learner-threads", o->learner_threads, "Learner threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
   local->add_option("--secure", o->security.dir,
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");

@@ -26,7 +26,7 @@ void add_evaluator_commands(CLI::App& app) {
   cmd->add_option("--run", o->run, "Archive only this run id");
   cmd->add_option("--eval-every", o->eval_every, "Versions between evaluations (0: never)")->capture_default_str();
   cmd->add_option("--windows-per-track", o->windows_per_track, "Evaluation windows per test track")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Evaluation threads")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Evaluation threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   cmd->add_option("--corpus", o->corpus_dir, "Corpus whose test clips are the ground truth of Div/FID")->capture_default_str();
   cmd->add_option("--exit-after-version", o->exit_after_version, "Exit once this version is archived (and evaluated)");
   cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");

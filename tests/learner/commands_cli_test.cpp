@@ -203,6 +203,23 @@ TEST_F(CommandsCli, GenerateRefusesANonCheckpointAndBadFlags) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// A thread count the system cannot start aborted with an uncaught std::system_error.
+TEST_F(CommandsCli, ThreadCountsAreCheckedByEveryCommand) {
+  const fs::path out = dir_ / "threads.motion";
+  for (const std::string& args :
+       {"generate --ckpt " + checkpoint_.string() + " --music " + track_ + " --seconds 5 --out " +
+            out.string() + " --threads 100000",
+        "pretrain --corpus " + small_corpus() + " --out " + (dir_ / "t.ckpt").string() + " --threads 0",
+        std::string("actor --run r --threads 1000"), std::string("learner --run r --threads -1"),
+        std::string("evaluator --run r --db x.db --threads 300"),
+        std::string("launch local --actor-threads 999"), std::string("launch local --learner-threads 0")}) {
+    const CommandResult r = run(args);
+    EXPECT_NE(r.exit_code, 0) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("not in range 1 to 256"), std::string::npos) << args << ": " << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace dancerl::learner
 
