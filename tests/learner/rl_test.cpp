@@ -159,6 +159,56 @@ TEST(PolicyGradient, UpdateIsOneAdamStepOnMinusTheGradient) {
   EXPECT_EQ(adam.step, 1);
 }
 
+// End to end, the update optimizes what it is given: a toy reward (the mean of one channel
+// of x0) rises over a few on-policy iterations of sample -> batch-normalized advantage ->
+// step, and falls with the advantage's sign flipped. (A sign error or a gradient through the
+// wrong latent would leave it flat or move it the other way.)
+TEST(PolicyGradient, OnPolicyUpdatesRaiseAToyReward) {
+  nn::ThreadPool pool(2);
+  const diffusion::DenoiserConfig config = diffusion::testing::tiny_config(8);
+  const diffusion::SamplerConfig sampler_config{.steps = 4, .eta = 1.0, .guidance = 2.0, .clamp = false};
+  const diffusion::Denoiser<float> model(config);
+  const Matrix<float> music = nn::testing::random_matrix(config.frames, config.music_channels, 5).cast<float>();
+  constexpr int kChannel = 5, kBatch = 16, kIterations = 8;
+  auto train = [&](double sign) {
+    nn::Buffer<float> params = diffusion::testing::jittered_params<float>(model.layout(), 3);
+    nn::AdamState<float> adam;
+    UpdateConfig update;
+    update.adam.learning_rate = 5e-4;
+    diffusion::Sampler<float> sampler(model, pool, sampler_config);
+    std::vector<double> means;
+    for (int it = 0; it < kIterations; ++it) {
+      std::vector<Sample> samples(kBatch);
+      std::vector<double> rewards(kBatch), advantages(kBatch);
+      for (int s = 0; s < kBatch; ++s) {
+        const auto chain = sampler.sample(params, music, 1000 * static_cast<uint64_t>(it) + static_cast<uint64_t>(s));
+        samples[s].track_id = "toy";
+        samples[s].music = music;
+        samples[s].latents = chain.latents;
+        samples[s].log_probs = chain.log_probs;
+        rewards[s] = chain.latents.back().col(kChannel).cast<double>().mean();
+      }
+      const MeanStd stats = mean_std(rewards);
+      for (int s = 0; s < kBatch; ++s) advantages[s] = sign * (rewards[s] - stats.mean) / (stats.std + 1e-6);
+      means.push_back(stats.mean);
+      const UpdateReport r = policy_gradient_step(model, sampler_config, pool, update, samples, advantages, params, adam);
+      EXPECT_FALSE(r.skipped);
+    }
+    return means;
+  };
+  const std::vector<double> up = train(+1.0), down = train(-1.0);
+  auto mean_of = [](const std::vector<double>& v, size_t from, size_t to) {
+    double sum = 0;
+    for (size_t i = from; i < to; ++i) sum += v[i];
+    return sum / static_cast<double>(to - from);
+  };
+  const double up_gain = mean_of(up, kIterations - 3, kIterations) - mean_of(up, 0, 3);
+  const double down_gain = mean_of(down, kIterations - 3, kIterations) - mean_of(down, 0, 3);
+  EXPECT_GT(up_gain, 0.0);
+  EXPECT_LT(down_gain, 0.0);
+  EXPECT_GT(up_gain - down_gain, 0.2) << "up " << up_gain << ", down " << down_gain;
+}
+
 TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
   nn::ThreadPool pool(1);
   Batch b = make_batch(pool, 2);
