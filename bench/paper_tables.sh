@@ -75,7 +75,8 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   cat "$dir/table.md"
   echo
   echo "Held-out evaluation during fine-tuning: the evaluator's fixed-seed 5 s windows of the"
-  echo "test tracks, 4 per track, at every 5th version (\`dancerl query --db $db eval\`, a few columns):"
+  echo "test tracks (\`launch local --eval-windows\` per track, every \`--eval-every\` versions; 4 and 5"
+  echo "unless PAPER_LAUNCH_OPTIONS says otherwise; \`dancerl query --db $db eval\`, a few columns):"
   echo
   "$dancerl" query --db "$db" eval --csv | python3 -c '
 import csv, sys
