@@ -69,7 +69,7 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`bench/paper_tables.sh $build $iterations\`${PAPER_LAUNCH_OPTIONS:+ with PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\"}${PAPER_BETA:+ PAPER_BETA=$PAPER_BETA}${PAPER_SEEDS:+ PAPER_SEEDS=$PAPER_SEEDS};"
+  echo "Command: \`${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
   echo
   cat "$dir/table.md"
