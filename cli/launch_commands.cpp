@@ -28,6 +28,7 @@
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/wire/wire.hpp"
+#include "learner/learner.hpp"
 #include "storage/metrics/store.hpp"
 
 extern char** environ;
@@ -47,6 +48,7 @@ struct LaunchOptions {
   int samples_per_track = 4;
   double lr = 1e-5;
   double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
+  std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
   int eval_every = 5;
   int eval_windows = 4;  // held-out windows per test track in each evaluation
   int actor_threads = 1;
@@ -181,7 +183,8 @@ int run_local(LaunchOptions o) {
                                "--samples-per-iter", std::to_string(o.samples_per_iter),
                                "--samples-per-track", std::to_string(o.samples_per_track),
                                "--lr", std::to_string(o.lr), "--alpha", std::to_string(o.alpha),
-                               "--beta", std::to_string(o.beta), "--iterations", std::to_string(o.iterations),
+                               "--beta", std::to_string(o.beta), "--anti-freezing", o.anti_freezing,
+                               "--iterations", std::to_string(o.iterations),
                                "--threads", std::to_string(o.learner_threads),
                                "--ddim-steps", std::to_string(o.ddim_steps)});
   for (int i = 0; ok && i < o.actors; ++i)
@@ -284,6 +287,10 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
   local->add_option("--alpha", o->alpha, "Weight of the imitation advantage")->capture_default_str();
   local->add_option("--beta", o->beta, "Weight of the anti-freezing advantage (0: none)")->capture_default_str();
+  local->add_option("--anti-freezing", o->anti_freezing,
+                    "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")
+      ->check(CLI::IsMember(learner::anti_freezing_sources()))
+      ->capture_default_str();
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -145,6 +146,15 @@ msg::NamedValue named(const std::string& name, double value) {
 
 }  // namespace
 
+std::optional<double> anti_freezing_reward(const std::string& source, double r_anti,
+                                           const std::vector<std::pair<std::string, double>>& metrics) {
+  if (source == "r_anti") return r_anti;
+  if (source != "r_anti_velocity" && source != "magnitude") return std::nullopt;
+  for (const auto& [name, value] : metrics)
+    if (name == source) return value;
+  return std::nullopt;
+}
+
 Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<bool>& stop,
                                   const IterationCallback& on_iteration) {
   if (o.run.empty()) return fail("learner: --run names the run");
@@ -154,6 +164,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
+  const auto& sources = anti_freezing_sources();
+  const auto source = std::find(sources.begin(), sources.end(), o.anti_freezing);
+  if (source == sources.end())
+    return fail("learner: --anti-freezing must be r_anti, r_anti_velocity or magnitude, got '" + o.anti_freezing + "'");
   const std::string state_path =
       o.state.empty() ? (std::filesystem::path("runs") / o.run / "learner.state").string() : o.state;
 
@@ -253,6 +267,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   const std::vector<std::pair<std::string, double>> params = {
       {"samples_per_iter", o.samples_per_iter}, {"samples_per_track", o.samples_per_track},
       {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta},
+      {"anti_freezing_source", static_cast<double>(source - sources.begin())},  // 0 r_anti, 1 velocity, 2 magnitude
       {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
       {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
       {"width", static_cast<double>(rl.model.config.width)},
@@ -360,6 +375,13 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
           drop(dropped, t.actor_id(), "duplicate", "task " + std::to_string(t.task_id()) + " again, from " + t.actor_id());
           continue;
         }
+        std::vector<std::pair<std::string, double>> metrics;
+        for (const msg::NamedValue& v : t.metrics()) metrics.emplace_back(v.name(), v.value());
+        const std::optional<double> r_anti = anti_freezing_reward(o.anti_freezing, t.r_anti(), metrics);
+        if (!r_anti) {
+          drop(dropped, t.actor_id(), "no_anti_freezing_metric", "no " + o.anti_freezing + " among its metrics");
+          continue;
+        }
         Sample& s = samples[t.task_id()];
         s.track_id = t.track_id();
         s.latents = wire::trajectory_latents(t);
@@ -367,8 +389,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         s.music = diffusion::music_input(
             rl.model, Matrix<float>(music->features.at(t.track_id()).middleRows(t.start_frame(), rl.model.config.frames)));
         s.r_imit = t.r_imit();
-        s.r_anti = t.r_anti();
-        for (const msg::NamedValue& v : t.metrics()) sample_metrics[t.task_id()].emplace_back(v.name(), v.value());
+        s.r_anti = *r_anti;
+        sample_metrics[t.task_id()] = std::move(metrics);
         have[t.task_id()] = true;
         ++accepted;
         progress.done().push_back(t.task_id());

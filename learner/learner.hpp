@@ -14,7 +14,10 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/common/error.hpp"
 #include "idl/bus/security.hpp"
@@ -32,6 +35,11 @@ struct LearnerOptions {
   double learning_rate = 1e-5;
   double alpha = 1.0;      // weight of A_imit
   double beta = 1.0;       // weight of A_anti
+  // What A_anti is normalized from: "r_anti", the actor's eq. 6 (the paper's, the default),
+  // or, for experiments, a per-sample metric every trajectory carries: "r_anti_velocity"
+  // (eq. 6 without its acceleration part) or "magnitude" (the magnitude-of-motion metric,
+  // a mean absolute change instead of a mean square).
+  std::string anti_freezing = "r_anti";
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;
@@ -62,6 +70,16 @@ struct LearnerReport {
   int iterations = 0;
   bool interrupted = false;
 };
+
+// The anti-freezing reward of one trajectory under LearnerOptions::anti_freezing, from its
+// eq. 6 value and its per-sample metrics; nullopt when the trajectory lacks that metric or
+// `source` is none of the three.
+std::optional<double> anti_freezing_reward(const std::string& source, double r_anti,
+                                           const std::vector<std::pair<std::string, double>>& metrics);
+inline const std::vector<std::string>& anti_freezing_sources() {
+  static const std::vector<std::string> sources = {"r_anti", "r_anti_velocity", "magnitude"};
+  return sources;
+}
 
 Result<LearnerReport> run_learner(const LearnerOptions& options, const std::atomic<bool>& stop,
                                   const IterationCallback& on_iteration = {});

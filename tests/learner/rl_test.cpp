@@ -12,6 +12,7 @@
 #include "core/common/binary_io.hpp"
 
 #include "learner/advantage.hpp"
+#include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
 #include "tests/diffusion/diffusion_test_util.hpp"
@@ -207,6 +208,16 @@ TEST(PolicyGradient, OnPolicyUpdatesRaiseAToyReward) {
   EXPECT_GT(up_gain, 0.0);
   EXPECT_LT(down_gain, 0.0);
   EXPECT_GT(up_gain - down_gain, 0.2) << "up " << up_gain << ", down " << down_gain;
+}
+
+TEST(AntiFreezing, TheRewardComesFromTheChosenSource) {
+  const std::vector<std::pair<std::string, double>> metrics = {
+      {"penetration_rate", 3.0}, {"r_anti_velocity", 0.25}, {"magnitude", 0.5}};
+  EXPECT_EQ(anti_freezing_reward("r_anti", 0.75, metrics), 0.75);
+  EXPECT_EQ(anti_freezing_reward("r_anti_velocity", 0.75, metrics), 0.25);
+  EXPECT_EQ(anti_freezing_reward("magnitude", 0.75, metrics), 0.5);
+  EXPECT_FALSE(anti_freezing_reward("magnitude", 0.75, {{"pfc", 1.0}}).has_value());
+  EXPECT_FALSE(anti_freezing_reward("penetration_rate", 0.75, metrics).has_value());
 }
 
 TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
