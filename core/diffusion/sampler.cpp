@@ -1,8 +1,8 @@
 #include "core/diffusion/sampler.hpp"
 
 #include <cmath>
-#include <string>
 #include <numbers>
+#include <string>
 #include <type_traits>
 
 #include "core/nn/random.hpp"
