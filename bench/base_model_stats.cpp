@@ -148,7 +148,8 @@ bool parse(int argc, char** argv, Options& o) {
       return false;
   }
   return argc % 2 == 1 && !o.checkpoint.empty() && !o.corpus.empty() && o.samples > 0 &&
-         o.threads > 0 && o.steps > 0 && o.steps < 1000 && o.eta >= 0 && o.eta <= 1;
+         o.threads > 0 && o.eta <= 1 &&
+         diffusion::check_sampler_config({.steps = o.steps, .eta = o.eta, .guidance = o.guidance});
 }
 
 void print_row(const char* name, double corpus, double samples, bool check, bool* all) {

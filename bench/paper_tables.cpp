@@ -33,6 +33,7 @@
 
 #include "core/diffusion/checkpoint.hpp"
 #include "core/diffusion/long_dance.hpp"
+#include "core/diffusion/sampler.hpp"
 #include "core/motion/edge_frame.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/features.hpp"
@@ -112,18 +113,22 @@ dancerl::Status add_scored(Row& row, physics::Scorer& scorer, const motion::Moti
   return {};
 }
 
-std::string cell(const Row& row, const std::string& column) {
+// The per-dance values of a column (empty when the row has none).
+const std::vector<double>& column_values(const Row& row, const std::string& column) {
+  static const std::vector<double> none;
   const auto it = row.values.find(column);
-  if (it == row.values.end() || it->second.empty()) return "–";
+  return it == row.values.end() ? none : it->second;
+}
+
+std::string cell(const Row& row, const std::string& column) {
+  const std::vector<double>& v = column_values(row, column);
+  if (v.empty()) return "–";
   char text[64];
-  std::snprintf(text, sizeof text, "%.4g ± %.2g", mean(it->second), standard_error(it->second));
+  std::snprintf(text, sizeof text, "%.4g ± %.2g", mean(v), standard_error(v));
   return text;
 }
 
-double row_mean(const Row& row, const std::string& column) {
-  const auto it = row.values.find(column);
-  return it == row.values.end() ? std::nan("") : mean(it->second);
-}
+double row_mean(const Row& row, const std::string& column) { return mean(column_values(row, column)); }
 
 std::string distribution_cell(const Row& row, const std::string& name) {
   for (const auto& [n, v] : row.distribution)
@@ -142,9 +147,8 @@ std::string percent_change(double now, double before) {
 }
 
 std::string median_cell(const Row& row, const std::string& column) {
-  const auto it = row.values.find(column);
-  if (it == row.values.end() || it->second.empty()) return "–";
-  std::vector<double> v = it->second;
+  std::vector<double> v = column_values(row, column);
+  if (v.empty()) return "–";
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
   char text[32];
@@ -155,12 +159,11 @@ std::string median_cell(const Row& row, const std::string& column) {
 // The change of a column's mean as a multiple of the standard error of the paired
 // per-dance differences (dance k of both rows: the same track and seed): |t| < 2 is noise.
 std::string paired_t(const Row& now, const Row& before, const std::string& column) {
-  const auto a = now.values.find(column), b = before.values.find(column);
-  if (a == now.values.end() || b == before.values.end() || a->second.size() != b->second.size() ||
-      a->second.size() < 2)
-    return "–";
-  std::vector<double> d(a->second.size());
-  for (size_t k = 0; k < d.size(); ++k) d[k] = a->second[k] - b->second[k];
+  const std::vector<double>& a = column_values(now, column);
+  const std::vector<double>& b = column_values(before, column);
+  if (a.size() != b.size() || a.size() < 2) return "–";
+  std::vector<double> d(a.size());
+  for (size_t k = 0; k < d.size(); ++k) d[k] = a[k] - b[k];
   const double se = standard_error(d);
   char text[32];
   std::snprintf(text, sizeof text, "%+.1f", se > 0 ? mean(d) / se : 0.0);
@@ -329,7 +332,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "Markdown table to write");
   app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
   CLI11_PARSE(app, argc, argv);
-  if (o.seconds < 5 || o.seeds < 1 || o.threads < 1 || o.steps < 1 || o.steps >= 1000)
-    return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1, --steps 1 to 999\n"), 1;
+  if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
+    return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
+  if (auto ok = diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance}); !ok)
+    return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   return run(o);
 }

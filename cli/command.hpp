@@ -19,8 +19,9 @@ inline constexpr int kMaxThreads = 256;
 using Body = std::function<int()>;
 
 // Runs `body` when `command` is selected; its return value becomes the exit code. An
-// exception escaping `body` (the system refusing a thread, memory) is reported as
-// "dancerl: error: COMMAND: ..." with exit code 1 instead of an abort.
+// exception escaping `body` (the system refusing a thread, memory, a library's throw) is
+// reported as "dancerl: error: COMMAND: unexpected failure: ..." with exit code 1, never an
+// abort: bodies need no try/catch of their own.
 void on_run(CLI::App* command, Body body);
 
 // The exit code of the command that ran (0 when none set one).

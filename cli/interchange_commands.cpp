@@ -3,7 +3,6 @@
 // when it exists). The work is in storage/interchange/.
 
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -133,17 +132,6 @@ int run_corpus_add(const CorpusAddArgs& args) {
   return 0;
 }
 
-template <class F>
-Body guarded(const char* name, F f) {
-  return [name, f] {
-    try {
-      return f();
-    } catch (const std::exception& e) {
-      return report(Error{std::string(name) + ": unexpected failure: " + e.what()});
-    }
-  };
-}
-
 void add_corpus_add(CLI::App& app) {
   // The corpus group belongs to cli/corpus_commands.cpp; add "add" only when the group
   // exists and has no "add" of its own.
@@ -165,7 +153,7 @@ void add_corpus_add(CLI::App& app) {
   cmd->add_option("--style", args->style, "Music style")->capture_default_str();
   cmd->add_option("--split", args->split, "train or test")->capture_default_str();
   cmd->add_option("--scale", args->scale, "BVH only: metres per file unit (default: detected)");
-  on_run(cmd, guarded("corpus add", [args] { return run_corpus_add(*args); }));
+  on_run(cmd, [args] { return run_corpus_add(*args); });
 }
 
 }  // namespace
@@ -184,7 +172,7 @@ void add_interchange_commands(CLI::App& app) {
   export_cmd->add_option("--body-height", ex->body_height_m, "height of the exported skeleton (m)")
       ->capture_default_str();
   export_cmd->add_option("--units", ex->units, "BVH length unit: m or cm")->capture_default_str();
-  on_run(export_cmd, guarded("export", [ex] { return run_export(*ex); }));
+  on_run(export_cmd, [ex] { return run_export(*ex); });
 
   auto im = std::make_shared<ImportArgs>();
   CLI::App* import_cmd = app.add_subcommand(
@@ -194,7 +182,7 @@ void add_interchange_commands(CLI::App& app) {
   import_cmd->add_option("--out", im->out, "the .motion to write")->required();
   import_cmd->add_option("--scale", im->scale,
                          "metres per file unit (default: detected from the hip height)");
-  on_run(import_cmd, guarded("import", [im] { return run_import(*im); }));
+  on_run(import_cmd, [im] { return run_import(*im); });
 
   add_corpus_add(app);
 }

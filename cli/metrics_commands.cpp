@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <exception>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -26,14 +25,6 @@ using metrics_store::MetricsStore;
 using Json = nlohmann::ordered_json;
 
 enum class Format { kTable, kCsv, kJson };
-
-int guarded(const Body& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    return report(Error{std::string("unexpected failure: ") + e.what()});
-  }
-}
 
 std::string number(double value) {
   if (std::isnan(value)) return "nan";
@@ -320,7 +311,7 @@ void add_metrics_commands(CLI::App& app) {
     query->add_flag("--json", args->json, "print JSON")->excludes(csv);
 
     auto* runs = query->add_subcommand("runs", "The runs: progress, row counts and parameters");
-    on_run(runs, [args] { return guarded([&] { return query_runs(args->db, args->format()); }); });
+    on_run(runs, [args] { return query_runs(args->db, args->format()); });
 
     auto* curve = query->add_subcommand(
         "curve",
@@ -331,14 +322,13 @@ void add_metrics_commands(CLI::App& app) {
     curve->add_option("METRIC", args->metric, "the metric's name")->required();
     curve->add_option("--run", args->run, "one run (default: every run)");
     on_run(curve, [args] {
-      return guarded(
-          [&] { return query_curve(args->db, args->metric, args->run, args->format()); });
+      return query_curve(args->db, args->metric, args->run, args->format());
     });
 
     auto* eval = query->add_subcommand("eval", "The fixed-seed evaluations: metrics per version");
     eval->add_option("--run", args->run, "one run (default: every run)");
     on_run(eval, [args] {
-      return guarded([&] { return query_eval(args->db, args->run, args->format()); });
+      return query_eval(args->db, args->run, args->format());
     });
   }
 
@@ -360,7 +350,7 @@ void add_metrics_commands(CLI::App& app) {
         ->check(CLI::Range(120, 8000))
         ->capture_default_str();
     plot_cmd->add_option("--title", args->title, "a title above the panels");
-    on_run(plot_cmd, [args] { return guarded([&] { return plot(*args); }); });
+    on_run(plot_cmd, [args] { return plot(*args); });
   }
 }
 

@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <memory>
 #include <string>
 
@@ -75,15 +74,6 @@ void print_summary(const std::string& path, const Summary& s, bool json) {
   std::printf("  checksum      ok\n");
 }
 
-// Bodies never let an exception escape: a failure is one line and exit code 1.
-int guarded(const Body& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    return report(Error{std::string("unexpected failure: ") + e.what()});
-  }
-}
-
 }  // namespace
 
 void add_motion_commands(CLI::App& app) {
@@ -98,12 +88,10 @@ void add_motion_commands(CLI::App& app) {
     info->add_option("FILE", *file, "a .motion file")->required();
     info->add_flag("--json", *json, "print one JSON object");
     on_run(info, [file, json] {
-      return guarded([&] {
-        const auto m = motion::read_motion(*file);
-        if (!m) return report(m.error());
-        print_summary(*file, summarize(*m), *json);
-        return 0;
-      });
+      const auto m = motion::read_motion(*file);
+      if (!m) return report(m.error());
+      print_summary(*file, summarize(*m), *json);
+      return 0;
     });
   }
 
@@ -133,21 +121,19 @@ void add_motion_commands(CLI::App& app) {
         ->capture_default_str();
     import->add_flag("--no-ground", args->no_ground, "keep the file's vertical translation");
     on_run(import, [args] {
-      return guarded([&] {
-        motion::NpzImportOptions options;
-        options.up = args->up == "y" ? motion::UpAxis::kY : motion::UpAxis::kZ;
-        options.target_fps = args->fps;
-        options.ground = !args->no_ground;
-        const auto m =
-            motion::import_npz(args->npz, motion::make_skeleton(args->height_m), options);
-        if (!m) return report(m.error());
-        if (auto s = motion::write_motion(args->out, *m); !s) return report(s.error());
-        const Summary sum = summarize(*m);
-        std::printf("%s: %d frames at %.6g fps (%.2f s), root travel %.2f m -> %s\n",
-                    args->npz.c_str(), sum.frames, sum.fps, sum.duration_s, sum.travel_m,
-                    args->out.c_str());
-        return 0;
-      });
+      motion::NpzImportOptions options;
+      options.up = args->up == "y" ? motion::UpAxis::kY : motion::UpAxis::kZ;
+      options.target_fps = args->fps;
+      options.ground = !args->no_ground;
+      const auto m =
+          motion::import_npz(args->npz, motion::make_skeleton(args->height_m), options);
+      if (!m) return report(m.error());
+      if (auto s = motion::write_motion(args->out, *m); !s) return report(s.error());
+      const Summary sum = summarize(*m);
+      std::printf("%s: %d frames at %.6g fps (%.2f s), root travel %.2f m -> %s\n",
+                  args->npz.c_str(), sum.frames, sum.fps, sum.duration_s, sum.travel_m,
+                  args->out.c_str());
+      return 0;
     });
   }
 }

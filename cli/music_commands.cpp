@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -17,17 +16,6 @@
 
 namespace dancerl::cli {
 namespace {
-
-// A failure that escapes as an exception (allocation, a library's throw) still ends as one
-// line and a non-zero exit, never as an abort.
-template <class F>
-int guarded(F&& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    return report(Error{std::string("unexpected failure: ") + e.what()});
-  }
-}
 
 // Floats are printed with 6 significant digits: the features are float32 and a table of
 // 35 columns stays readable.
@@ -124,16 +112,14 @@ void add_music_commands(CLI::App& app) {
         "(frames x 35)");
     features->add_flag("--csv", *csv, "comma-separated, one header row")->excludes(json_flag);
     on_run(features, [file, json, csv] {
-      return guarded([&] {
-        const auto f = music::load_music_features(*file);
-        if (!f) return report(f.error());
-        if (*json) {
-          print_features_json(*file, *f);
-        } else {
-          print_features_table(*f, *csv ? ',' : ' ');
-        }
-        return 0;
-      });
+      const auto f = music::load_music_features(*file);
+      if (!f) return report(f.error());
+      if (*json) {
+        print_features_json(*file, *f);
+      } else {
+        print_features_table(*f, *csv ? ',' : ' ');
+      }
+      return 0;
     });
   }
 
@@ -144,12 +130,10 @@ void add_music_commands(CLI::App& app) {
     beats->add_option("FILE", *file, "an audio file (WAV, FLAC, ...)")->required();
     beats->add_flag("--json", *json, "one JSON object: tempo_bpm, beat_times_s, beat_frames");
     on_run(beats, [file, json] {
-      return guarded([&] {
-        const auto f = music::load_music_features(*file);
-        if (!f) return report(f.error());
-        print_beats(*file, *f, *json);
-        return 0;
-      });
+      const auto f = music::load_music_features(*file);
+      if (!f) return report(f.error());
+      print_beats(*file, *f, *json);
+      return 0;
     });
   }
 }

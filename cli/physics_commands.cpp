@@ -3,7 +3,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -16,14 +15,6 @@
 
 namespace dancerl::cli {
 namespace {
-
-int guarded(const Body& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    return report(Error{std::string("unexpected failure: ") + e.what()});
-  }
-}
 
 // Write to a temporary file, then rename: never a half-written file.
 Status write_text(const std::string& path, const std::string& text) {
@@ -79,17 +70,15 @@ void add_physics_commands(CLI::App& app) {
     mjcf->add_option("--out", args->out, "the .xml file to write")->required();
     add_model_options(mjcf, args->model);
     on_run(mjcf, [args] {
-      return guarded([&] {
-        // Compile it first: never write a model that MuJoCo would reject.
-        const auto humanoid = build(args->model);
-        if (!humanoid) return report(humanoid.error());
-        if (auto s = write_text(args->out, (*humanoid)->mjcf()); !s) return report(s.error());
-        const mjModel* m = (*humanoid)->model();
-        std::printf("%s: %d bodies, %d hinges, %d motors, %.1f kg, timestep %.6g s\n",
-                    args->out.c_str(), m->nbody - 1, m->njnt - 1, m->nu,
-                    (*humanoid)->total_mass_kg(), m->opt.timestep);
-        return 0;
-      });
+      // Compile it first: never write a model that MuJoCo would reject.
+      const auto humanoid = build(args->model);
+      if (!humanoid) return report(humanoid.error());
+      if (auto s = write_text(args->out, (*humanoid)->mjcf()); !s) return report(s.error());
+      const mjModel* m = (*humanoid)->model();
+      std::printf("%s: %d bodies, %d hinges, %d motors, %.1f kg, timestep %.6g s\n",
+                  args->out.c_str(), m->nbody - 1, m->njnt - 1, m->nu,
+                  (*humanoid)->total_mass_kg(), m->opt.timestep);
+      return 0;
     });
   }
 
@@ -111,63 +100,61 @@ void add_physics_commands(CLI::App& app) {
     imitate->add_flag("--json", args->json, "print one JSON object");
     add_model_options(imitate, args->model);
     on_run(imitate, [args] {
-      return guarded([&] {
-        const auto reference = motion::read_motion(args->motion);
-        if (!reference) return report(reference.error());
-        const auto humanoid = build(args->model);
-        if (!humanoid) return report(humanoid.error());
-        physics::ImitatorConfig config;
-        config.residual_force_max_bw = args->force_max_bw;
-        const physics::TrackingImitator imitator(*humanoid, config);
-        const auto start = std::chrono::steady_clock::now();
-        const auto imitation = imitator.imitate(*reference);
-        const double wall_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (!imitation) return report(imitation.error());
-        const auto& skeleton = (*humanoid)->skeleton();
-        const auto imit = physics::imitation_reward(*reference, imitation->imitated, skeleton);
-        const auto policy = physics::policy_reward(*reference, *imitation, skeleton);
-        const auto anti = physics::anti_freezing_reward(*reference);
-        if (!imit) return report(imit.error());
-        if (!policy) return report(policy.error());
-        if (!anti) return report(anti.error());
-        if (!args->out.empty())
-          if (auto s = motion::write_motion(args->out, imitation->imitated); !s)
-            return report(s.error());
-        const double speed = reference->duration_s() / wall_s;
-        if (args->json) {
-          std::printf(
-              "{\"frames\": %d, \"r_imit\": %.6g, \"r_imit_terms\": [%.6g, %.6g, %.6g, %.6g], "
-              "\"r_policy\": %.6g, \"r_anti\": %.6g, \"failed\": %s, \"first_failed_frame\": "
-              "%d, \"failure\": \"%s\", \"residual_force_max_bw\": %.6g, "
-              "\"residual_force_mean_bw\": %.6g, \"physics_steps\": %ld, \"wall_s\": %.6g, "
-              "\"sim_s_per_wall_s\": %.6g}\n",
-              reference->frames(), imit->total, imit->terms[0], imit->terms[1], imit->terms[2],
-              imit->terms[3], policy->total, anti->total, imitation->failed ? "true" : "false",
-              imitation->first_failed_frame, physics::failure_name(imitation->failure),
-              imitation->max_residual_force_bw(), imitation->mean_residual_force_bw(),
-              imitation->physics_steps, wall_s, speed);
-          return 0;
-        }
-        std::printf("%s: %d frames, %.2f s\n", args->motion.c_str(), reference->frames(),
-                    reference->duration_s());
+      const auto reference = motion::read_motion(args->motion);
+      if (!reference) return report(reference.error());
+      const auto humanoid = build(args->model);
+      if (!humanoid) return report(humanoid.error());
+      physics::ImitatorConfig config;
+      config.residual_force_max_bw = args->force_max_bw;
+      const physics::TrackingImitator imitator(*humanoid, config);
+      const auto start = std::chrono::steady_clock::now();
+      const auto imitation = imitator.imitate(*reference);
+      const double wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (!imitation) return report(imitation.error());
+      const auto& skeleton = (*humanoid)->skeleton();
+      const auto imit = physics::imitation_reward(*reference, imitation->imitated, skeleton);
+      const auto policy = physics::policy_reward(*reference, *imitation, skeleton);
+      const auto anti = physics::anti_freezing_reward(*reference);
+      if (!imit) return report(imit.error());
+      if (!policy) return report(policy.error());
+      if (!anti) return report(anti.error());
+      if (!args->out.empty())
+        if (auto s = motion::write_motion(args->out, imitation->imitated); !s)
+          return report(s.error());
+      const double speed = reference->duration_s() / wall_s;
+      if (args->json) {
         std::printf(
-            "  r_imit     %.4f  (local rot %.4f, joint vel %.4f, position %.4f, "
-            "global rot %.4f)\n",
-            imit->total, imit->terms[0], imit->terms[1], imit->terms[2], imit->terms[3]);
-        std::printf("  r_policy   %.4f  (eq. 1 with the residual-force term)\n", policy->total);
-        std::printf("  r_anti     %.4g\n", anti->total);
-        std::printf("  residual   max %.3f, mean %.3f x body weight\n",
-                    imitation->max_residual_force_bw(), imitation->mean_residual_force_bw());
-        if (imitation->failed)
-          std::printf("  failed     from frame %d (%s)\n", imitation->first_failed_frame,
-                      physics::failure_name(imitation->failure));
-        else
-          std::printf("  failed     no\n");
-        std::printf("  speed      %ld physics steps in %.3f s: %.1f simulated s per wall s\n",
-                    imitation->physics_steps, wall_s, speed);
+            "{\"frames\": %d, \"r_imit\": %.6g, \"r_imit_terms\": [%.6g, %.6g, %.6g, %.6g], "
+            "\"r_policy\": %.6g, \"r_anti\": %.6g, \"failed\": %s, \"first_failed_frame\": "
+            "%d, \"failure\": \"%s\", \"residual_force_max_bw\": %.6g, "
+            "\"residual_force_mean_bw\": %.6g, \"physics_steps\": %ld, \"wall_s\": %.6g, "
+            "\"sim_s_per_wall_s\": %.6g}\n",
+            reference->frames(), imit->total, imit->terms[0], imit->terms[1], imit->terms[2],
+            imit->terms[3], policy->total, anti->total, imitation->failed ? "true" : "false",
+            imitation->first_failed_frame, physics::failure_name(imitation->failure),
+            imitation->max_residual_force_bw(), imitation->mean_residual_force_bw(),
+            imitation->physics_steps, wall_s, speed);
         return 0;
-      });
+      }
+      std::printf("%s: %d frames, %.2f s\n", args->motion.c_str(), reference->frames(),
+                  reference->duration_s());
+      std::printf(
+          "  r_imit     %.4f  (local rot %.4f, joint vel %.4f, position %.4f, "
+          "global rot %.4f)\n",
+          imit->total, imit->terms[0], imit->terms[1], imit->terms[2], imit->terms[3]);
+      std::printf("  r_policy   %.4f  (eq. 1 with the residual-force term)\n", policy->total);
+      std::printf("  r_anti     %.4g\n", anti->total);
+      std::printf("  residual   max %.3f, mean %.3f x body weight\n",
+                  imitation->max_residual_force_bw(), imitation->mean_residual_force_bw());
+      if (imitation->failed)
+        std::printf("  failed     from frame %d (%s)\n", imitation->first_failed_frame,
+                    physics::failure_name(imitation->failure));
+      else
+        std::printf("  failed     no\n");
+      std::printf("  speed      %ld physics steps in %.3f s: %.1f simulated s per wall s\n",
+                  imitation->physics_steps, wall_s, speed);
+      return 0;
     });
   }
 }

@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <memory>
 #include <optional>
 #include <string>
@@ -157,13 +156,7 @@ void add_render_commands(CLI::App& app) {
                   "a second .motion drawn on the right (the shorter clip holds its last frame)")
       ->excludes("--imitated");
   cmd->add_flag("!--no-highlight", args->highlight, "do not paint penetrating body parts red");
-  on_run(cmd, [args] {
-    try {
-      return run_render(*args);
-    } catch (const std::exception& e) {
-      return report(Error{std::string("render: unexpected failure: ") + e.what()});
-    }
-  });
+  on_run(cmd, [args] { return run_render(*args); });
 }
 
 }  // namespace dancerl::cli

@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -166,13 +165,7 @@ void add_score_commands(CLI::App& app) {
                 "count penetration on the humanoid's collision geoms, not the metric's");
   cmd->add_flag("--imitated-metrics", args->imitated_metrics,
                 "also penetration and PFC of the imitated motion");
-  on_run(cmd, [args] {
-    try {
-      return run_score(*args);
-    } catch (const std::exception& e) {
-      return report(Error{std::string("score: unexpected failure: ") + e.what()});
-    }
-  });
+  on_run(cmd, [args] { return run_score(*args); });
 }
 
 }  // namespace dancerl::cli

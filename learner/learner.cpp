@@ -149,7 +149,8 @@ msg::NamedValue named(const std::string& name, double value) {
 std::optional<double> anti_freezing_reward(const std::string& source, double r_anti,
                                            const std::vector<std::pair<std::string, double>>& metrics) {
   if (source == "r_anti") return r_anti;
-  if (source != "r_anti_velocity" && source != "magnitude") return std::nullopt;
+  const auto& sources = anti_freezing_sources();
+  if (std::find(sources.begin(), sources.end(), source) == sources.end()) return std::nullopt;
   for (const auto& [name, value] : metrics)
     if (name == source) return value;
   return std::nullopt;
