@@ -7,9 +7,7 @@
 namespace dancerl::cli {
 namespace {
 int g_exit_code = 0;
-}
 
-namespace {
 // "music features": the subcommand path below the executable.
 std::string command_path(const CLI::App* command) {
   std::string path = command->get_name();

@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "core/common/number.hpp"
 #include "evaluator/evaluation.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
@@ -182,7 +183,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       metrics_store::RunRecord run;
       run.run_id = it.run_id();
       run.started_unix_s = it.time_unix_s();
-      for (const msg::NamedValue& p : it.params()) run.params.emplace_back(p.name(), std::to_string(p.value()));
+      for (const msg::NamedValue& p : it.params()) run.params.emplace_back(p.name(), shortest_number(p.value()));
       if (auto ok = store->put(run); !ok) log_once("db_run", ok.error().message);
       metrics_store::IterationRecord rec;
       rec.run_id = it.run_id();

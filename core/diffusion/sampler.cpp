@@ -5,6 +5,7 @@
 #include <string>
 #include <type_traits>
 
+#include "core/common/number.hpp"
 #include "core/nn/random.hpp"
 
 namespace dancerl::diffusion {
@@ -38,10 +39,13 @@ Status check_sampler_config(const SamplerConfig& c) {
   if (c.steps < 1 || c.steps >= c.train_steps)
     return fail("DDIM steps must be 1 to " + std::to_string(c.train_steps - 1) + " (the schedule's T = " +
                 std::to_string(c.train_steps) + "), got " + std::to_string(c.steps));
-  if (!(c.eta >= 0) || !std::isfinite(c.eta))
-    return fail("DDIM eta must be a finite number >= 0");
-  if (!(c.guidance >= 0) || !std::isfinite(c.guidance))
-    return fail("the guidance weight must be a finite number >= 0");
+  // eta 1 is DDPM's variance (EDGE's); above it the step's noise would exceed what is left
+  // of 1 - a_prev. Guidance far beyond EDGE's 2 only overflows the motion (1e308 did).
+  if (!(c.eta >= 0 && c.eta <= 1))
+    return fail("DDIM eta must be within [0, 1], got " + shortest_number(c.eta));
+  if (!(c.guidance >= 0 && c.guidance <= kMaxGuidance))
+    return fail("the guidance weight must be within [0, " + std::to_string(static_cast<int>(kMaxGuidance)) +
+                "], got " + shortest_number(c.guidance));
   return {};
 }
 

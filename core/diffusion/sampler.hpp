@@ -40,9 +40,11 @@ struct SamplerConfig {
   bool operator==(const SamplerConfig&) const = default;
 };
 
-// Whether a sampler can be built with `config` (1 <= steps < train_steps, eta >= 0,
-// guidance >= 0, all finite), as a message naming the bad value: what a command checks
-// before it builds one (the constructor aborts on these, as on any broken invariant).
+// Whether a sampler can be built with `config` (1 <= steps < train_steps, 0 <= eta <= 1,
+// 0 <= guidance <= kMaxGuidance), as a message naming the bad value: what a command checks
+// before it builds one (the constructor aborts on the steps and a negative eta, as on any
+// broken invariant).
+inline constexpr double kMaxGuidance = 100.0;
 Status check_sampler_config(const SamplerConfig& config);
 
 template <class T>

@@ -156,9 +156,11 @@ Result<WireModel> read_weights(const msg::Weights& w) {
                   " channels");
     m.music_normalizer = std::move(*music);
   }
-  if (w.ddim_steps() < 1 || w.ddim_steps() > 1000 || !(w.eta() > 0) || !std::isfinite(w.eta()) ||
-      !std::isfinite(w.guidance()) || w.guidance() < 0)
-    return fail(what + ": bad sampler settings (steps " + std::to_string(w.ddim_steps()) + ")");
+  // What the actor's sampler accepts (steps 1000 used to pass here and abort the sampler),
+  // with eta > 0: the trajectory needs log-probabilities.
+  if (auto ok = diffusion::check_sampler_config({.steps = w.ddim_steps(), .eta = w.eta(), .guidance = w.guidance()});
+      !ok || !(w.eta() > 0))
+    return fail(what + ": bad sampler settings: " + (ok ? std::string("eta must be > 0") : ok.error().message));
   m.sampler.steps = w.ddim_steps();
   m.sampler.eta = w.eta();
   m.sampler.guidance = w.guidance();

@@ -40,6 +40,13 @@ TEST(Sampler, ConfigCheckNamesWhatIsWrong) {
   EXPECT_FALSE(check_sampler_config({.eta = -0.5}).has_value());
   EXPECT_FALSE(check_sampler_config({.eta = std::nan("")}).has_value());
   EXPECT_FALSE(check_sampler_config({.guidance = std::numeric_limits<double>::infinity()}).has_value());
+  EXPECT_TRUE(check_sampler_config({.eta = 1, .guidance = kMaxGuidance}).has_value());
+  EXPECT_FALSE(check_sampler_config({.eta = 1.5}).has_value());
+  EXPECT_FALSE(check_sampler_config({.guidance = 101}).has_value());
+  const auto huge = check_sampler_config({.guidance = 1e308});
+  ASSERT_FALSE(huge.has_value());
+  EXPECT_NE(huge.error().message.find("guidance weight must be within [0, 100]"), std::string::npos)
+      << huge.error().message;
 }
 
 TEST(Sampler, ChainHasEveryLatentAndLogProb) {

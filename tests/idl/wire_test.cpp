@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/diffusion/denoiser.hpp"
 #include "idl/wire/wire.hpp"
 
 namespace dancerl::wire {
@@ -40,6 +41,25 @@ msg::Trajectory valid() {
 std::string refusal_kind(const msg::Trajectory& t, size_t max_floats = kMaxTrajectoryFloats) {
   const auto r = check_trajectory(t, "run", config(), kSteps, max_floats);
   return r ? r->kind : "accepted";
+}
+
+// read_weights refuses sampler settings the actor's sampler would abort on (DDIM steps of
+// T = 1000 or more, eta outside (0, 1], guidance outside [0, 100]) and accepts the learner's.
+TEST(ReadWeights, SamplerSettingsTheActorCannotRunAreRefused) {
+  WireModel model;
+  model.config = config();
+  model.motion_normalizer = motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
+                                                     Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
+  model.params.assign(static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
+  model.sampler = {.steps = 50, .eta = 1.0, .guidance = 2.0};
+  EXPECT_TRUE(read_weights(make_weights("run", 0, model, {})).has_value());
+  for (const diffusion::SamplerConfig bad : {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
+                                             diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
+    model.sampler = bad;
+    const auto r = read_weights(make_weights("run", 0, model, {}));
+    ASSERT_FALSE(r.has_value()) << bad.steps << " " << bad.eta << " " << bad.guidance;
+    EXPECT_NE(r.error().message.find("bad sampler settings"), std::string::npos) << r.error().message;
+  }
 }
 
 TEST(CheckTrajectory, AValidTrajectoryPasses) { EXPECT_EQ(refusal_kind(valid()), "accepted"); }
