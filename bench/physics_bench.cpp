@@ -30,7 +30,7 @@
 //   reset_on_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
 //   DANCERL_TMAX (residual torque bound x weight x height),
-//   DANCERL_NOSELF (no collisions between body parts).
+//   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m).
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
 
@@ -149,6 +149,7 @@ int run_timing(const corpus::Corpus& c, int repeats) {
 
 struct Group {
   std::vector<double> imit, policy;
+  std::vector<double> contact;  // minus the self_contact_force metric (higher: cleaner)
   int failed = 0;
 };
 
@@ -170,6 +171,7 @@ physics::ScoreConfig bench_config() {
     config.imitator.residual_force_max_bw = std::atof(v);
   if (const char* v = std::getenv("DANCERL_TMAX"))
     config.imitator.residual_torque_max_bw_h = std::atof(v);
+  if (const char* v = std::getenv("DANCERL_MARGIN")) config.humanoid.self_contact_margin_m = std::atof(v);
   if (const char* v = std::getenv("DANCERL_KP"))
     for (auto& g : config.humanoid.gains) {
       g.kp *= std::atof(v);
@@ -339,6 +341,7 @@ int run_corpus(const corpus::Corpus& c, int stride) {
         if (!g) continue;
         g->imit.push_back(s->r_imit);
         g->policy.push_back(s->r_policy);
+        g->contact.push_back(-*s->metric("self_contact_force"));
         g->failed += s->failed ? 1 : 0;
       }
     }
@@ -360,6 +363,9 @@ int run_corpus(const corpus::Corpus& c, int stride) {
   for (const auto& [type, g] : by_type) row("  " + type, g, auc(clean.imit, g.imit));
   std::printf("  AUC of r_policy (eq. 1), all artifacts: %.3f\n",
               auc(clean.policy, artifact.policy));
+  std::printf("  AUC of minus the self-contact force: all artifacts %.3f;", auc(clean.contact, artifact.contact));
+  for (const auto& [type, g] : by_type) std::printf(" %s %.3f", type.c_str(), auc(clean.contact, g.contact));
+  std::printf("\n");
   std::printf("  per clip (worst window): clean %zu mean %.4f, artifact %zu mean %.4f, AUC %.3f\n",
               clip_clean.size(), mean(clip_clean), clip_artifact.size(), mean(clip_artifact),
               auc(clip_clean, clip_artifact));

@@ -23,7 +23,7 @@ struct ScoreArgs {
   std::string motion, music, beats_music, out;
   bool json = false;
   int start = 0, frames = 0;  // frames 0: to the end
-  double height_m = 1.70, physics_hz = 240, force_max_bw = 0.2;
+  double height_m = 1.70, physics_hz = 240, force_max_bw = 0.2, self_contact_margin_m = 0;
   bool physics_volumes = false, imitated_metrics = false;
 };
 
@@ -86,6 +86,7 @@ int run_score(const ScoreArgs& args) {
   config.height_m = args.height_m;
   config.humanoid.timestep_s = 1.0 / args.physics_hz;
   config.imitator.residual_force_max_bw = args.force_max_bw;
+  config.humanoid.self_contact_margin_m = args.self_contact_margin_m;
   config.imitated_metrics = args.imitated_metrics;
   if (args.physics_volumes) config.penetration_volumes = physics::PenetrationVolumes::kPhysics;
   physics::Scorer scorer(config);
@@ -160,6 +161,10 @@ void add_score_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--fmax", args->force_max_bw, "residual force bound (x body weight)")
       ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--self-contact-margin", args->self_contact_margin_m,
+                  "experiment: body parts meet this far apart (m) in the simulation")
+      ->check(CLI::Range(0.0, 0.1))
       ->capture_default_str();
   cmd->add_flag("--physics-volumes", args->physics_volumes,
                 "count penetration on the humanoid's collision geoms, not the metric's");

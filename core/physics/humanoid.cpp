@@ -1,5 +1,6 @@
 #include "core/physics/humanoid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <iomanip>
@@ -110,7 +111,9 @@ std::string humanoid_mjcf(const Skeleton& skeleton, const HumanoidConfig& config
   x << "    <joint type=\"hinge\" limited=\"true\" armature=\"" << config.armature << "\"/>\n";
   // Without self-collision, body geoms have conaffinity 2: they still meet the floor
   // (conaffinity 1) but not each other.
-  x << "    <geom contype=\"1\" conaffinity=\"" << (config.self_collision ? 1 : 2)
+  // With a self-contact margin the parts meet through the explicit pairs below instead.
+  const bool margin_pairs = config.self_collision && config.self_contact_margin_m > 0;
+  x << "    <geom contype=\"1\" conaffinity=\"" << (config.self_collision && !margin_pairs ? 1 : 2)
     << "\" condim=\"3\" friction=\"" << config.floor_friction
     << " 0.005 0.0001\" rgba=\"0.8 0.6 0.45 1\"/>\n";
   x << "    <motor ctrllimited=\"true\" gear=\"1\"/>\n";
@@ -124,6 +127,21 @@ std::string humanoid_mjcf(const Skeleton& skeleton, const HumanoidConfig& config
   x << "  <contact>\n";
   for (const auto& [a, b] : excluded_body_pairs())
     x << "    <exclude body1=\"" << kJointNames[a] << "\" body2=\"" << kJointNames[b] << "\"/>\n";
+  if (margin_pairs) {
+    // Every pair the default model lets collide: not parent and child, not excluded.
+    auto excluded = excluded_body_pairs();
+    for (int j = 1; j < kNumJoints; ++j) excluded.emplace_back(kParents[j], j);
+    for (int a = 0; a < kNumJoints; ++a)
+      for (int b = a + 1; b < kNumJoints; ++b) {
+        const bool skip = std::any_of(excluded.begin(), excluded.end(), [&](const auto& e) {
+          return (e.first == a && e.second == b) || (e.first == b && e.second == a);
+        });
+        if (skip) continue;
+        x << "    <pair geom1=\"" << kJointNames[a] << "\" geom2=\"" << kJointNames[b] << "\" condim=\"3\" friction=\""
+          << config.floor_friction << ' ' << config.floor_friction << " 0.005 0.0001 0.0001\" margin=\""
+          << config.self_contact_margin_m << "\"/>\n";
+      }
+  }
   x << "  </contact>\n";
   x << "  <actuator>\n";
   for (int j = 1; j < kNumJoints; ++j) {
@@ -173,6 +191,8 @@ Result<std::shared_ptr<const Humanoid>> make_humanoid(const Skeleton& skeleton,
                 std::to_string(skeleton.height_m));
   if (!(config.timestep_s > 0 && config.timestep_s <= 0.02))
     return fail("humanoid: timestep must be within (0, 0.02] s");
+  if (!(config.self_contact_margin_m >= 0 && config.self_contact_margin_m <= 0.1))
+    return fail("humanoid: the self-contact margin must be within [0, 0.1] m");
   auto humanoid = std::make_shared<Humanoid>();
   humanoid->mjcf_ = humanoid_mjcf(skeleton, config);
   auto model = compile_mjcf(humanoid->mjcf_);

@@ -88,6 +88,11 @@ struct HumanoidConfig {
   int solver_iterations = 50;
   // Collisions between body parts (off: only the floor; for experiments, never for scoring).
   bool self_collision = true;
+  // For experiments (issue 6): > 0 makes body parts meet at this distance (m) instead of at
+  // their surfaces, as explicit contact pairs with this margin (the floor keeps none), so
+  // the humanoid keeps a limb that far from a part it would touch and the imitation reward
+  // sees near-penetration as well. 0 (the default): parts meet at their surfaces.
+  double self_contact_margin_m = 0.0;
 };
 
 // A joint's three hinges: axis order and ranges (radians, in that order), its group.

@@ -368,6 +368,20 @@ std::uint32_t floor_contacts(const Humanoid& h, const mjData* d) {
   return touching;
 }
 
+// Summed normal force (N) of the contacts between two body parts, not the floor, as the
+// constraint solver of the last mj_step2 left them.
+double self_contact_force(const Humanoid& h, const mjModel* m, const mjData* d) {
+  double total = 0;
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& c = d->contact[i];
+    if (c.geom1 == h.floor_geom() || c.geom2 == h.floor_geom() || c.efc_address < 0) continue;
+    mjtNum force[6];
+    mj_contactForce(m, d, i, force);
+    total += force[0];  // the normal component, in the contact frame
+  }
+  return total;
+}
+
 // Joint torques into ctrl and the residual wrench into xfrc_applied; returns the wrench.
 Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, const Bounds& b,
                                     const Target& t, const FeedForward* ff, mjData* d) {
@@ -525,6 +539,13 @@ double Imitation::max_residual_force_bw() const {
   return residual_wrench.leftCols(3).rowwise().norm().maxCoeff() / body_weight_n;
 }
 
+double Imitation::mean_self_contact_force_bw() const {
+  if (self_contact_force_bw.empty()) return 0;
+  double sum = 0;
+  for (const double f : self_contact_force_bw) sum += f;
+  return sum / static_cast<double>(self_contact_force_bw.size());
+}
+
 double Imitation::mean_residual_force_bw() const {
   if (residual_wrench.rows() == 0 || body_weight_n <= 0) return 0;
   return residual_wrench.leftCols(3).rowwise().norm().mean() / body_weight_n;
@@ -595,6 +616,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
   out.imitated.local_rotation.resize(n, 3 * kNumJoints);
   out.residual_wrench = RowMatrixXd::Zero(n, 6);
   out.body_distance_m.assign(n, 0.0);
+  out.self_contact_force_bw.assign(n, 0.0);
 
   FeedForward feed_forward;
   const FeedForward* feed = nullptr;
@@ -646,6 +668,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     // Physics steps until the time of frame k + 1; the first step's mj_step1 ran above.
     const double next_time = (k + 1) / r.fps;
     Eigen::Matrix<double, 6, 1> wrench_sum = Eigen::Matrix<double, 6, 1>::Zero();
+    double contact_sum = 0;
     int steps = 0;
     bool broke = false;
     do {
@@ -653,6 +676,7 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
       sample(r, d->time, target);
       wrench_sum += control(h, config_, bounds, target, feed, d);
       mj_step2(m, d);
+      contact_sum += self_contact_force(h, m, d);
       ++steps;
       if (unstable(m, d)) {
         broke = true;
@@ -661,6 +685,8 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     } while (d->time < next_time - 0.5 * dt);
     out.physics_steps += steps;
     out.residual_wrench.row(k) = (wrench_sum / steps).transpose();
+    // An unstable step's forces are not physics (and may not be finite): left out.
+    out.self_contact_force_bw[k] = broke || !std::isfinite(contact_sum) ? 0.0 : contact_sum / steps / h.body_weight_n();
     if (broke) {
       // Instability overrides an earlier fall or lag: it says the numbers are not physics.
       if (!out.failed) out.first_failed_frame = k + 1;

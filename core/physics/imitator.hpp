@@ -109,6 +109,10 @@ struct Imitation {
                                         // on the pelvis: mean over the physics steps from
                                         // frame k to k + 1 (the last row: at the last frame)
   std::vector<double> body_distance_m;  // (frames) mean over joints of |p_sim - p_ref|
+  // (frames) summed normal force of the contacts between two body parts (not the floor),
+  // mean over the physics steps from frame k to k + 1, x body weight: what the simulation
+  // does to keep a limb out of the body (0 where no parts touch).
+  std::vector<double> self_contact_force_bw;
   bool failed = false;
   int first_failed_frame = -1;  // failed from this frame on (-1: never)
   Failure failure = Failure::kNone;
@@ -120,6 +124,7 @@ struct Imitation {
   // Largest residual force over the clip as a fraction of body weight.
   double max_residual_force_bw() const;
   double mean_residual_force_bw() const;
+  double mean_self_contact_force_bw() const;
 };
 
 // Checks that a motion can be imitated or scored: at least one frame, 3 and 72 columns, the

@@ -146,6 +146,7 @@ Result<Score> Scorer::score(const motion::Motion& reference, std::span<const dou
   m.emplace_back("magnitude", *magnitude);
   m.emplace_back("mean_residual_force", imitation->mean_residual_force_bw());
   m.emplace_back("max_residual_force", imitation->max_residual_force_bw());
+  m.emplace_back("self_contact_force", imitation->mean_self_contact_force_bw());
   double distance_sum = 0, distance_max = 0;
   for (double d : imitation->body_distance_m) {
     distance_sum += d;

@@ -16,6 +16,10 @@
 //   magnitude               magnitude of motion of the reference (magnitude.hpp)
 //   mean_residual_force     mean |F_residual| over frames, x body weight
 //   max_residual_force      its maximum
+//   self_contact_force      mean over frames of the summed normal force between two body
+//                           parts in the simulation (not the floor), x body weight: how hard
+//                           the humanoid's own body pushes back where the reference's parts
+//                           would pass through each other
 //   mean_body_distance      mean over frames of the mean joint distance sim-reference (m)
 //   max_body_distance       its maximum (m)
 //   r_imit_local_rotation, r_imit_joint_velocity, r_imit_world_position,

@@ -174,5 +174,55 @@ TEST_F(Contacts, RandomPosesCollideAllButAdjacentAndExcludedPairs) {
   EXPECT_GT(used, 2500);
 }
 
+// The experiment's self-contact margin (HumanoidConfig::self_contact_margin_m): the parts meet
+// through explicit pairs with that margin, exactly the pairs the default model lets collide;
+// the floor keeps no margin; a pair is reported before its volumes touch.
+TEST_F(Contacts, ASelfContactMarginMakesPairsMeetApartAndLeavesTheFloorAlone) {
+  constexpr double kMargin = 0.03;
+  HumanoidConfig config;
+  config.self_contact_margin_m = kMargin;
+  auto margin = make_humanoid(make_skeleton(1.70), config);
+  ASSERT_TRUE(margin.has_value()) << margin.error().message;
+  const mjModel* m = (*margin)->model();
+  std::set<Pair> excluded;
+  for (const auto& [a, b] : excluded_body_pairs()) excluded.insert(ordered(a, b));
+  for (int j = 1; j < kNumJoints; ++j) excluded.insert(ordered(kParents[j], j));
+  ASSERT_EQ(m->npair, kNumJoints * (kNumJoints - 1) / 2 - static_cast<int>(excluded.size()));
+  for (int i = 0; i < m->npair; ++i) {
+    const Pair p = ordered(humanoid_->joint_of_geom(m->pair_geom1[i]), humanoid_->joint_of_geom(m->pair_geom2[i]));
+    EXPECT_FALSE(excluded.count(p)) << kJointNames[p.first] << "-" << kJointNames[p.second];
+    EXPECT_DOUBLE_EQ(m->pair_margin[i], kMargin);
+  }
+  for (int g = 0; g < m->ngeom; ++g) {
+    EXPECT_EQ(m->geom_margin[g], 0.0);
+    // Only the pairs make parts meet: the body geoms no longer collide with each other by
+    // contype/conaffinity (which would add margin-free contacts), only with the floor.
+    if (humanoid_->joint_of_geom(g) >= 0) {
+      EXPECT_EQ(m->geom_conaffinity[g], 2) << g;
+    }
+  }
+
+  auto d = (*margin)->make_data();
+  auto real = humanoid_->make_data();
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> angle(-1.2, 1.2);
+  std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq);
+  int apart = 0;
+  for (int sample = 0; sample < 300; ++sample) {
+    for (int q = 7; q < m->nq; ++q) qpos[q] = angle(rng);
+    bool full[2];
+    const auto touching = pairs(humanoid_->model(), real.get(), qpos, &full[0]);
+    const auto near = pairs(m, d.get(), qpos, &full[1]);
+    if (full[0] || full[1]) continue;
+    for (const Pair& p : touching) EXPECT_TRUE(near.count(p)) << kJointNames[p.first] << "-" << kJointNames[p.second];
+    for (int i = 0; i < d->ncon; ++i) {
+      const bool floor = d->contact[i].geom1 == 0 || d->contact[i].geom2 == 0;
+      EXPECT_LE(d->contact[i].dist, floor ? 1e-9 : kMargin + 1e-9);
+      apart += !floor && d->contact[i].dist > 0;
+    }
+  }
+  EXPECT_GT(apart, 50);  // pairs within the margin but not touching
+}
+
 }  // namespace
 }  // namespace dancerl::physics

@@ -128,6 +128,27 @@ TEST_F(Imitate, ArmThroughTorsoIsStoppedAndScoresLower) {
   EXPECT_GT(want.angularDistance(got), 0.5);
 }
 
+// The self-contact force is what the body does to stop the arm: during the artifact
+// (frames 60-90) the torso pushes the arm back far harder than the clean dance's parts
+// ever push each other; standing still, nothing touches.
+TEST_F(Imitate, ArmThroughTorsoIsPushedBackBySelfContact) {
+  const Motion clean = testing::squat_dance(skeleton());
+  const Imitation a = run(clean), b = run(testing::arm_through_torso(clean, 60, 30));
+  ASSERT_EQ(b.self_contact_force_bw.size(), static_cast<size_t>(clean.frames()));
+  double clean_max = 0, artifact_mean = 0;
+  for (const double f : a.self_contact_force_bw) {
+    EXPECT_GE(f, 0.0);
+    clean_max = std::max(clean_max, f);
+  }
+  for (int k = 60; k < 90; ++k) artifact_mean += b.self_contact_force_bw[k] / 30.0;
+  RecordProperty("self_contact_force_arm_through_torso", std::to_string(artifact_mean));
+  EXPECT_GT(artifact_mean, 0.05);  // x body weight
+  EXPECT_GT(artifact_mean, 3 * clean_max + 0.01);
+  EXPECT_GT(b.mean_self_contact_force_bw(), 2 * a.mean_self_contact_force_bw());
+  const Imitation still = run(testing::standing(30, skeleton()));
+  EXPECT_EQ(still.mean_self_contact_force_bw(), 0.0);
+}
+
 TEST_F(Imitate, LeaningOnNothingFalls) {
   const Motion reference = testing::leaning(skeleton(), 150, 30, 0.6);
   const Imitation im = run(reference);

@@ -57,7 +57,7 @@ TEST_F(ScoreTest, StandingStillScoresTheMaximumWithTheStableMetricNames) {
   std::set<std::string> names;
   for (const auto& [name, value] : score->metrics) names.insert(name);
   for (const char* name :
-       {"penetration_rate", "pfc", "magnitude", "mean_residual_force", "max_residual_force",
+       {"penetration_rate", "pfc", "magnitude", "mean_residual_force", "max_residual_force", "self_contact_force",
         "mean_body_distance", "max_body_distance", "r_imit_local_rotation", "r_imit_joint_velocity",
         "r_imit_world_position", "r_imit_global_rotation", "r_policy_residual", "r_anti_velocity",
         "r_anti_acceleration"})
@@ -114,6 +114,7 @@ TEST_F(ScoreTest, AgreesWithTheImitatorAndTheRewardFunctions) {
   EXPECT_DOUBLE_EQ(*score->metric("penetration_rate"),
                    metrics::penetration(clean, skeleton())->rate);
   EXPECT_DOUBLE_EQ(*score->metric("mean_residual_force"), im->mean_residual_force_bw());
+  EXPECT_DOUBLE_EQ(*score->metric("self_contact_force"), im->mean_self_contact_force_bw());
   // A second call in the same Scorer (reused mjData) gives the same numbers.
   const auto again = s.score(clean);
   EXPECT_EQ(again->r_imit, score->r_imit);
