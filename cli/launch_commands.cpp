@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "core/common/number.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/wire/wire.hpp"
@@ -48,7 +49,11 @@ struct LaunchOptions {
   int samples_per_track = 4;
   double lr = 1e-5;
   double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
+  double contact_weight = 0;   // learner::LearnerOptions::contact_weight
   std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
+  std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
+  bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
+  uint64_t seed = 1;                     // learner::LearnerOptions::seed (tasks, windows, sampling seeds)
   int eval_every = 5;
   int eval_windows = 4;  // held-out windows per test track in each evaluation
   int actor_threads = 1;
@@ -178,15 +183,19 @@ int run_local(LaunchOptions o) {
                                 o.corpus, "--eval-every", std::to_string(o.eval_every),
                                 "--exit-after-version", std::to_string(o.iterations),
                                 "--windows-per-track", std::to_string(o.eval_windows)});
-  ok = ok && start("learner", {"learner", "--base", o.base, "--run", o.run, "--corpus", o.corpus,
-                               "--domain", domain, "--state", (dir / "learner.state").string(),
-                               "--samples-per-iter", std::to_string(o.samples_per_iter),
-                               "--samples-per-track", std::to_string(o.samples_per_track),
-                               "--lr", std::to_string(o.lr), "--alpha", std::to_string(o.alpha),
-                               "--beta", std::to_string(o.beta), "--anti-freezing", o.anti_freezing,
-                               "--iterations", std::to_string(o.iterations),
-                               "--threads", std::to_string(o.learner_threads),
-                               "--ddim-steps", std::to_string(o.ddim_steps)});
+  std::vector<std::string> learner_args = {"learner", "--base", o.base, "--run", o.run, "--corpus", o.corpus,
+                                           "--domain", domain, "--state", (dir / "learner.state").string(),
+                                           "--samples-per-iter", std::to_string(o.samples_per_iter),
+                                           "--samples-per-track", std::to_string(o.samples_per_track),
+                                           "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
+                                           "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
+                                           "--anti-freezing", o.anti_freezing,
+                                           "--imitation", o.imitation, "--seed", std::to_string(o.seed),
+                                           "--iterations", std::to_string(o.iterations),
+                                           "--threads", std::to_string(o.learner_threads),
+                                           "--ddim-steps", std::to_string(o.ddim_steps)};
+  if (o.shuffle_advantages) learner_args.push_back("--shuffle-advantages");
+  ok = ok && start("learner", learner_args);
   for (int i = 0; ok && i < o.actors; ++i)
     ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
                                              std::to_string(o.actor_threads)});
@@ -287,10 +296,23 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
   local->add_option("--alpha", o->alpha, "Weight of the imitation advantage")->capture_default_str();
   local->add_option("--beta", o->beta, "Weight of the anti-freezing advantage (0: none)")->capture_default_str();
+  local->add_option("--contact-weight", o->contact_weight,
+                    "The learner's weight of a third advantage beyond the paper, from minus the simulation's "
+                    "self-contact force (0: the paper's method)")
+      ->capture_default_str();
   local->add_option("--anti-freezing", o->anti_freezing,
                     "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")
       ->check(CLI::IsMember(learner::anti_freezing_sources()))
       ->capture_default_str();
+  local->add_option("--imitation", o->imitation,
+                    "The learner's imitation reward: r_imit (eq. 5) or, for experiments, penetration or self_contact")
+      ->check(CLI::IsMember(learner::imitation_sources()))
+      ->capture_default_str();
+  local->add_option("--seed", o->seed, "The learner's seed: which windows and sampling seeds each iteration draws "
+                                      "(another seed repeats a run with other draws)")
+      ->capture_default_str();
+  local->add_flag("--shuffle-advantages", o->shuffle_advantages,
+                  "The learner permutes the advantages within each track (a diagnostic null run)");
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -67,7 +68,8 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-constexpr uint64_t kTrackStream = 0x7ac5ULL, kWindowStream = 0x3d0ULL, kSeedStream = 0x5eedULL;
+constexpr uint64_t kTrackStream = 0x7ac5ULL, kWindowStream = 0x3d0ULL, kSeedStream = 0x5eedULL,
+                   kShuffleStream = 0x5f1eULL;
 
 // Every corpus track with its features and beats (the catalog), the train ones listed.
 struct Music {
@@ -144,6 +146,24 @@ msg::NamedValue named(const std::string& name, double value) {
   return v;
 }
 
+// The value of the per-sample metric `name` among a trajectory's metrics.
+std::optional<double> metric(const std::vector<std::pair<std::string, double>>& metrics, const std::string& name) {
+  for (const auto& [key, value] : metrics)
+    if (key == name) return value;
+  return std::nullopt;
+}
+
+// The index of `value` among an option's `names`, or an error listing them ("a, b or c").
+Result<size_t> source_index(const std::string& option, const std::vector<std::string>& names,
+                            const std::string& value) {
+  const auto found = std::find(names.begin(), names.end(), value);
+  if (found != names.end()) return static_cast<size_t>(found - names.begin());
+  std::string listed;
+  for (size_t i = 0; i < names.size(); ++i)
+    listed += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return fail("learner: " + option + " must be " + listed + ", got '" + value + "'");
+}
+
 }  // namespace
 
 std::optional<double> anti_freezing_reward(const std::string& source, double r_anti,
@@ -151,9 +171,31 @@ std::optional<double> anti_freezing_reward(const std::string& source, double r_a
   if (source == "r_anti") return r_anti;
   const auto& sources = anti_freezing_sources();
   if (std::find(sources.begin(), sources.end(), source) == sources.end()) return std::nullopt;
-  for (const auto& [name, value] : metrics)
-    if (name == source) return value;
-  return std::nullopt;
+  return metric(metrics, source);
+}
+
+std::optional<double> imitation_reward(const std::string& source, double r_imit,
+                                       const std::vector<std::pair<std::string, double>>& metrics) {
+  if (source == "r_imit") return r_imit;
+  const char* name = source == "penetration" ? "penetration_rate" : source == "self_contact" ? "self_contact_force" : nullptr;
+  if (name == nullptr) return std::nullopt;
+  const std::optional<double> value = metric(metrics, name);
+  return value ? std::optional<double>(-*value) : std::nullopt;
+}
+
+std::vector<double> shuffled_within_tracks(const std::vector<std::string>& track_ids,
+                                           const std::vector<double>& advantages, uint64_t seed) {
+  std::map<std::string, std::vector<size_t>> by_track;
+  for (size_t i = 0; i < track_ids.size(); ++i) by_track[track_ids[i]].push_back(i);
+  std::vector<double> out = advantages;
+  uint64_t counter = 0;
+  for (const auto& [id, slots] : by_track) {
+    std::vector<size_t> order = slots;
+    for (size_t j = order.size(); j-- > 1;)
+      std::swap(order[j], order[nn::random_bits(seed, kShuffleStream, counter++) % (j + 1)]);
+    for (size_t k = 0; k < slots.size(); ++k) out[slots[k]] = advantages[order[k]];
+  }
+  return out;
 }
 
 Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<bool>& stop,
@@ -165,10 +207,12 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
-  const auto& sources = anti_freezing_sources();
-  const auto source = std::find(sources.begin(), sources.end(), o.anti_freezing);
-  if (source == sources.end())
-    return fail("learner: --anti-freezing must be r_anti, r_anti_velocity or magnitude, got '" + o.anti_freezing + "'");
+  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.contact_weight))
+    return fail("learner: --alpha, --beta and --contact-weight must be finite numbers");
+  const auto anti_source = source_index("--anti-freezing", anti_freezing_sources(), o.anti_freezing);
+  if (!anti_source) return std::unexpected(anti_source.error());
+  const auto imitation_source = source_index("--imitation", imitation_sources(), o.imitation);
+  if (!imitation_source) return std::unexpected(imitation_source.error());
   const std::string state_path =
       o.state.empty() ? (std::filesystem::path("runs") / o.run / "learner.state").string() : o.state;
 
@@ -232,9 +276,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   UpdateConfig update;
   update.adam.learning_rate = o.learning_rate;
   update.max_grad_norm = o.max_grad_norm;
-  StatTracker imit, anti;
+  StatTracker imit, anti, contact;
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
+  contact.set_buffers(rl.contact_buffers);
 
   // Heartbeats from their own thread: a gradient step takes seconds.
   std::atomic<bool> beating{true};
@@ -267,8 +312,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
 
   const std::vector<std::pair<std::string, double>> params = {
       {"samples_per_iter", o.samples_per_iter}, {"samples_per_track", o.samples_per_track},
-      {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta},
-      {"anti_freezing_source", static_cast<double>(source - sources.begin())},  // 0 r_anti, 1 velocity, 2 magnitude
+      {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta}, {"contact_weight", o.contact_weight},
+      {"anti_freezing_source", static_cast<double>(*anti_source)},  // 0 r_anti, 1 velocity, 2 magnitude
+      {"imitation_source", static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
+      {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
       {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
       {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
       {"width", static_cast<double>(rl.model.config.width)},
@@ -309,6 +356,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   auto save = [&]() -> Status {
     rl.imit_buffers = imit.buffers();
     rl.anti_buffers = anti.buffers();
+    rl.contact_buffers = contact.buffers();
     rl.model.state.step = rl.version;
     return save_rl_state(state_path, rl);
   };
@@ -383,13 +431,22 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
           drop(dropped, t.actor_id(), "no_anti_freezing_metric", "no " + o.anti_freezing + " among its metrics");
           continue;
         }
+        const std::optional<double> r_imit = imitation_reward(o.imitation, t.r_imit(), metrics);
+        if (!r_imit) {
+          drop(dropped, t.actor_id(), "no_imitation_metric", "no " + o.imitation + " metric among its metrics");
+          continue;
+        }
+        if (o.contact_weight != 0 && !metric(metrics, "self_contact_force")) {
+          drop(dropped, t.actor_id(), "no_self_contact_metric", "no self_contact_force among its metrics");
+          continue;
+        }
         Sample& s = samples[t.task_id()];
         s.track_id = t.track_id();
         s.latents = wire::trajectory_latents(t);
         s.log_probs = t.log_probs();
         s.music = diffusion::music_input(
             rl.model, Matrix<float>(music->features.at(t.track_id()).middleRows(t.start_frame(), rl.model.config.frames)));
-        s.r_imit = t.r_imit();
+        s.r_imit = *r_imit;
         s.r_anti = *r_anti;
         sample_metrics[t.task_id()] = std::move(metrics);
         have[t.task_id()] = true;
@@ -416,11 +473,20 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       r_imit.push_back(s.r_imit);
       r_anti.push_back(s.r_anti);
     }
-    int fallback_imit = 0, fallback_anti = 0;
+    int fallback_imit = 0, fallback_anti = 0, fallback_contact = 0;
     const std::vector<double> a_imit = imit.update(track_ids, r_imit, &fallback_imit);
     const std::vector<double> a_anti = anti.update(track_ids, r_anti, &fallback_anti);
+    std::vector<double> a_contact(samples.size(), 0.0);
+    if (o.contact_weight != 0) {
+      std::vector<double> r_contact;  // minus self_contact_force, which every accepted sample has
+      for (const NamedValues& values : sample_metrics) r_contact.push_back(-*metric(values, "self_contact_force"));
+      a_contact = contact.update(track_ids, r_contact, &fallback_contact);
+    }
     std::vector<double> advantages(samples.size());
-    for (size_t i = 0; i < samples.size(); ++i) advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i];
+    for (size_t i = 0; i < samples.size(); ++i)
+      advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i] + o.contact_weight * a_contact[i];
+    if (o.shuffle_advantages)
+      advantages = shuffled_within_tracks(track_ids, advantages, nn::mix64(rl.seed ^ (0x9e37ULL + rl.version)));
     const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, advantages,
                                                    rl.model.state.params, rl.model.state.adam);
     const double gradient_s = seconds_since(t_grad);
@@ -453,6 +519,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         named("lr", o.learning_rate), named("wait_s", wait_s), named("gradient_s", gradient_s),
         named("publish_s", publish_s), named("max_log_prob_diff", step.max_log_prob_diff),
         named("fallback_imit", fallback_imit), named("fallback_anti", fallback_anti)};
+    if (o.contact_weight != 0) metrics.push_back(named("fallback_contact", fallback_contact));
     std::map<std::string, std::pair<double, int>> metric_sums;
     for (const NamedValues& values : sample_metrics)
       for (const auto& [name, value] : values) {

@@ -35,11 +35,27 @@ struct LearnerOptions {
   double learning_rate = 1e-5;
   double alpha = 1.0;      // weight of A_imit
   double beta = 1.0;       // weight of A_anti
+  // Weight of a third advantage beyond the paper's eq. 4: A_contact, normalized per track
+  // like the other two from minus the sample's self_contact_force metric (the force with
+  // which the simulated body kept its own parts apart: eq. 5 does not see a limb pushed
+  // through the body, this does). 0, the default, is the paper's method.
+  double contact_weight = 0.0;
   // What A_anti is normalized from: "r_anti", the actor's eq. 6 (the paper's, the default),
   // or, for experiments, a per-sample metric every trajectory carries: "r_anti_velocity"
   // (eq. 6 without its acceleration part) or "magnitude" (the magnitude-of-motion metric,
   // a mean absolute change instead of a mean square).
   std::string anti_freezing = "r_anti";
+  // What A_imit is normalized from: "r_imit", the actor's eq. 5 (the paper's, the default),
+  // or, for a control experiment, "penetration": minus the penetration_rate metric, a reward
+  // that sees the penetration directly (can the loop lower it when the reward carries it?),
+  // or "self_contact": minus the self_contact_force metric, the force with which the
+  // simulated body kept its own parts apart (a physics signal, not the evaluation metric).
+  std::string imitation = "r_imit";
+  // Diagnostic null run: permute the advantages among the samples of each track before the
+  // step (seeded by the learner's seed and the version), so the update keeps its size and
+  // statistics but no longer depends on what the samples scored: the drift it causes is what
+  // noise alone does.
+  bool shuffle_advantages = false;
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;
@@ -80,6 +96,21 @@ inline const std::vector<std::string>& anti_freezing_sources() {
   static const std::vector<std::string> sources = {"r_anti", "r_anti_velocity", "magnitude"};
   return sources;
 }
+
+// The imitation reward of one trajectory under LearnerOptions::imitation, from its eq. 5
+// value and its per-sample metrics; nullopt when the trajectory lacks the metric `source`
+// needs (penetration_rate, self_contact_force) or `source` is none of imitation_sources().
+std::optional<double> imitation_reward(const std::string& source, double r_imit,
+                                       const std::vector<std::pair<std::string, double>>& metrics);
+inline const std::vector<std::string>& imitation_sources() {
+  static const std::vector<std::string> sources = {"r_imit", "penetration", "self_contact"};
+  return sources;
+}
+
+// LearnerOptions::shuffle_advantages: `advantages` permuted among the samples of each track
+// (same track_ids order), by a generator seeded with `seed`.
+std::vector<double> shuffled_within_tracks(const std::vector<std::string>& track_ids,
+                                           const std::vector<double>& advantages, uint64_t seed);
 
 Result<LearnerReport> run_learner(const LearnerOptions& options, const std::atomic<bool>& stop,
                                   const IterationCallback& on_iteration = {});

@@ -50,11 +50,22 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_option("--lr", o->learning_rate, "Adam learning rate")->capture_default_str();
   cmd->add_option("--alpha", o->alpha, "Weight of the imitation advantage")->capture_default_str();
   cmd->add_option("--beta", o->beta, "Weight of the anti-freezing advantage")->capture_default_str();
+  cmd->add_option("--contact-weight", o->contact_weight,
+                  "Weight of a third advantage beyond the paper, from minus the simulation's self-contact force "
+                  "(0: the paper's method)")
+      ->capture_default_str();
   cmd->add_option("--anti-freezing", o->anti_freezing,
                   "What the anti-freezing advantage is made of: r_anti (eq. 6), or for experiments "
                   "r_anti_velocity (eq. 6 without acceleration) or magnitude (mean absolute change)")
       ->check(CLI::IsMember(learner::anti_freezing_sources()))
       ->capture_default_str();
+  cmd->add_option("--imitation", o->imitation,
+                  "What the imitation advantage is made of: r_imit (eq. 5), or for a control experiment "
+                  "penetration (minus the penetration_rate metric) or self_contact (minus the simulation's self-contact force)")
+      ->check(CLI::IsMember(learner::imitation_sources()))
+      ->capture_default_str();
+  cmd->add_flag("--shuffle-advantages", o->shuffle_advantages,
+                "Diagnostic null run: permute the advantages among each track's samples before the step");
   cmd->add_option("--max-grad-norm", o->max_grad_norm, "Gradient clipping (0: off)")->capture_default_str();
   cmd->add_option("--ddim-steps", o->ddim_steps, "DDIM steps the actors sample with")->capture_default_str();
   cmd->add_option("--eta", o->eta, "DDIM eta (> 0)")->capture_default_str();

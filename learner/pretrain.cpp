@@ -209,9 +209,17 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
   std::vector<size_t> picks(static_cast<size_t>(o.batch));
   Matrix<float> x0, music;
   int64_t skipped = 0, ran = 0;
+  // Steps ran since the last save (none when none ran: a resumed run already at --steps, or
+  // stopped before its first step, leaves the checkpoint as it was).
+  auto unsaved = [&] { return ran > 0 && report.step != ck.state.step; };
   while (ck.state.step < o.steps) {
     if (stop != nullptr && stop->load()) {
       report.interrupted = true;
+      // The held-out loss of the save below can take a while on a busy machine: say so.
+      if (unsaved())
+        std::fprintf(stderr, "\npretrain: stopping at step %lld: %s, then saving %s\n",
+                     static_cast<long long>(ck.state.step),
+                     o.validation_windows > 0 ? "measuring the held-out loss" : "no held-out loss", o.out.c_str());
       break;
     }
     const int64_t step = ck.state.step;
@@ -237,9 +245,7 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
     if (ck.state.step % o.checkpoint_every == 0 || ck.state.step == o.steps)
       if (auto saved = save(); !saved) return std::unexpected(saved.error());
   }
-  // Saved unless the last step just was (or none ran: a resumed run already at --steps, or
-  // stopped before its first step, leaves the checkpoint as it was).
-  if (ran > 0 && report.step != ck.state.step)
+  if (unsaved())
     if (auto saved = save(); !saved) return std::unexpected(saved.error());
   report.step = ck.state.step;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();

@@ -8,8 +8,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <set>
 
 #include "core/common/binary_io.hpp"
+#include "core/common/checksum.hpp"
 
 #include "learner/advantage.hpp"
 #include "learner/learner.hpp"
@@ -220,6 +223,56 @@ TEST(AntiFreezing, TheRewardComesFromTheChosenSource) {
   EXPECT_FALSE(anti_freezing_reward("penetration_rate", 0.75, metrics).has_value());
 }
 
+TEST(Imitation, TheRewardComesFromTheChosenSource) {
+  const std::vector<std::pair<std::string, double>> metrics = {{"penetration_rate", 3.0}, {"magnitude", 0.5}};
+  EXPECT_EQ(imitation_reward("r_imit", 0.75, metrics), 0.75);
+  EXPECT_EQ(imitation_reward("penetration", 0.75, metrics), -3.0);
+  EXPECT_FALSE(imitation_reward("penetration", 0.75, {{"magnitude", 0.5}}).has_value());
+  EXPECT_FALSE(imitation_reward("magnitude", 0.75, metrics).has_value());
+  EXPECT_FALSE(imitation_reward("self_contact", 0.75, metrics).has_value());
+  EXPECT_EQ(imitation_reward("self_contact", 0.75, {{"self_contact_force", 0.25}}), -0.25);
+}
+
+TEST(Imitation, AnUnknownSourceIsRefusedBeforeAnythingStarts) {
+  LearnerOptions o;
+  o.run = "bad-imitation";
+  o.imitation = "pfc";
+  const std::atomic<bool> stop{false};
+  const auto r = run_learner(o, stop);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("--imitation must be r_imit, penetration or self_contact, got 'pfc'"), std::string::npos)
+      << r.error().message;
+}
+
+TEST(ContactWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
+  LearnerOptions o;
+  o.run = "bad-contact-weight";
+  o.contact_weight = std::nan("");
+  const std::atomic<bool> stop{false};
+  const auto r = run_learner(o, stop);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("--contact-weight must be finite"), std::string::npos) << r.error().message;
+}
+
+TEST(ShuffledAdvantages, APermutationWithinEachTrackSeededAndNotTheIdentity) {
+  const std::vector<std::string> tracks = {"a", "b", "a", "b", "a", "b", "a", "b"};
+  const std::vector<double> adv = {1, 10, 2, 20, 3, 30, 4, 40};
+  const std::vector<double> out = shuffled_within_tracks(tracks, adv, 7);
+  ASSERT_EQ(out.size(), adv.size());
+  std::multiset<double> a_in, a_out, b_in, b_out;
+  for (size_t i = 0; i < adv.size(); ++i) {
+    (tracks[i] == "a" ? a_in : b_in).insert(adv[i]);
+    (tracks[i] == "a" ? a_out : b_out).insert(out[i]);
+  }
+  EXPECT_EQ(a_in, a_out);  // each track keeps its own advantages
+  EXPECT_EQ(b_in, b_out);
+  EXPECT_EQ(shuffled_within_tracks(tracks, adv, 7), out);  // seeded
+  EXPECT_NE(shuffled_within_tracks(tracks, adv, 8), out);  // by the seed
+  int moved_over_seeds = 0;
+  for (uint64_t seed = 0; seed < 8; ++seed) moved_over_seeds += shuffled_within_tracks(tracks, adv, seed) != adv;
+  EXPECT_GE(moved_over_seeds, 6);  // a 4-element shuffle is the identity with probability 1/24 per track
+}
+
 TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
   nn::ThreadPool pool(1);
   Batch b = make_batch(pool, 2);
@@ -230,6 +283,42 @@ TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
   const UpdateReport r = policy_gradient_step(model, b.sampler, pool, {}, b.samples, b.advantages, params, adam);
   EXPECT_TRUE(r.skipped);
   EXPECT_TRUE(params == b.params);
+}
+
+// A state written before the contact tracker (format 1: two trackers) still loads, with no
+// contact statistics; an unknown format is refused by number.
+TEST(RlState, ReadsTheFormatBeforeTheContactTracker) {
+  const std::string path = ::testing::TempDir() + "/dancerl_rl_state_v1_" + std::to_string(getpid());
+  RlState s;
+  s.run_id = "old";
+  s.model.config = diffusion::testing::tiny_config(8);
+  s.model.normalizer = diffusion::testing::synthetic_normalizer();
+  s.model.state.params.assign(static_cast<size_t>(diffusion::Denoiser<float>(s.model.config).parameter_count()), 0.5f);
+  s.imit_buffers["t01"] = {0.5};
+  ASSERT_TRUE(save_rl_state(path, s).has_value());
+  auto bytes = read_file_bytes(path);
+  ASSERT_TRUE(bytes.has_value());
+  // Format 1 is format 2 without the last tracker (here an empty one: u32 0) and its CRC.
+  auto as_format = [&](uint32_t format) {
+    std::vector<std::byte> v(bytes->begin(), bytes->end() - 8);
+    std::memcpy(v.data() + 8, &format, 4);
+    const uint32_t crc = crc32(v);
+    const auto* c = reinterpret_cast<const std::byte*>(&crc);
+    v.insert(v.end(), c, c + 4);
+    return v;
+  };
+  ASSERT_TRUE(write_file_atomic(path, as_format(1)).has_value());
+  const auto old = load_rl_state(path);
+  ASSERT_TRUE(old.has_value()) << old.error().message;
+  EXPECT_EQ(old->run_id, "old");
+  EXPECT_EQ(old->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
+  EXPECT_TRUE(old->contact_buffers.empty());
+  ASSERT_TRUE(write_file_atomic(path, as_format(7)).has_value());
+  const auto unknown = load_rl_state(path);
+  ASSERT_FALSE(unknown.has_value());
+  EXPECT_NE(unknown.error().message.find("unsupported learner state format 7"), std::string::npos)
+      << unknown.error().message;
+  std::remove(path.c_str());
 }
 
 TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
@@ -246,6 +335,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   s.model.state.adam.step = 4;
   s.imit_buffers["t01"] = {0.5, 0.25};
   s.anti_buffers["t01"] = {3.0};
+  s.contact_buffers["t02"] = {-0.125, -0.5};
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   const auto loaded = load_rl_state(path);
   ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
@@ -255,6 +345,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   EXPECT_EQ(loaded->model.state.adam.step, 4);
   EXPECT_EQ(loaded->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
   EXPECT_EQ(loaded->anti_buffers.at("t01"), s.anti_buffers.at("t01"));
+  EXPECT_EQ(loaded->contact_buffers, s.contact_buffers);
 
   auto bytes = read_file_bytes(path);
   ASSERT_TRUE(bytes.has_value());
