@@ -12,11 +12,13 @@
 // and shifted BAS are printed for scale.
 //
 //   base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] [--threads 2]
-//                    [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1]
+//                    [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1] [--split test]
 // --eta 1 is what EDGE and the RL loop sample with; 0 is deterministic DDIM.
 // --ground-truth 1 checks the tool itself: the "samples" are then the corpus windows the
 // samples would be drawn for, normalized and denormalized like the model's output and
 // measured by the same code, so every ratio must be ~1.
+// --split train measures the same on the training music against the training clips (does
+// the model dance slower than its own data, or only on music it has not heard?).
 // Exit code 0 when all four checks hold, 3 when one fails, 1 on bad input.
 
 #include <algorithm>
@@ -47,10 +49,13 @@ constexpr double kFps = 30.0;
 
 struct Stats {
   double foot_height = 0, joint_speed = 0, contact_ratio = 0, bas = 0, bas_shifted = 0;
+  double root_speed = 0, pose_speed = 0;  // the pelvis's speed; the joints' relative to it
   int clips = 0, bas_clips = 0;
   void add(const Stats& s) {
     foot_height += s.foot_height;
     joint_speed += s.joint_speed;
+    root_speed += s.root_speed;
+    pose_speed += s.pose_speed;
     contact_ratio += s.contact_ratio;
     clips += 1;
     if (s.bas_clips > 0) {
@@ -64,6 +69,8 @@ struct Stats {
     const double n = std::max(1, clips), b = std::max(1, bas_clips);
     m.foot_height /= n;
     m.joint_speed /= n;
+    m.root_speed /= n;
+    m.pose_speed /= n;
     m.contact_ratio /= n;
     m.bas /= b;
     m.bas_shifted /= b;
@@ -82,6 +89,16 @@ Stats clip_stats(const RowMatrixXd& positions, const std::vector<int>& beats,
   for (const double v : speed) s.joint_speed += v;
   s.joint_speed *= kFps / static_cast<double>(speed.size());
   s.contact_ratio = motion::foot_contacts(positions).mean();
+  // Where the speed is: the pelvis's own, and the other 23 joints' relative to the pelvis's
+  // position (mean_joint_speed averages 24 joints, the pelvis's 0 among them).
+  RowMatrixXd relative = positions;
+  for (int j = 0; j < motion::kNumJoints; ++j) relative.middleCols(3 * j, 3) -= positions.leftCols(3);
+  for (const double v : metrics::mean_joint_speed(relative))
+    s.pose_speed += v * motion::kNumJoints / (motion::kNumJoints - 1.0);
+  for (Eigen::Index f = 0; f + 1 < frames; ++f)
+    s.root_speed += (positions.block<1, 3>(f + 1, 0) - positions.block<1, 3>(f, 0)).norm();
+  s.root_speed *= kFps / static_cast<double>(speed.size());
+  s.pose_speed *= kFps / static_cast<double>(speed.size());
   std::vector<int> shifted;
   for (const int b : beats)
     if (b + half_beat_frames < frames - 1) shifted.push_back(b + half_beat_frames);
@@ -116,6 +133,7 @@ struct Options {
   double guidance = 2.0;
   double eta = 1.0;
   bool ground_truth = false;
+  corpus::Split split = corpus::Split::kTest;
 };
 
 int error_exit(const std::string& message) {
@@ -144,6 +162,8 @@ bool parse(int argc, char** argv, Options& o) {
       o.eta = std::atof(value.c_str());
     else if (key == "--ground-truth")
       o.ground_truth = value == "1";
+    else if (key == "--split" && (value == "test" || value == "train"))
+      o.split = value == "test" ? corpus::Split::kTest : corpus::Split::kTrain;
     else
       return false;
   }
@@ -167,7 +187,8 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
                  "usage: base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] "
-                 "[--threads 2] [--steps 50] [--guidance 2] [--eta 1]\n");
+                 "[--threads 2] [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1] "
+                 "[--split test|train]\n");
     return 1;
   }
   const auto start_time = std::chrono::steady_clock::now();
@@ -177,7 +198,7 @@ int main(int argc, char** argv) {
   if (!corpus) return error_exit(corpus.error().message);
   corpus::WindowOptions windows;
   windows.window_frames = static_cast<int>(ck->config.frames);
-  const auto test = corpus::load_dataset(*corpus, corpus::Split::kTest, windows);
+  const auto test = corpus::load_dataset(*corpus, o.split, windows);
   if (!test) return error_exit(test.error().message);
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   const Eigen::Index frames = ck->config.frames;
@@ -245,19 +266,22 @@ int main(int argc, char** argv) {
         positions, window_beats(track, w.start_frame, static_cast<int>(frames)), half_beat(track)));
   }
   const Stats c = reference.mean(), m = model_stats.mean();
+  const char* split_name = o.split == corpus::Split::kTest ? "test" : "training";
 
   std::printf("checkpoint %s: step %lld, %s\n", o.checkpoint.c_str(),
               static_cast<long long>(ck->state.step), diffusion::describe(ck->config).c_str());
   std::printf(
-      "corpus %s: %zu test windows of %zu test clips; %zu samples of %lld frames, "
+      "corpus %s: %zu %s windows of %zu %s clips; %zu samples of %lld frames, "
       "%d DDIM steps, guidance %.2g, eta %.2g, seed %llu%s\n\n",
-      o.corpus.c_str(), test->windows.size(), test->clips.size(), n, static_cast<long long>(frames),
+      o.corpus.c_str(), test->windows.size(), split_name, test->clips.size(), split_name, n, static_cast<long long>(frames),
       o.steps, o.guidance, o.eta, static_cast<unsigned long long>(o.seed),
       o.ground_truth ? "; GROUND TRUTH as samples (self-check)" : "");
   std::printf("%-22s %10s %10s %8s\n", "", "corpus", "samples", "ratio");
   bool all = true;
   print_row("mean foot height (m)", c.foot_height, m.foot_height, true, &all);
   print_row("mean joint speed (m/s)", c.joint_speed, m.joint_speed, true, &all);
+  print_row("  pelvis speed", c.root_speed, m.root_speed, false, &all);
+  print_row("  joints rel. pelvis", c.pose_speed, m.pose_speed, false, &all);
   print_row("contact ratio", c.contact_ratio, m.contact_ratio, true, &all);
   std::printf("%-22s %10s %10.4f %8s  (predicted contact channels > 0.5)\n", "", "",
               predicted_contacts / static_cast<double>(n), "");
