@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# Issue 6: does the imitation reward (eq. 5) see penetration beyond speed, does a
+# self-contact margin in the simulation make it see more, and does the simulation's
+# self-contact force (the `self_contact_force` metric) see it?
+#
+#   bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]      (default margins: 0 0.02 0.04)
+#
+# Scores every 5 s window (frames 0, 150, 300, 450) of every NAME-tTRACK-SEED.motion in
+# MOTIONS_DIR (e.g. the 20 s dances `bench/paper_tables --motions` writes) with
+# `dancerl score --self-contact-margin M`, then prints, per margin, the within-track Spearman
+# rank correlation of r_imit with the penetration rate, with the magnitude of motion, and the
+# partial one of r_imit with penetration at a given magnitude (averaged over the tracks);
+# the same for minus the self-contact force (the learner's --imitation self_contact) and for r_imit
+# minus it (equal weights). A reward
+# carries a penetration signal of its own only if its partial one is clearly negative.
+set -euo pipefail
+build=${1:?usage: bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]}
+motions=${2:?usage: bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]}
+shift 2
+margins=("$@")
+[ ${#margins[@]} -gt 0 ] || margins=(0 0.02 0.04)
+[ -x "$build/dancerl" ] || { echo "reward_signal: $build/dancerl not found" >&2; exit 1; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+shopt -s nullglob
+files=("$motions"/*.motion)
+[ ${#files[@]} -gt 0 ] || { echo "reward_signal: no .motion files in $motions" >&2; exit 1; }
+n=0
+for f in "${files[@]}"; do
+  b=$(basename "$f" .motion)
+  for start in 0 150 300 450; do
+    for m in "${margins[@]}"; do
+      "$build/dancerl" score "$f" --json --start "$start" --frames 150 --self-contact-margin "$m" \
+        > "$out/$b-w$start.m$m.json"
+    done
+  done
+  n=$((n + 1))
+  echo "reward_signal: $n dances scored" >&2
+done
+python3 - "$out" "${margins[@]}" <<'PY'
+import collections, glob, json, math, os, re, sys
+folder, margins = sys.argv[1], sys.argv[2:]
+def ranks(v):
+    order = sorted(range(len(v)), key=lambda i: v[i]); r = [0.0] * len(v); i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and v[order[j + 1]] == v[order[i]]: j += 1
+        for k in range(i, j + 1): r[order[k]] = (i + j) / 2
+        i = j + 1
+    return r
+def corr(a, b):
+    n = len(a); ma = sum(a) / n; mb = sum(b) / n
+    sa = math.sqrt(sum((x - ma) ** 2 for x in a)); sb = math.sqrt(sum((y - mb) ** 2 for y in b))
+    return sum((x - ma) * (y - mb) for x, y in zip(a, b)) / (sa * sb) if sa > 0 and sb > 0 else 0.0
+print("| margin (m) | reward | windows | tracks | mean | falls | reward ~ penetration | reward ~ magnitude | partial reward ~ penetration given magnitude |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+signals = {"r_imit": lambda d: d["r_imit"], "-self_contact_force": lambda d: -d["metrics"]["self_contact_force"],
+           "r_imit-self_contact_force": lambda d: d["r_imit"] - d["metrics"]["self_contact_force"]}
+for m, (signal, value) in ((m, s) for m in margins for s in signals.items()):
+    by_track = collections.defaultdict(list)
+    for f in glob.glob(os.path.join(folder, "*.m%s.json" % m)):
+        found = re.search(r"-(t[^-]+)-\d+-w\d+\.m", os.path.basename(f))
+        if not found: continue  # not NAME-TRACK-SEED.motion: no track to group by
+        track = found.group(1)
+        d = json.load(open(f))
+        by_track[track].append((value(d), d["metrics"]["penetration_rate"], d["metrics"]["magnitude"], d["failed"]))
+    rp, rm, part, rows = [], [], [], []
+    for v in by_track.values():
+        if len(v) < 4: continue
+        a, p, g = (ranks([x[i] for x in v]) for i in range(3))
+        rxy, rxz, ryz = corr(a, p), corr(a, g), corr(p, g)
+        rp.append(rxy); rm.append(rxz)
+        part.append((rxy - rxz * ryz) / math.sqrt(max(1e-12, (1 - rxz ** 2) * (1 - ryz ** 2))))
+        rows += v
+    if not rp: continue
+    k = len(rp)
+    print("| %s | %s | %d | %d | %.4f | %d | %+.3f | %+.3f | %+.3f |" % (m, signal, len(rows), k, sum(x[0] for x in rows) / len(rows),
+          sum(x[3] for x in rows), sum(rp) / k, sum(rm) / k, sum(part) / k))
+PY
