@@ -11,9 +11,15 @@
 // which is the motion moved by half a beat against the music). The corpus clips' own BAS
 // and shifted BAS are printed for scale.
 //
-//   base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] [--threads 2]
+//   base_model_stats --ckpt FILE --corpus DIR [--samples 128] [--seed 1] [--threads 2]
 //                    [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1] [--split test]
 // --eta 1 is what EDGE and the RL loop sample with; 0 is deterministic DDIM.
+// --samples: the samples are drawn for windows spread evenly over the test windows (884 of
+// the default corpus), so few samples see few windows of few clips: 16 covered 16 windows
+// whose own corpus joint speed was 1.07 of the whole test split's (`--ground-truth 1
+// --samples 16`), and three seeds of 16 samples read 0.72-0.74 of the corpus's joint speed
+// where 128 samples read 0.78 on each of three seeds (models/base-small.ckpt). 128 (~50 s
+// on 2 threads) is the default; the ground-truth self-check then reads 1.00.
 // --ground-truth 1 checks the tool itself: the "samples" are then the corpus windows the
 // samples would be drawn for, normalized and denormalized like the model's output and
 // measured by the same code, so every ratio must be ~1.
@@ -126,7 +132,7 @@ int half_beat(const corpus::TrackInfo& track) {
 
 struct Options {
   std::string checkpoint, corpus;
-  int samples = 16;
+  int samples = 128;
   uint64_t seed = 1;
   int threads = 2;
   int steps = 50;
@@ -186,7 +192,7 @@ int main(int argc, char** argv) {
   Options o;
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
-                 "usage: base_model_stats --ckpt FILE --corpus DIR [--samples 16] [--seed 1] "
+                 "usage: base_model_stats --ckpt FILE --corpus DIR [--samples 128] [--seed 1] "
                  "[--threads 2] [--steps 50] [--guidance 2] [--eta 1] [--ground-truth 1] "
                  "[--split test|train]\n");
     return 1;
@@ -252,6 +258,7 @@ int main(int argc, char** argv) {
   const RowMatrixXd generated = ck->normalizer.denormalize(RowMatrixXd(x0_hat.cast<double>()));
   Stats model_stats;
   double predicted_contacts = 0;
+  std::vector<double> bas_gain;  // per sample with beats: BAS minus the half-beat-shifted BAS
   for (size_t i = 0; i < n; ++i) {
     const corpus::DatasetWindow& w = test->windows[picks[i]];
     const corpus::ClipData& clip = test->clips[static_cast<size_t>(w.clip)];
@@ -262,8 +269,10 @@ int main(int argc, char** argv) {
     const motion::DecodedFrames decoded = motion::decode(window, kFps);
     predicted_contacts += (decoded.contacts.array() > 0.5).cast<double>().mean();
     const RowMatrixXd positions = motion::joint_positions(decoded.motion, skeleton);
-    model_stats.add(clip_stats(
-        positions, window_beats(track, w.start_frame, static_cast<int>(frames)), half_beat(track)));
+    const Stats one =
+        clip_stats(positions, window_beats(track, w.start_frame, static_cast<int>(frames)), half_beat(track));
+    if (one.bas_clips > 0) bas_gain.push_back(one.bas - one.bas_shifted);
+    model_stats.add(one);
   }
   const Stats c = reference.mean(), m = model_stats.mean();
   const char* split_name = o.split == corpus::Split::kTest ? "test" : "training";
@@ -290,6 +299,15 @@ int main(int argc, char** argv) {
   std::printf("%-22s %10.4f %10.4f\n", "BAS, half a beat off", c.bas_shifted, m.bas_shifted);
   std::printf("samples' BAS %s than shifted by half a beat (%d of %zu samples had beats)\n",
               aligned ? "HIGHER" : "NOT higher", m.bas_clips, n);
+  if (bas_gain.size() > 1) {  // the same comparison sample by sample, for its spread
+    const double count = static_cast<double>(bas_gain.size());
+    double mean = 0, var = 0;
+    for (const double g : bas_gain) mean += g / count;
+    for (const double g : bas_gain) var += (g - mean) * (g - mean) / (count - 1);
+    const auto higher = std::count_if(bas_gain.begin(), bas_gain.end(), [](double g) { return g > 0; });
+    std::printf("  per sample: higher in %td of %zu, mean difference %+.4f (paired t %+.1f)\n",
+                higher, bas_gain.size(), mean, var > 0 ? mean / std::sqrt(var / count) : 0.0);
+  }
   all = all && aligned;
   std::printf("\n%s (%.1f s)\n",
               all ? "base model dances: all four checks hold" : "base model: a check FAILS",
