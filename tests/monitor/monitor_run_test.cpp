@@ -103,7 +103,10 @@ TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
   ASSERT_GT(actor, 0);
 
   // Snapshots until the actor has published a few samples (it first needs the catalog and
-  // the weights), at most ~70 s.
+  // the weights) and the learner's status shows the version its first iteration made, at
+  // most ~70 s. The iteration message and the learner's status heartbeat are separate
+  // topics up to a second apart: on a loaded machine the iteration can be seen while the
+  // status still shows version 0.
   json snap;
   const auto t0 = std::chrono::steady_clock::now();
   for (int attempt = 0; attempt < 12; ++attempt) {
@@ -112,7 +115,8 @@ TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
     snap = json::parse(r.output);
     const json* a = snap["actors"].empty() ? nullptr : &snap["actors"][0];
     if (a != nullptr && (*a)["published"].get<int64_t>() >= 3 && !(*a)["samples_per_s"].is_null() &&
-        !snap["learners"].empty() && !snap["learners"][0]["last_iteration_version"].is_null())
+        !snap["learners"].empty() && !snap["learners"][0]["last_iteration_version"].is_null() &&
+        snap["learners"][0]["version"].get<int64_t>() >= 1)
       break;
   }
   const double waited_s =
