@@ -3,7 +3,12 @@
 # self-contact margin in the simulation make it see more, and does the simulation's
 # self-contact force (the `self_contact_force` metric) see it?
 #
-#   bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]      (default margins: 0 0.02 0.04)
+#   bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [VALUES...]       (default margins: 0 0.02 0.04)
+#   SWEEP=fmax bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [VALUES...]  (default 0.05 0.1 0.2 0.4)
+#
+# SWEEP=margin (the default) varies `dancerl score --self-contact-margin M` (m); SWEEP=fmax
+# varies the imitator's residual force bound instead (`dancerl score --fmax F`, x body
+# weight; 0.2 is the default): does a tighter or looser bound give eq. 5 a penetration signal?
 #
 # Scores every 5 s window (frames 0, 150, 300, 450) of every NAME-tTRACK-SEED.motion in
 # MOTIONS_DIR (e.g. the 20 s dances `bench/paper_tables --motions` writes) with
@@ -14,11 +19,16 @@
 # minus it (equal weights). A reward
 # carries a penetration signal of its own only if its partial one is clearly negative.
 set -euo pipefail
-build=${1:?usage: bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]}
-motions=${2:?usage: bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [MARGINS...]}
+usage="usage: [SWEEP=margin|fmax] bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [VALUES...]"
+build=${1:?$usage}
+motions=${2:?$usage}
 shift 2
 margins=("$@")
-[ ${#margins[@]} -gt 0 ] || margins=(0 0.02 0.04)
+case ${SWEEP:-margin} in
+  margin) option=--self-contact-margin label="margin (m)"; [ ${#margins[@]} -gt 0 ] || margins=(0 0.02 0.04) ;;
+  fmax) option=--fmax label="residual bound (x body weight)"; [ ${#margins[@]} -gt 0 ] || margins=(0.05 0.1 0.2 0.4) ;;
+  *) echo "reward_signal: SWEEP must be margin or fmax, not '$SWEEP'" >&2; exit 1 ;;
+esac
 [ -x "$build/dancerl" ] || { echo "reward_signal: $build/dancerl not found" >&2; exit 1; }
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -30,16 +40,16 @@ for f in "${files[@]}"; do
   b=$(basename "$f" .motion)
   for start in 0 150 300 450; do
     for m in "${margins[@]}"; do
-      "$build/dancerl" score "$f" --json --start "$start" --frames 150 --self-contact-margin "$m" \
+      "$build/dancerl" score "$f" --json --start "$start" --frames 150 $option "$m" \
         > "$out/$b-w$start.m$m.json"
     done
   done
   n=$((n + 1))
   echo "reward_signal: $n dances scored" >&2
 done
-python3 - "$out" "${margins[@]}" <<'PY'
+python3 - "$out" "$label" "${margins[@]}" <<'PY'
 import collections, glob, json, math, os, re, sys
-folder, margins = sys.argv[1], sys.argv[2:]
+folder, label, margins = sys.argv[1], sys.argv[2], sys.argv[3:]
 def ranks(v):
     order = sorted(range(len(v)), key=lambda i: v[i]); r = [0.0] * len(v); i = 0
     while i < len(order):
@@ -52,7 +62,7 @@ def corr(a, b):
     n = len(a); ma = sum(a) / n; mb = sum(b) / n
     sa = math.sqrt(sum((x - ma) ** 2 for x in a)); sb = math.sqrt(sum((y - mb) ** 2 for y in b))
     return sum((x - ma) * (y - mb) for x, y in zip(a, b)) / (sa * sb) if sa > 0 and sb > 0 else 0.0
-print("| margin (m) | reward | windows | tracks | mean | falls | reward ~ penetration | reward ~ magnitude | partial reward ~ penetration given magnitude |")
+print("| %s | reward |" % label + " windows | tracks | mean | falls | reward ~ penetration | reward ~ magnitude | partial reward ~ penetration given magnitude |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 signals = {"r_imit": lambda d: d["r_imit"], "-self_contact_force": lambda d: -d["metrics"]["self_contact_force"],
            "r_imit-self_contact_force": lambda d: d["r_imit"] - d["metrics"]["self_contact_force"]}
