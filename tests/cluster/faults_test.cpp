@@ -124,7 +124,7 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
   ClusterRun run(hosts,
                  {.tag = "actorkill",
                   .domain = 218,
-                  .samples_per_iter = 8,
+                  .samples_per_iter = 16,
                   .samples_per_track = 4,
                   .profiles = std::string(DANCERL_SOURCE_DIR) + "/deploy/fastdds/large-data.xml"});
   const auto t0 = std::chrono::steady_clock::now();
@@ -133,8 +133,19 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
   const pid_t victim = run.start_actor(1, "actor1");
   const pid_t survivor = run.start_actor(2, "actor2");
   ASSERT_TRUE(evaluator > 0 && learner > 0 && victim > 0 && survivor > 0);
-  // The victim dies right after its first sample of version 1: the iteration is under way.
+  // The victim dies right after its first sample of version 1 has arrived: the iteration is
+  // under way. Its log line comes when the write returns, but with the large-data profile's
+  // asynchronous publication the sample may still be in the actor's send queue then (a kill
+  // at that moment lost it once), so the kill waits until the evaluator has archived it (it
+  // writes once a second, by when the victim may have done a few more: 16 samples a version
+  // keep the iteration unfinished at the kill).
   ASSERT_TRUE(run.wait_log("actor1", ": v1 task", 90s)) << run.log("actor1") << run.log("learner");
+  const auto victim_v1_archived = [&] {
+    for (const auto& s : run.samples())
+      if (s.version == 1 && s.actor_id.find(":" + std::to_string(victim)) != std::string::npos) return true;
+    return false;
+  };
+  for (int i = 0; i < 400 && !victim_v1_archived(); ++i) std::this_thread::sleep_for(50ms);
   const std::set<std::string> victim_shm = shm_files_of(victim);
   const double kill_unix = testing::unix_now();
   hosts.stop(victim, SIGKILL);
@@ -165,7 +176,7 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
       "[cluster]   actor1 delivered %d samples of v1 before it died, none after; actor2 delivered "
       "%d after\n",
       victim_v1, survivor_after);
-  expect_each_task_counted_once(run, 8, 2);
+  expect_each_task_counted_once(run, 16, 2);
 
   // The killed actor's shared-memory files are left behind; the cleanup removes them.
   int left = 0;
