@@ -18,7 +18,7 @@
 // the default corpus), so few samples see few windows of few clips: 16 covered 16 windows
 // whose own corpus joint speed was 1.07 of the whole test split's (`--ground-truth 1
 // --samples 16`), and three seeds of 16 samples read 0.72-0.74 of the corpus's joint speed
-// where 128 samples read 0.78 on each of three seeds (models/base-small.ckpt). 128 (~50 s
+// where 128 samples read 0.755-0.782 on five seeds (models/base-small.ckpt). 128 (~50 s
 // on 2 threads) is the default; the ground-truth self-check then reads 1.00.
 // --ground-truth 1 checks the tool itself: the "samples" are then the corpus windows the
 // samples would be drawn for, normalized and denormalized like the model's output and
