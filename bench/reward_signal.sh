@@ -23,10 +23,10 @@ usage="usage: [SWEEP=margin|fmax] bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [
 build=${1:?$usage}
 motions=${2:?$usage}
 shift 2
-margins=("$@")
+values=("$@")
 case ${SWEEP:-margin} in
-  margin) option=--self-contact-margin label="margin (m)"; [ ${#margins[@]} -gt 0 ] || margins=(0 0.02 0.04) ;;
-  fmax) option=--fmax label="residual bound (x body weight)"; [ ${#margins[@]} -gt 0 ] || margins=(0.05 0.1 0.2 0.4) ;;
+  margin) option=--self-contact-margin label="margin (m)"; [ ${#values[@]} -gt 0 ] || values=(0 0.02 0.04) ;;
+  fmax) option=--fmax label="residual bound (x body weight)"; [ ${#values[@]} -gt 0 ] || values=(0.05 0.1 0.2 0.4) ;;
   *) echo "reward_signal: SWEEP must be margin or fmax, not '$SWEEP'" >&2; exit 1 ;;
 esac
 [ -x "$build/dancerl" ] || { echo "reward_signal: $build/dancerl not found" >&2; exit 1; }
@@ -39,7 +39,7 @@ n=0
 for f in "${files[@]}"; do
   b=$(basename "$f" .motion)
   for start in 0 150 300 450; do
-    for m in "${margins[@]}"; do
+    for m in "${values[@]}"; do
       "$build/dancerl" score "$f" --json --start "$start" --frames 150 $option "$m" \
         > "$out/$b-w$start.m$m.json"
     done
@@ -47,9 +47,9 @@ for f in "${files[@]}"; do
   n=$((n + 1))
   echo "reward_signal: $n dances scored" >&2
 done
-python3 - "$out" "$label" "${margins[@]}" <<'PY'
+python3 - "$out" "$label" "${values[@]}" <<'PY'
 import collections, glob, json, math, os, re, sys
-folder, label, margins = sys.argv[1], sys.argv[2], sys.argv[3:]
+folder, label, values = sys.argv[1], sys.argv[2], sys.argv[3:]
 def ranks(v):
     order = sorted(range(len(v)), key=lambda i: v[i]); r = [0.0] * len(v); i = 0
     while i < len(order):
@@ -66,7 +66,7 @@ print("| %s | reward |" % label + " windows | tracks | mean | falls | reward ~ p
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 signals = {"r_imit": lambda d: d["r_imit"], "-self_contact_force": lambda d: -d["metrics"]["self_contact_force"],
            "r_imit-self_contact_force": lambda d: d["r_imit"] - d["metrics"]["self_contact_force"]}
-for m, (signal, value) in ((m, s) for m in margins for s in signals.items()):
+for m, (signal, value) in ((m, s) for m in values for s in signals.items()):
     by_track = collections.defaultdict(list)
     for f in glob.glob(os.path.join(folder, "*.m%s.json" % m)):
         found = re.search(r"-(t[^-]+)-\d+-w\d+\.m", os.path.basename(f))

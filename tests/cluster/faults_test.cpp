@@ -13,6 +13,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -140,12 +141,14 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
   // writes once a second, by when the victim may have done a few more: 16 samples a version
   // keep the iteration unfinished at the kill).
   ASSERT_TRUE(run.wait_log("actor1", ": v1 task", 90s)) << run.log("actor1") << run.log("learner");
-  const auto victim_v1_archived = [&] {
-    for (const auto& s : run.samples())
-      if (s.version == 1 && s.actor_id.find(":" + std::to_string(victim)) != std::string::npos) return true;
-    return false;
+  const auto from_victim = [&](const metrics_store::SampleRecord& s) {
+    return s.actor_id.find(":" + std::to_string(victim)) != std::string::npos;
   };
-  for (int i = 0; i < 400 && !victim_v1_archived(); ++i) std::this_thread::sleep_for(50ms);
+  ClusterRun::wait_for([&] {
+    const auto samples = run.samples();
+    return std::any_of(samples.begin(), samples.end(),
+                       [&](const auto& s) { return from_victim(s) && s.version == 1; });
+  }, 20s);
   const std::set<std::string> victim_shm = shm_files_of(victim);
   const double kill_unix = testing::unix_now();
   hosts.stop(victim, SIGKILL);
@@ -164,10 +167,9 @@ TEST(ClusterFaults, ActorKilledMidIterationTheOtherFinishesIt) {
       kill_s, done_s);
   int victim_v1 = 0, victim_after = 0, survivor_after = 0;
   for (const auto& s : run.samples()) {
-    const bool from_victim = s.actor_id.find(":" + std::to_string(victim)) != std::string::npos;
-    if (from_victim && s.version == 1) ++victim_v1;
-    if (from_victim && s.received_unix_s > kill_unix + 1.0) ++victim_after;
-    if (!from_victim && s.received_unix_s > kill_unix) ++survivor_after;
+    if (from_victim(s) && s.version == 1) ++victim_v1;
+    if (from_victim(s) && s.received_unix_s > kill_unix + 1.0) ++victim_after;
+    if (!from_victim(s) && s.received_unix_s > kill_unix) ++survivor_after;
   }
   EXPECT_GE(victim_v1, 1) << "the killed actor had delivered a sample of version 1";
   EXPECT_EQ(victim_after, 0) << "samples of the killed actor after its death";
