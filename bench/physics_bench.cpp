@@ -4,7 +4,8 @@
 //     scoring one 5 s clip (imitation + rewards + metrics, physics::Scorer) on one core
 //     against sampling the same clip with the `small` denoiser (50 guided DDIM steps,
 //     random-init weights, one worker): CPU seconds of this thread / process. Goals (issue
-//     3): scoring <= 50 ms and <= 0.2 x sampling.
+//     3): scoring <= 50 ms and <= 0.2 x sampling. Also times the scoring with MuJoCo's PGS
+//     solver (10 iterations) instead of the default Newton, interleaved with its repeats.
 //
 //   physics_bench corpus [--corpus DIR] [--stride FRAMES]
 //     acceptance 6: every clip of the corpus cut into 5 s windows; windows overlapping an
@@ -30,7 +31,8 @@
 //   reset_on_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
 //   DANCERL_TMAX (residual torque bound x weight x height),
-//   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m).
+//   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m),
+//   DANCERL_SOLVER (newton, the default, or pgs), DANCERL_ITER (solver iterations).
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
 
@@ -98,23 +100,37 @@ int run_timing(const corpus::Corpus& c, int repeats) {
     std::fprintf(stderr, "%s\n", clip.error().message.c_str());
     return 1;
   }
-  physics::Scorer scorer;
-  if (!scorer.ok()) return 1;
+  // The default (Newton, 50 iterations) and PGS with 10 iterations (round 6 of
+  // core/physics/README.md), repeats interleaved so that both see the same machine.
+  physics::ScoreConfig pgs_config;
+  pgs_config.humanoid.solver = physics::HumanoidConfig::Solver::kPgs;
+  pgs_config.humanoid.solver_iterations = 10;
+  physics::Scorer scorer, pgs(pgs_config);
+  if (!scorer.ok() || !pgs.ok()) return 1;
   (void)scorer.score(*clip);  // warm-up: the mjData is made once
-  double imitate_wall = 0, metrics_wall = 0;
-  const double cpu0 = thread_cpu_s();
-  physics::Score last;
+  (void)pgs.score(*clip);
+  double imitate_wall = 0, metrics_wall = 0, score_cpu = 0, pgs_cpu = 0;
+  physics::Score last, last_pgs;
   for (int i = 0; i < repeats; ++i) {
-    auto s = scorer.score(*clip);
-    if (!s) {
-      std::fprintf(stderr, "%s\n", s.error().message.c_str());
-      return 1;
+    for (const bool is_pgs : {false, true}) {
+      const double cpu0 = thread_cpu_s();
+      auto s = (is_pgs ? pgs : scorer).score(*clip);
+      const double cpu = thread_cpu_s() - cpu0;
+      if (!s) {
+        std::fprintf(stderr, "%s\n", s.error().message.c_str());
+        return 1;
+      }
+      if (is_pgs) {
+        pgs_cpu += cpu / repeats;
+        last_pgs = std::move(*s);
+      } else {
+        score_cpu += cpu / repeats;
+        imitate_wall += s->imitate_seconds;
+        metrics_wall += s->metrics_seconds;
+        last = std::move(*s);
+      }
     }
-    imitate_wall += s->imitate_seconds;
-    metrics_wall += s->metrics_seconds;
-    last = std::move(*s);
   }
-  const double score_cpu = (thread_cpu_s() - cpu0) / repeats;
 
   const diffusion::DenoiserConfig config = diffusion::DenoiserConfig::small();
   const diffusion::Denoiser<float> model(config);
@@ -139,6 +155,9 @@ int run_timing(const corpus::Corpus& c, int repeats) {
       "  score one clip (imitation + rewards + metrics), 1 core: %7.1f ms CPU"
       "  (wall: imitation+rewards %.1f ms, metrics %.1f ms)   goal <= 50 ms\n",
       1e3 * score_cpu, 1e3 * imitate_wall / repeats, 1e3 * metrics_wall / repeats);
+  std::printf("  the same with MuJoCo's PGS solver, 10 iterations: %7.1f ms CPU"
+              "  (PGS / Newton %.2f; PGS r_imit %.4f)\n",
+              1e3 * pgs_cpu, pgs_cpu / score_cpu, last_pgs.r_imit);
   std::printf("  sample one clip, small denoiser, 50 guided DDIM steps, 1 worker: %7.1f ms CPU\n",
               1e3 * sample_cpu);
   std::printf("  ratio score / sample: %.3f   goal <= 0.2\n", score_cpu / sample_cpu);
@@ -166,6 +185,10 @@ physics::ScoreConfig bench_config() {
   if (const char* v = std::getenv("DANCERL_HINGEPD")) config.imitator.hinge_space_pd = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_TORQUE"))
     for (double& t : config.humanoid.torque_limit_nm) t *= std::atof(v);
+  if (const char* v = std::getenv("DANCERL_SOLVER"))
+    config.humanoid.solver = std::string(v) == "pgs" ? physics::HumanoidConfig::Solver::kPgs
+                                                     : physics::HumanoidConfig::Solver::kNewton;
+  if (const char* v = std::getenv("DANCERL_ITER")) config.humanoid.solver_iterations = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_HZ")) config.humanoid.timestep_s = 1.0 / std::atof(v);
   if (const char* v = std::getenv("DANCERL_FMAX"))
     config.imitator.residual_force_max_bw = std::atof(v);

@@ -102,7 +102,8 @@ std::string humanoid_mjcf(const Skeleton& skeleton, const HumanoidConfig& config
     << "     See core/physics/humanoid.hpp. -->\n";
   x << "<mujoco model=\"dancerl_humanoid\">\n";
   x << "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n";
-  x << "  <option timestep=\"" << config.timestep_s << "\" integrator=\"Euler\" iterations=\""
+  x << "  <option timestep=\"" << config.timestep_s << "\" integrator=\"Euler\" solver=\""
+    << (config.solver == HumanoidConfig::Solver::kPgs ? "PGS" : "Newton") << "\" iterations=\""
     << config.solver_iterations << "\" gravity=\"0 0 " << -kGravity << "\"/>\n";
   // Room for ~75 contacts (4 rows each, pyramidal friction) and the active joint limits; the
   // mjData stack MuJoCo sizes from these is ~6 MB (njmax 1000 would make it 46 MB).
@@ -191,6 +192,9 @@ Result<std::shared_ptr<const Humanoid>> make_humanoid(const Skeleton& skeleton,
                 std::to_string(skeleton.height_m));
   if (!(config.timestep_s > 0 && config.timestep_s <= 0.02))
     return fail("humanoid: timestep must be within (0, 0.02] s");
+  if (config.solver_iterations < 1 || config.solver_iterations > 1000)
+    return fail("humanoid: solver iterations must be within 1..1000, got " +
+                std::to_string(config.solver_iterations));
   if (!(config.self_contact_margin_m >= 0 && config.self_contact_margin_m <= 0.1))
     return fail("humanoid: the self-contact margin must be within [0, 0.1] m");
   auto humanoid = std::make_shared<Humanoid>();

@@ -85,6 +85,14 @@ struct HumanoidConfig {
   // so at gimbal lock (middle hinge at +-90 deg) the mass matrix loses rank and MuJoCo
   // reports huge accelerations (with 0, 105 clean 5 s corpus windows went unstable).
   double armature = 0.01;
+  // MuJoCo's constraint solver. Newton (50 iterations; it converges in a few) is the
+  // default. PGS with 10 iterations scores a 5 s clip in 0.76 of the time and tracks the
+  // corpus as well (physics_bench corpus, stride 75: clean r_imit 0.814 vs 0.808, 103 vs 125
+  // falls of 637, AUC 0.550 vs 0.549) but holds a standing body less exactly (largest body
+  // distance 12.6 mm against 0.95 mm, residual 0.067 vs 0.022 body weights; 4-13 mm at
+  // 15-30 iterations): core/physics/README.md, round 6.
+  enum class Solver { kNewton, kPgs };
+  Solver solver = Solver::kNewton;
   int solver_iterations = 50;
   // Collisions between body parts (off: only the floor; for experiments, never for scoring).
   bool self_collision = true;

@@ -213,6 +213,11 @@ TEST(Humanoid, RejectsBadConfigurationAndBadXml) {
   const auto r = make_humanoid(make_skeleton(1.70), slow);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("timestep"), std::string::npos);
+  HumanoidConfig no_iterations;
+  no_iterations.solver_iterations = 0;
+  const auto n = make_humanoid(make_skeleton(1.70), no_iterations);
+  ASSERT_FALSE(n.has_value());
+  EXPECT_NE(n.error().message.find("solver iterations"), std::string::npos);
   const auto bad =
       compile_mjcf("<mujoco><worldbody><geom type=\"nonsense\"/></worldbody></mujoco>");
   ASSERT_FALSE(bad.has_value());
@@ -225,6 +230,20 @@ TEST(Humanoid, MjcfCompilesOnItsOwn) {
   const auto model = compile_mjcf(xml);
   ASSERT_TRUE(model.has_value()) << model.error().message;
   EXPECT_EQ((*model)->nu, 69);
+}
+
+TEST(Humanoid, CarriesTheConfiguredSolver) {
+  const auto newton = make_humanoid(make_skeleton(1.70));
+  ASSERT_TRUE(newton.has_value());
+  EXPECT_EQ((*newton)->model()->opt.solver, mjSOL_NEWTON);
+  EXPECT_EQ((*newton)->model()->opt.iterations, 50);
+  HumanoidConfig config;
+  config.solver = HumanoidConfig::Solver::kPgs;
+  config.solver_iterations = 10;
+  const auto pgs = make_humanoid(make_skeleton(1.70), config);
+  ASSERT_TRUE(pgs.has_value());
+  EXPECT_EQ((*pgs)->model()->opt.solver, mjSOL_PGS);
+  EXPECT_EQ((*pgs)->model()->opt.iterations, 10);
 }
 
 }  // namespace
