@@ -185,9 +185,15 @@ physics::ScoreConfig bench_config() {
   if (const char* v = std::getenv("DANCERL_HINGEPD")) config.imitator.hinge_space_pd = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_TORQUE"))
     for (double& t : config.humanoid.torque_limit_nm) t *= std::atof(v);
-  if (const char* v = std::getenv("DANCERL_SOLVER"))
-    config.humanoid.solver = std::string(v) == "pgs" ? physics::HumanoidConfig::Solver::kPgs
-                                                     : physics::HumanoidConfig::Solver::kNewton;
+  if (const char* v = std::getenv("DANCERL_SOLVER")) {
+    const std::string solver = v;
+    if (solver != "newton" && solver != "pgs") {
+      std::fprintf(stderr, "physics_bench: DANCERL_SOLVER must be newton or pgs, got %s\n", v);
+      std::exit(2);
+    }
+    config.humanoid.solver = solver == "pgs" ? physics::HumanoidConfig::Solver::kPgs
+                                             : physics::HumanoidConfig::Solver::kNewton;
+  }
   if (const char* v = std::getenv("DANCERL_ITER")) config.humanoid.solver_iterations = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_HZ")) config.humanoid.timestep_s = 1.0 / std::atof(v);
   if (const char* v = std::getenv("DANCERL_FMAX"))
