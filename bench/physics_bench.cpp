@@ -102,35 +102,36 @@ int run_timing(const corpus::Corpus& c, int repeats) {
   }
   // The default (Newton, 50 iterations) and PGS with 10 iterations (round 6 of
   // core/physics/README.md), repeats interleaved so that both see the same machine.
+  struct Timed {
+    explicit Timed(const physics::ScoreConfig& config) : scorer(config) {}
+    physics::Scorer scorer;
+    double cpu = 0, imitate_wall = 0, metrics_wall = 0;  // sums over the repeats
+    physics::Score last;
+  };
   physics::ScoreConfig pgs_config;
   pgs_config.humanoid.solver = physics::HumanoidConfig::Solver::kPgs;
   pgs_config.humanoid.solver_iterations = 10;
-  physics::Scorer scorer, pgs(pgs_config);
-  if (!scorer.ok() || !pgs.ok()) return 1;
-  (void)scorer.score(*clip);  // warm-up: the mjData is made once
-  (void)pgs.score(*clip);
-  double imitate_wall = 0, metrics_wall = 0, score_cpu = 0, pgs_cpu = 0;
-  physics::Score last, last_pgs;
+  Timed newton(physics::ScoreConfig{}), pgs(pgs_config);
+  for (Timed* t : {&newton, &pgs}) {
+    if (!t->scorer.ok()) return 1;
+    (void)t->scorer.score(*clip);  // warm-up: the mjData is made once
+  }
   for (int i = 0; i < repeats; ++i) {
-    for (const bool is_pgs : {false, true}) {
+    for (Timed* t : {&newton, &pgs}) {
       const double cpu0 = thread_cpu_s();
-      auto s = (is_pgs ? pgs : scorer).score(*clip);
-      const double cpu = thread_cpu_s() - cpu0;
+      auto s = t->scorer.score(*clip);
+      t->cpu += thread_cpu_s() - cpu0;
       if (!s) {
         std::fprintf(stderr, "%s\n", s.error().message.c_str());
         return 1;
       }
-      if (is_pgs) {
-        pgs_cpu += cpu / repeats;
-        last_pgs = std::move(*s);
-      } else {
-        score_cpu += cpu / repeats;
-        imitate_wall += s->imitate_seconds;
-        metrics_wall += s->metrics_seconds;
-        last = std::move(*s);
-      }
+      t->imitate_wall += s->imitate_seconds;
+      t->metrics_wall += s->metrics_seconds;
+      t->last = std::move(*s);
     }
   }
+  const double score_cpu = newton.cpu / repeats, pgs_cpu = pgs.cpu / repeats;
+  const physics::Score& last = newton.last;
 
   const diffusion::DenoiserConfig config = diffusion::DenoiserConfig::small();
   const diffusion::Denoiser<float> model(config);
@@ -149,15 +150,15 @@ int run_timing(const corpus::Corpus& c, int repeats) {
   const double sample_cpu = (process_cpu_s() - sample_cpu0) / sample_repeats;
 
   std::printf("clip: %s (%d frames, 5 s), physics %d Hz, %ld steps per clip\n", name.c_str(),
-              clip->frames(), static_cast<int>(1.0 / scorer.humanoid().model()->opt.timestep + 0.5),
+              clip->frames(), static_cast<int>(1.0 / newton.scorer.humanoid().model()->opt.timestep + 0.5),
               last.physics_steps);
   std::printf(
       "  score one clip (imitation + rewards + metrics), 1 core: %7.1f ms CPU"
       "  (wall: imitation+rewards %.1f ms, metrics %.1f ms)   goal <= 50 ms\n",
-      1e3 * score_cpu, 1e3 * imitate_wall / repeats, 1e3 * metrics_wall / repeats);
+      1e3 * score_cpu, 1e3 * newton.imitate_wall / repeats, 1e3 * newton.metrics_wall / repeats);
   std::printf("  the same with MuJoCo's PGS solver, 10 iterations: %7.1f ms CPU"
               "  (PGS / Newton %.2f; PGS r_imit %.4f)\n",
-              1e3 * pgs_cpu, pgs_cpu / score_cpu, last_pgs.r_imit);
+              1e3 * pgs_cpu, pgs_cpu / score_cpu, pgs.last.r_imit);
   std::printf("  sample one clip, small denoiser, 50 guided DDIM steps, 1 worker: %7.1f ms CPU\n",
               1e3 * sample_cpu);
   std::printf("  ratio score / sample: %.3f   goal <= 0.2\n", score_cpu / sample_cpu);
