@@ -27,8 +27,8 @@
 //     reference and imitated root and lowest joint (DANCERL_EVERY=1: every frame).
 //
 //   Experiment knobs (environment; corpus, diag, frames): DANCERL_ID, DANCERL_NET,
-//   DANCERL_RESET, DANCERL_HINGEPD (0/1: ImitatorConfig inverse_dynamics, limit_net_torque,
-//   reset_on_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
+//   DANCERL_RESET, DANCERL_STOP, DANCERL_HINGEPD (0/1: ImitatorConfig inverse_dynamics,
+//   limit_net_torque, reset_on_failure, stop_at_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
 //   DANCERL_TMAX (residual torque bound x weight x height),
 //   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m),
@@ -182,6 +182,7 @@ physics::ScoreConfig bench_config() {
   if (std::getenv("DANCERL_NOSELF")) config.humanoid.self_collision = false;
   if (const char* v = std::getenv("DANCERL_NET")) config.imitator.limit_net_torque = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_RESET")) config.imitator.reset_on_failure = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_STOP")) config.imitator.stop_at_failure = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_ID")) config.imitator.inverse_dynamics = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_HINGEPD")) config.imitator.hinge_space_pd = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_TORQUE"))
