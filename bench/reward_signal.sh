@@ -18,6 +18,8 @@
 # the same for minus the self-contact force (the learner's --imitation self_contact) and for r_imit
 # minus it (equal weights). A reward
 # carries a penetration signal of its own only if its partial one is clearly negative.
+# A second table shows the advantage the learner would build from r_imit or minus the force
+# (z-scores or ranks, plus beta A_anti) and how it correlates with penetration and magnitude.
 set -euo pipefail
 usage="usage: [SWEEP=margin|fmax] bench/reward_signal.sh BUILD_DIR MOTIONS_DIR [VALUES...]"
 build=${1:?$usage}
@@ -86,4 +88,31 @@ for m, (signal, value) in ((m, s) for m in values for s in signals.items()):
     k = len(rp)
     print("| %s | %s | %d | %d | %.4f | %d | %+.3f | %+.3f | %+.3f |" % (m, signal, len(rows), k, sum(x[0] for x in rows) / len(rows),
           sum(x[3] for x in rows), sum(rp) / k, sum(rm) / k, sum(part) / k))
+# The advantage the learner would step along (per track: z-scores of the rewards, the
+# default, or of their mid-ranks, --rank-advantages; clipped at 5; plus beta times A_anti
+# made the same way from eq. 6): its Pearson correlation with the penetration rate (a step
+# along it lowers penetration when negative) and with the magnitude of motion.
+def normalized(v, rank):
+    v = ranks(v) if rank else v
+    n = len(v); mu = sum(v) / n; sd = math.sqrt(sum((x - mu) ** 2 for x in v) / n)
+    return [max(-5.0, min(5.0, (x - mu) / (sd + 1e-6))) for x in v]
+print()
+print("| %s | A_imit from | normalized | beta | windows | tracks | A ~ penetration | A ~ magnitude |" % label)
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+for m in values:
+    by_track = collections.defaultdict(list)
+    for f in glob.glob(os.path.join(folder, "*.m%s.json" % m)):
+        found = re.search(r"-(t[^-]+)-\d+-w\d+\.m", os.path.basename(f))
+        if not found: continue
+        d = json.load(open(f))
+        by_track[found.group(1)].append(d)
+    groups = [v for v in by_track.values() if len(v) >= 4]
+    if not groups: continue
+    for (signal, value), rank, beta in ((s, r, b) for s in list(signals.items())[:2] for r in (False, True) for b in (0, 0.5, 1)):
+        cp = cm = 0.0
+        for v in groups:
+            a = [x + beta * y for x, y in zip(normalized([value(d) for d in v], rank), normalized([d["r_anti"] for d in v], rank))]
+            cp += corr(a, [d["metrics"]["penetration_rate"] for d in v]); cm += corr(a, [d["metrics"]["magnitude"] for d in v])
+        print("| %s | %s | %s | %g | %d | %d | %+.3f | %+.3f |" % (m, signal, "ranks" if rank else "z-scores", beta,
+              sum(len(v) for v in groups), len(groups), cp / len(groups), cm / len(groups)))
 PY

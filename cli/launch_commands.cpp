@@ -53,6 +53,7 @@ struct LaunchOptions {
   std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
   std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
   bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
+  bool rank_advantages = false;          // learner::LearnerOptions::rank_advantages
   uint64_t seed = 1;                     // learner::LearnerOptions::seed (tasks, windows, sampling seeds)
   int eval_every = 5;
   int eval_windows = 4;  // held-out windows per test track in each evaluation
@@ -195,6 +196,7 @@ int run_local(LaunchOptions o) {
                                            "--threads", std::to_string(o.learner_threads),
                                            "--ddim-steps", std::to_string(o.ddim_steps)};
   if (o.shuffle_advantages) learner_args.push_back("--shuffle-advantages");
+  if (o.rank_advantages) learner_args.push_back("--rank-advantages");
   ok = ok && start("learner", learner_args);
   for (int i = 0; ok && i < o.actors; ++i)
     ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
@@ -313,6 +315,8 @@ void add_launch_commands(CLI::App& app) {
       ->capture_default_str();
   local->add_flag("--shuffle-advantages", o->shuffle_advantages,
                   "The learner permutes the advantages within each track (a diagnostic null run)");
+  local->add_flag("--rank-advantages", o->rank_advantages,
+                  "The learner normalizes the ranks of each track's rewards instead of the rewards (beyond the paper)");
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();

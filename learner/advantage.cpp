@@ -16,6 +16,34 @@ MeanStd mean_std(std::span<const double> values) {
   return r;
 }
 
+namespace {
+
+// The mid-rank of `value` among `values` (0-based; ties share the mean of their ranks).
+double mid_rank(std::span<const double> values, double value) {
+  double below = 0, equal = 0;
+  for (const double v : values) {
+    below += v < value ? 1 : 0;
+    equal += v == value ? 1 : 0;
+  }
+  return below + (equal - 1) / 2;
+}
+
+// (value - mean) / (std + epsilon) over `values`, or the same of value's mid-rank among the
+// mid-ranks of `values` (value is one of them: this batch is in every reference set).
+double normalized(std::span<const double> values, double value, const AdvantageConfig& config) {
+  if (!config.ranks) {
+    const MeanStd s = mean_std(values);
+    return (value - s.mean) / (s.std + config.epsilon);
+  }
+  std::vector<double> ranks;
+  ranks.reserve(values.size());
+  for (const double v : values) ranks.push_back(mid_rank(values, v));
+  const MeanStd s = mean_std(ranks);
+  return (mid_rank(values, value) - s.mean) / (s.std + config.epsilon);
+}
+
+}  // namespace
+
 std::vector<double> StatTracker::update(std::span<const std::string> tracks,
                                         std::span<const double> rewards, int* fallbacks) {
   for (size_t i = 0; i < tracks.size(); ++i) {
@@ -23,19 +51,18 @@ std::vector<double> StatTracker::update(std::span<const std::string> tracks,
     buffer.push_back(rewards[i]);
     while (static_cast<int>(buffer.size()) > config_.buffer) buffer.pop_front();
   }
-  const MeanStd batch = mean_std(rewards);
   std::vector<double> advantages(rewards.size());
   int fallback = 0;
   for (size_t i = 0; i < tracks.size(); ++i) {
     const std::deque<double>& buffer = buffers_[tracks[i]];
-    MeanStd s = batch;
+    double a = 0;
     if (static_cast<int>(buffer.size()) >= config_.min_count) {
       const std::vector<double> values(buffer.begin(), buffer.end());
-      s = mean_std(values);
+      a = normalized(values, rewards[i], config_);
     } else {
       ++fallback;
+      a = normalized(rewards, rewards[i], config_);
     }
-    const double a = (rewards[i] - s.mean) / (s.std + config_.epsilon);
     advantages[i] = std::clamp(a, -config_.clip, config_.clip);
   }
   if (fallbacks != nullptr) *fallbacks = fallback;

@@ -276,7 +276,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   UpdateConfig update;
   update.adam.learning_rate = o.learning_rate;
   update.max_grad_norm = o.max_grad_norm;
-  StatTracker imit, anti, contact;
+  const AdvantageConfig advantage_config{.ranks = o.rank_advantages};
+  StatTracker imit(advantage_config), anti(advantage_config), contact(advantage_config);
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
   contact.set_buffers(rl.contact_buffers);
@@ -316,6 +317,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       {"anti_freezing_source", static_cast<double>(*anti_source)},  // 0 r_anti, 1 velocity, 2 magnitude
       {"imitation_source", static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
       {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
+      {"rank_advantages", o.rank_advantages ? 1.0 : 0.0},
       {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
       {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
       {"width", static_cast<double>(rl.model.config.width)},

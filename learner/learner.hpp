@@ -56,6 +56,10 @@ struct LearnerOptions {
   // statistics but no longer depends on what the samples scored: the drift it causes is what
   // noise alone does.
   bool shuffle_advantages = false;
+  // Beyond the paper: normalize the ranks of the rewards within each track's buffer instead of
+  // the rewards (AdvantageConfig::ranks), so each advantage depends only on the order of the
+  // track's rewards and no single outlier carries the step.
+  bool rank_advantages = false;
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;

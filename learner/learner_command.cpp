@@ -66,6 +66,9 @@ void add_learner_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--shuffle-advantages", o->shuffle_advantages,
                 "Diagnostic null run: permute the advantages among each track's samples before the step");
+  cmd->add_flag("--rank-advantages", o->rank_advantages,
+                "Beyond the paper: normalize the ranks of each track's rewards instead of the rewards "
+                "(no single outlier carries the step)");
   cmd->add_option("--max-grad-norm", o->max_grad_norm, "Gradient clipping (0: off)")->capture_default_str();
   cmd->add_option("--ddim-steps", o->ddim_steps, "DDIM steps the actors sample with")->capture_default_str();
   cmd->add_option("--eta", o->eta, "DDIM eta (> 0)")->capture_default_str();

@@ -61,6 +61,27 @@ TEST(StatTracker, ClipsAdvantagesAtFive) {
   EXPECT_LT(adv[1], 0.0);
 }
 
+TEST(StatTracker, WithRanksDependsOnlyOnTheOrderOfTheRewards) {
+  const AdvantageConfig config{.buffer = 8, .min_count = 4, .clip = 5.0, .epsilon = 1e-6, .ranks = true};
+  const std::vector<std::string> tracks(4, "a");
+  // Mid-ranks {0.5, 0.5, 2, 3} (the two zeros tie): mean 1.5, std sqrt(1.125).
+  StatTracker heavy(config), mild(config);
+  const std::vector<double> a = heavy.update(tracks, std::vector<double>{0, 0, 1, 1000});
+  const std::vector<double> b = mild.update(tracks, std::vector<double>{-3, -3, 1, 2});
+  const double sd = std::sqrt(1.125) + 1e-6;
+  const std::vector<double> expected = {-1 / sd, -1 / sd, 0.5 / sd, 1.5 / sd};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(a[i], expected[i], 1e-12) << i;
+    EXPECT_NEAR(b[i], expected[i], 1e-12) << i;
+  }
+  // Without ranks the outlier pulls the others together: the reward 1 falls below the mean.
+  StatTracker plain({.buffer = 8, .min_count = 4, .clip = 5.0, .epsilon = 1e-6});
+  EXPECT_NEAR(plain.update(tracks, std::vector<double>{0, 0, 1, 1000})[2], -0.5758, 1e-3);
+  // All equal: no order, no advantage.
+  StatTracker same(config);
+  for (const double v : same.update(tracks, std::vector<double>{2, 2, 2, 2})) EXPECT_EQ(v, 0.0);
+}
+
 TEST(MeanStd, IsThePopulationStatistic) {
   const std::vector<double> v = {2, 4, 4, 4, 5, 5, 7, 9};
   const MeanStd s = mean_std(v);
