@@ -18,7 +18,8 @@ MeanStd mean_std(std::span<const double> values) {
 
 namespace {
 
-// The mid-rank of `value` among `values` (0-based; ties share the mean of their ranks).
+// The mid-rank of `value` among `values` (0-based; ties share the mean of their ranks; a
+// value not among them ranks half-way between its neighbours).
 double mid_rank(std::span<const double> values, double value) {
   double below = 0, equal = 0;
   for (const double v : values) {
@@ -29,7 +30,7 @@ double mid_rank(std::span<const double> values, double value) {
 }
 
 // (value - mean) / (std + epsilon) over `values`, or the same of value's mid-rank among the
-// mid-ranks of `values` (value is one of them: this batch is in every reference set).
+// mid-ranks of `values`.
 double normalized(std::span<const double> values, double value, const AdvantageConfig& config) {
   if (!config.ranks) {
     const MeanStd s = mean_std(values);
