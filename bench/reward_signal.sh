@@ -68,14 +68,17 @@ print("| %s | reward |" % label + " windows | tracks | mean | falls | reward ~ p
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 signals = {"r_imit": lambda d: d["r_imit"], "-self_contact_force": lambda d: -d["metrics"]["self_contact_force"],
            "r_imit-self_contact_force": lambda d: d["r_imit"] - d["metrics"]["self_contact_force"]}
-for m, (signal, value) in ((m, s) for m in values for s in signals.items()):
-    by_track = collections.defaultdict(list)
+# Every window's score per value, grouped by track, read once for both tables.
+scores = {}
+for m in values:
+    scores[m] = collections.defaultdict(list)
     for f in glob.glob(os.path.join(folder, "*.m%s.json" % m)):
         found = re.search(r"-(t[^-]+)-\d+-w\d+\.m", os.path.basename(f))
         if not found: continue  # not NAME-TRACK-SEED.motion: no track to group by
-        track = found.group(1)
-        d = json.load(open(f))
-        by_track[track].append((value(d), d["metrics"]["penetration_rate"], d["metrics"]["magnitude"], d["failed"]))
+        scores[m][found.group(1)].append(json.load(open(f)))
+for m, (signal, value) in ((m, s) for m in values for s in signals.items()):
+    by_track = {track: [(value(d), d["metrics"]["penetration_rate"], d["metrics"]["magnitude"], d["failed"]) for d in v]
+                for track, v in scores[m].items()}
     rp, rm, part, rows = [], [], [], []
     for v in by_track.values():
         if len(v) < 4: continue
@@ -100,13 +103,7 @@ print()
 print("| %s | A_imit from | normalized | beta | windows | tracks | A ~ penetration | A ~ magnitude |" % label)
 print("| --- | --- | --- | --- | --- | --- | --- | --- |")
 for m in values:
-    by_track = collections.defaultdict(list)
-    for f in glob.glob(os.path.join(folder, "*.m%s.json" % m)):
-        found = re.search(r"-(t[^-]+)-\d+-w\d+\.m", os.path.basename(f))
-        if not found: continue
-        d = json.load(open(f))
-        by_track[found.group(1)].append(d)
-    groups = [v for v in by_track.values() if len(v) >= 4]
+    groups = [v for v in scores[m].values() if len(v) >= 4]
     if not groups: continue
     for (signal, value), rank, beta in ((s, r, b) for s in list(signals.items())[:2] for r in (False, True) for b in (0, 0.5, 1)):
         cp = cm = 0.0

@@ -18,30 +18,41 @@ MeanStd mean_std(std::span<const double> values) {
 
 namespace {
 
-// The mid-rank of `value` among `values` (0-based; ties share the mean of their ranks; a
-// value not among them ranks half-way between its neighbours).
-double mid_rank(std::span<const double> values, double value) {
-  double below = 0, equal = 0;
-  for (const double v : values) {
-    below += v < value ? 1 : 0;
-    equal += v == value ? 1 : 0;
+// One reference set's normalization, its statistics computed once: z-scores of the values,
+// or (AdvantageConfig::ranks) z-scores of their mid-ranks (0-based; ties share the mean of
+// their ranks; a value not among them ranks half-way between its neighbours).
+class Reference {
+ public:
+  Reference(std::span<const double> values, const AdvantageConfig& config)
+      : config_(config) {
+    if (!config.ranks) {
+      stats_ = mean_std(values);
+      return;
+    }
+    sorted_.assign(values.begin(), values.end());
+    std::sort(sorted_.begin(), sorted_.end());
+    std::vector<double> ranks;
+    ranks.reserve(values.size());
+    for (const double v : values) ranks.push_back(mid_rank(v));
+    stats_ = mean_std(ranks);
   }
-  return below + (equal - 1) / 2;
-}
 
-// (value - mean) / (std + epsilon) over `values`, or the same of value's mid-rank among the
-// mid-ranks of `values`.
-double normalized(std::span<const double> values, double value, const AdvantageConfig& config) {
-  if (!config.ranks) {
-    const MeanStd s = mean_std(values);
-    return (value - s.mean) / (s.std + config.epsilon);
+  double normalize(double value) const {
+    const double x = config_.ranks ? mid_rank(value) : value;
+    return (x - stats_.mean) / (stats_.std + config_.epsilon);
   }
-  std::vector<double> ranks;
-  ranks.reserve(values.size());
-  for (const double v : values) ranks.push_back(mid_rank(values, v));
-  const MeanStd s = mean_std(ranks);
-  return (mid_rank(values, value) - s.mean) / (s.std + config.epsilon);
-}
+
+ private:
+  double mid_rank(double value) const {
+    const auto below = std::lower_bound(sorted_.begin(), sorted_.end(), value);
+    const auto above = std::upper_bound(below, sorted_.end(), value);
+    return static_cast<double>(below - sorted_.begin()) + (static_cast<double>(above - below) - 1) / 2;
+  }
+
+  std::vector<double> sorted_;  // the values, sorted (ranks only)
+  AdvantageConfig config_;
+  MeanStd stats_;
+};
 
 }  // namespace
 
@@ -53,18 +64,21 @@ std::vector<double> StatTracker::update(std::span<const std::string> tracks,
     while (static_cast<int>(buffer.size()) > config_.buffer) buffer.pop_front();
   }
   std::vector<double> advantages(rewards.size());
+  const Reference batch(rewards, config_);
+  std::map<std::string, Reference> by_track;  // each track's buffer, normalized once
   int fallback = 0;
   for (size_t i = 0; i < tracks.size(); ++i) {
     const std::deque<double>& buffer = buffers_[tracks[i]];
-    double a = 0;
+    const Reference* reference = &batch;
     if (static_cast<int>(buffer.size()) >= config_.min_count) {
-      const std::vector<double> values(buffer.begin(), buffer.end());
-      a = normalized(values, rewards[i], config_);
+      auto found = by_track.find(tracks[i]);
+      if (found == by_track.end())
+        found = by_track.emplace(tracks[i], Reference(std::vector<double>(buffer.begin(), buffer.end()), config_)).first;
+      reference = &found->second;
     } else {
       ++fallback;
-      a = normalized(rewards, rewards[i], config_);
     }
-    advantages[i] = std::clamp(a, -config_.clip, config_.clip);
+    advantages[i] = std::clamp(reference->normalize(rewards[i]), -config_.clip, config_.clip);
   }
   if (fallbacks != nullptr) *fallbacks = fallback;
   return advantages;

@@ -5,7 +5,7 @@
 // included). Until a track's buffer holds `min_count` rewards, the statistics of the whole
 // current batch stand in for it. Stateful across iterations; saved with the learner.
 //
-// With `ranks` (an experiment beyond the paper, `--normalize rank`) r_i is replaced by its
+// With `ranks` (an experiment beyond the paper, `--rank-advantages`) r_i is replaced by its
 // mid-rank among the same reference rewards (ties share one) before the normalization, so
 // A_i depends only on the order of the rewards: a heavy-tailed reward (the self-contact
 // force: most samples ~0, a few large) no longer puts most of the step on its one outlier.
