@@ -1,7 +1,9 @@
 // `dancerl launch local [--actors N] [--iterations I]`: the whole system on this machine —
 // evaluator, learner and N actors as separate processes of this binary over DDS — with one
 // progress line per iteration and, at the end, the held-out evaluation at version 0 against
-// the last version. Logs go to runs/RUN/<role>.log.
+// the last version. Logs go to runs/RUN/<role>.log. `--resume --run RUN` continues a run
+// that stopped (Ctrl-C, a crash, or --iterations reached) from runs/RUN/learner.state up to
+// --iterations versions in all.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -30,6 +32,7 @@
 #include "idl/rlPubSubTypes.h"
 #include "idl/wire/wire.hpp"
 #include "learner/learner.hpp"
+#include "learner/rl_state.hpp"
 #include "storage/metrics/store.hpp"
 
 extern char** environ;
@@ -39,7 +42,8 @@ namespace {
 
 struct LaunchOptions {
   int actors = 2;
-  int iterations = 20;
+  int iterations = 20;  // versions in all: with --resume, the saved ones count
+  bool resume = false;
   std::string base = "models/base-small.ckpt";
   std::string corpus = "corpus";
   std::string run;
@@ -144,10 +148,24 @@ void print_table(const metrics_store::MetricsStore& store, const std::string& ru
 
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
+  if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
   for (const std::string& path : {o.base, o.corpus})
-    if (!std::filesystem::exists(path))
+    if ((!o.resume || path == o.corpus) && !std::filesystem::exists(path))
       return report(Error{path + ": not found (the base model comes from `dancerl pretrain`, the corpus "
                                  "from `dancerl corpus make --out corpus`)"});
+  // A resumed run goes on from the saved version to --iterations versions in all.
+  uint32_t saved_version = 0;
+  if (o.resume) {
+    const std::string state_path = (std::filesystem::path("runs") / o.run / "learner.state").string();
+    if (!std::filesystem::exists(state_path))
+      return report(Error{state_path + ": not found: run '" + o.run + "' has no saved learner state to resume"});
+    auto state = learner::load_rl_state(state_path);
+    if (!state) return report(state.error());
+    saved_version = state->version;
+    if (saved_version >= static_cast<uint32_t>(o.iterations))
+      return report(Error{"launch: run '" + o.run + "' is at version " + std::to_string(saved_version) +
+                          " already: pass --iterations above it to go on"});
+  }
   if (o.run.empty()) {
     char stamp[32];
     const std::time_t now = std::time(nullptr);
@@ -162,8 +180,9 @@ int run_local(LaunchOptions o) {
   std::signal(SIGINT, on_launch_signal);
   std::signal(SIGTERM, on_launch_signal);
 
-  std::fprintf(stderr, "dancerl launch: run %s, domain %s, %d actors, %d iterations; logs in %s\n",
-               o.run.c_str(), domain.c_str(), o.actors, o.iterations, dir.c_str());
+  const std::string resumed = o.resume ? " from version " + std::to_string(saved_version) : "";
+  std::fprintf(stderr, "dancerl launch: run %s, domain %s, %d actors, %d iterations%s; logs in %s\n",
+               o.run.c_str(), domain.c_str(), o.actors, o.iterations, resumed.c_str(), dir.c_str());
   auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl launch", .security = o.security});
   if (!participant) return report(participant.error());
   auto iterations = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
@@ -184,7 +203,7 @@ int run_local(LaunchOptions o) {
                                 o.corpus, "--eval-every", std::to_string(o.eval_every),
                                 "--exit-after-version", std::to_string(o.iterations),
                                 "--windows-per-track", std::to_string(o.eval_windows)});
-  std::vector<std::string> learner_args = {"learner", "--base", o.base, "--run", o.run, "--corpus", o.corpus,
+  std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
                                            "--domain", domain, "--state", (dir / "learner.state").string(),
                                            "--samples-per-iter", std::to_string(o.samples_per_iter),
                                            "--samples-per-track", std::to_string(o.samples_per_track),
@@ -192,9 +211,13 @@ int run_local(LaunchOptions o) {
                                            "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
                                            "--anti-freezing", o.anti_freezing,
                                            "--imitation", o.imitation, "--seed", std::to_string(o.seed),
-                                           "--iterations", std::to_string(o.iterations),
+                                           "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
                                            "--threads", std::to_string(o.learner_threads),
                                            "--ddim-steps", std::to_string(o.ddim_steps)};
+  if (o.resume)
+    learner_args.push_back("--resume");
+  else
+    learner_args.insert(learner_args.end(), {"--base", o.base});
   if (o.shuffle_advantages) learner_args.push_back("--shuffle-advantages");
   if (o.rank_advantages) learner_args.push_back("--rank-advantages");
   ok = ok && start("learner", learner_args);
@@ -287,7 +310,9 @@ void add_launch_commands(CLI::App& app) {
       "local", "Evaluator, learner and N actors on this machine; a table of the held-out "
                "evaluation at version 0 against the last version at the end");
   local->add_option("--actors", o->actors, "Actor processes")->capture_default_str();
-  local->add_option("--iterations", o->iterations, "Policy-gradient iterations")->capture_default_str();
+  local->add_option("--iterations", o->iterations, "Policy-gradient iterations (with --resume: in all, the saved ones included)")->capture_default_str();
+  local->add_flag("--resume", o->resume,
+                  "Continue --run from runs/RUN/learner.state (give its --db and learner options again)");
   local->add_option("--base", o->base, "Base model (dancerl pretrain)")->capture_default_str();
   local->add_option("--corpus", o->corpus, "Corpus folder")->capture_default_str();
   local->add_option("--run", o->run, "Run id (default local-<date>-<time>)");

@@ -93,5 +93,43 @@ TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
   for (int64_t v = 0; v < 3; ++v) EXPECT_EQ(tasks[v].size(), 8u) << "version " << v;
 }
 
+// A run stopped after 2 iterations goes on with `--resume` to 4 versions in all: the
+// learner continues from its saved state (versions 2 and 3 are new rows), the evaluator
+// evaluates the last version, and a run already there, or one never started, is refused.
+TEST_F(RlLoop, ResumedRunGoesOnFromItsSavedVersion) {
+  const std::string db = (dir_ / "resume.db").string();
+  const std::string common = " --actors 2 --samples-per-iter 4 --samples-per-track 2 --ddim-steps 4 --eval-every 2 "
+                             "--eval-windows 1 --learner-threads 1 --run rtest --corpus " + (dir_ / "corpus").string() +
+                             " --db " + db + " --domain " + std::to_string(120 + (getpid() + 40) % 80);
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_);
+  const auto first = run_dancerl("launch local --iterations 2 --base " + (dir_ / "tiny.ckpt").string() + common);
+  const auto again = run_dancerl("launch local --resume --iterations 2" + common);
+  const auto resumed = run_dancerl("launch local --resume --iterations 4" + common);
+  const auto unknown = run_dancerl("launch local --resume --iterations 4 --run never-started");
+  fs::current_path(cwd);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_NE(again.output.find("at version 2 already"), std::string::npos) << again.output;
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("from version 2"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("iteration 4/4"), std::string::npos) << resumed.output;
+  EXPECT_EQ(resumed.output.find("iteration 1/4"), std::string::npos) << resumed.output;
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_NE(unknown.output.find("no saved learner state"), std::string::npos) << unknown.output;
+
+  auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  const auto iterations = store->iterations("rtest");
+  ASSERT_TRUE(iterations.has_value());
+  ASSERT_EQ(iterations->size(), 4u);
+  for (int v = 0; v < 4; ++v) EXPECT_EQ((*iterations)[static_cast<size_t>(v)].version, v);
+  const auto evaluations = store->evaluations("rtest");
+  ASSERT_TRUE(evaluations.has_value());
+  ASSERT_FALSE(evaluations->empty());
+  EXPECT_EQ(evaluations->front().version, 0);
+  EXPECT_EQ(evaluations->back().version, 4);
+}
+
 }  // namespace
 }  // namespace dancerl
