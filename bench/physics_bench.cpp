@@ -1,6 +1,6 @@
 // Physics scoring benchmarks, printed side by side in one run (never run by ctest):
 //
-//   physics_bench timing [--corpus DIR] [--repeats N]
+//   physics_bench timing [--corpus DIR (default ./corpus)] [--repeats N]
 //     scoring one 5 s clip (imitation + rewards + metrics, physics::Scorer) on one core
 //     against sampling the same clip with the `small` denoiser (50 guided DDIM steps,
 //     random-init weights, one worker): CPU seconds of this thread / process. Goals (issue
@@ -408,7 +408,7 @@ int run_corpus(const corpus::Corpus& c, int stride) {
 
 int main(int argc, char** argv) {
   std::string mode = argc > 1 ? argv[1] : "timing";
-  std::string dir = "/work/corpus";
+  std::string dir = "corpus";  // as everywhere: `dancerl corpus make --out corpus` in the checkout
   int repeats = 10, stride = 75;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
@@ -425,7 +425,8 @@ int main(int argc, char** argv) {
   }
   auto c = corpus::load_corpus(dir);
   if (!c) {
-    std::fprintf(stderr, "%s\n", c.error().message.c_str());
+    std::fprintf(stderr, "%s (make it with `dancerl corpus make --out %s`, or pass --corpus DIR)\n",
+                 c.error().message.c_str(), dir.c_str());
     return 1;
   }
   if (mode == "timing") return run_timing(*c, repeats);
