@@ -149,14 +149,24 @@ void print_table(const metrics_store::MetricsStore& store, const std::string& ru
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
   if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
-  for (const std::string& path : {o.base, o.corpus})
-    if ((!o.resume || path == o.corpus) && !std::filesystem::exists(path))
+  std::vector<std::string> needed;
+  if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
+  needed.push_back(o.corpus);
+  for (const std::string& path : needed)
+    if (!std::filesystem::exists(path))
       return report(Error{path + ": not found (the base model comes from `dancerl pretrain`, the corpus "
                                  "from `dancerl corpus make --out corpus`)"});
+  if (o.run.empty()) {
+    char stamp[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+    o.run = std::string("local-") + stamp;
+  }
+  const std::filesystem::path dir = std::filesystem::path("runs") / o.run;
+  const std::string state_path = (dir / "learner.state").string();
   // A resumed run goes on from the saved version to --iterations versions in all.
   uint32_t saved_version = 0;
   if (o.resume) {
-    const std::string state_path = (std::filesystem::path("runs") / o.run / "learner.state").string();
     if (!std::filesystem::exists(state_path))
       return report(Error{state_path + ": not found: run '" + o.run + "' has no saved learner state to resume"});
     auto state = learner::load_rl_state(state_path);
@@ -166,13 +176,6 @@ int run_local(LaunchOptions o) {
       return report(Error{"launch: run '" + o.run + "' is at version " + std::to_string(saved_version) +
                           " already: pass --iterations above it to go on"});
   }
-  if (o.run.empty()) {
-    char stamp[32];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-    o.run = std::string("local-") + stamp;
-  }
-  const std::filesystem::path dir = std::filesystem::path("runs") / o.run;
   std::filesystem::create_directories(dir);
   if (o.db.empty()) o.db = (dir / "metrics.db").string();
   if (o.domain < 0) o.domain = 100 + static_cast<int>(getpid() % 100);
@@ -204,7 +207,7 @@ int run_local(LaunchOptions o) {
                                 "--exit-after-version", std::to_string(o.iterations),
                                 "--windows-per-track", std::to_string(o.eval_windows)});
   std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
-                                           "--domain", domain, "--state", (dir / "learner.state").string(),
+                                           "--domain", domain, "--state", state_path,
                                            "--samples-per-iter", std::to_string(o.samples_per_iter),
                                            "--samples-per-track", std::to_string(o.samples_per_track),
                                            "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
