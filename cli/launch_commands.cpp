@@ -54,6 +54,7 @@ struct LaunchOptions {
   double lr = 1e-5;
   double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
   double contact_weight = 0;   // learner::LearnerOptions::contact_weight
+  double magnitude_weight = 0; // learner::LearnerOptions::magnitude_weight
   std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
   std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
   bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
@@ -212,6 +213,7 @@ int run_local(LaunchOptions o) {
                                            "--samples-per-track", std::to_string(o.samples_per_track),
                                            "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
                                            "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
+                                           "--magnitude-weight", shortest_number(o.magnitude_weight),
                                            "--anti-freezing", o.anti_freezing,
                                            "--imitation", o.imitation, "--seed", std::to_string(o.seed),
                                            "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
@@ -329,6 +331,10 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--contact-weight", o->contact_weight,
                     "The learner's weight of a third advantage beyond the paper, from minus the simulation's "
                     "self-contact force (0: the paper's method)")
+      ->capture_default_str();
+  local->add_option("--magnitude-weight", o->magnitude_weight,
+                    "The learner's weight of a further anti-freezing advantage beyond the paper, from the "
+                    "magnitude of motion (beside --anti-freezing's; 0: the paper's method)")
       ->capture_default_str();
   local->add_option("--anti-freezing", o->anti_freezing,
                     "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")

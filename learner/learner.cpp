@@ -207,8 +207,9 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
-  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.contact_weight))
-    return fail("learner: --alpha, --beta and --contact-weight must be finite numbers");
+  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.contact_weight) ||
+      !std::isfinite(o.magnitude_weight))
+    return fail("learner: --alpha, --beta, --contact-weight and --magnitude-weight must be finite numbers");
   const auto anti_source = source_index("--anti-freezing", anti_freezing_sources(), o.anti_freezing);
   if (!anti_source) return std::unexpected(anti_source.error());
   const auto imitation_source = source_index("--imitation", imitation_sources(), o.imitation);
@@ -277,10 +278,12 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   update.adam.learning_rate = o.learning_rate;
   update.max_grad_norm = o.max_grad_norm;
   const AdvantageConfig advantage_config{.ranks = o.rank_advantages};
-  StatTracker imit(advantage_config), anti(advantage_config), contact(advantage_config);
+  StatTracker imit(advantage_config), anti(advantage_config), contact(advantage_config),
+      magnitude(advantage_config);
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
   contact.set_buffers(rl.contact_buffers);
+  magnitude.set_buffers(rl.magnitude_buffers);
 
   // Heartbeats from their own thread: a gradient step takes seconds.
   std::atomic<bool> beating{true};
@@ -314,6 +317,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   const std::vector<std::pair<std::string, double>> params = {
       {"samples_per_iter", o.samples_per_iter}, {"samples_per_track", o.samples_per_track},
       {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta}, {"contact_weight", o.contact_weight},
+      {"magnitude_weight", o.magnitude_weight},
       {"anti_freezing_source", static_cast<double>(*anti_source)},  // 0 r_anti, 1 velocity, 2 magnitude
       {"imitation_source", static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
       {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
@@ -359,6 +363,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     rl.imit_buffers = imit.buffers();
     rl.anti_buffers = anti.buffers();
     rl.contact_buffers = contact.buffers();
+    rl.magnitude_buffers = magnitude.buffers();
     rl.model.state.step = rl.version;
     return save_rl_state(state_path, rl);
   };
@@ -442,6 +447,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
           drop(dropped, t.actor_id(), "no_self_contact_metric", "no self_contact_force among its metrics");
           continue;
         }
+        if (o.magnitude_weight != 0 && !metric(metrics, "magnitude")) {
+          drop(dropped, t.actor_id(), "no_magnitude_metric", "no magnitude among its metrics");
+          continue;
+        }
         Sample& s = samples[t.task_id()];
         s.track_id = t.track_id();
         s.latents = wire::trajectory_latents(t);
@@ -475,7 +484,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       r_imit.push_back(s.r_imit);
       r_anti.push_back(s.r_anti);
     }
-    int fallback_imit = 0, fallback_anti = 0, fallback_contact = 0;
+    int fallback_imit = 0, fallback_anti = 0, fallback_contact = 0, fallback_magnitude = 0;
     const std::vector<double> a_imit = imit.update(track_ids, r_imit, &fallback_imit);
     const std::vector<double> a_anti = anti.update(track_ids, r_anti, &fallback_anti);
     std::vector<double> a_contact(samples.size(), 0.0);
@@ -484,9 +493,16 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       for (const NamedValues& values : sample_metrics) r_contact.push_back(-*metric(values, "self_contact_force"));
       a_contact = contact.update(track_ids, r_contact, &fallback_contact);
     }
+    std::vector<double> a_magnitude(samples.size(), 0.0);
+    if (o.magnitude_weight != 0) {
+      std::vector<double> r_magnitude;  // every accepted sample has the metric
+      for (const NamedValues& values : sample_metrics) r_magnitude.push_back(*metric(values, "magnitude"));
+      a_magnitude = magnitude.update(track_ids, r_magnitude, &fallback_magnitude);
+    }
     std::vector<double> advantages(samples.size());
     for (size_t i = 0; i < samples.size(); ++i)
-      advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i] + o.contact_weight * a_contact[i];
+      advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i] + o.contact_weight * a_contact[i] +
+                      o.magnitude_weight * a_magnitude[i];
     if (o.shuffle_advantages)
       advantages = shuffled_within_tracks(track_ids, advantages, nn::mix64(rl.seed ^ (0x9e37ULL + rl.version)));
     const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, advantages,
@@ -522,6 +538,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         named("publish_s", publish_s), named("max_log_prob_diff", step.max_log_prob_diff),
         named("fallback_imit", fallback_imit), named("fallback_anti", fallback_anti)};
     if (o.contact_weight != 0) metrics.push_back(named("fallback_contact", fallback_contact));
+    if (o.magnitude_weight != 0) metrics.push_back(named("fallback_magnitude", fallback_magnitude));
     std::map<std::string, std::pair<double, int>> metric_sums;
     for (const NamedValues& values : sample_metrics)
       for (const auto& [name, value] : values) {

@@ -40,6 +40,11 @@ struct LearnerOptions {
   // which the simulated body kept its own parts apart: eq. 5 does not see a limb pushed
   // through the body, this does). 0, the default, is the paper's method.
   double contact_weight = 0.0;
+  // Weight of a further advantage beyond the paper: A_magnitude, normalized per track like the
+  // others from the sample's magnitude metric (the mean absolute change of the motion). It
+  // adds a second anti-freezing term beside A_anti (which --anti-freezing makes of eq. 6 by
+  // default), for experiments that mix the two. 0, the default, is the paper's method.
+  double magnitude_weight = 0.0;
   // What A_anti is normalized from: "r_anti", the actor's eq. 6 (the paper's, the default),
   // or, for experiments, a per-sample metric every trajectory carries: "r_anti_velocity"
   // (eq. 6 without its acceleration part) or "magnitude" (the magnitude-of-motion metric,

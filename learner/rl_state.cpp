@@ -11,7 +11,7 @@ namespace dancerl::learner {
 
 namespace {
 constexpr std::array<char, 8> kMagic = {'D', 'N', 'C', 'R', 'L', 'S', 'T', '\0'};
-constexpr uint32_t kFormat = 2;  // 1: no contact tracker
+constexpr uint32_t kFormat = 3;  // 2: no magnitude tracker; 1: no contact tracker either
 constexpr uint32_t kMaxString = 1 << 16;
 
 bool get_string(ByteReader& r, std::string& s) {
@@ -56,6 +56,7 @@ Status save_rl_state(const std::string& path, const RlState& s) {
   put_buffers(w, s.imit_buffers);
   put_buffers(w, s.anti_buffers);
   put_buffers(w, s.contact_buffers);
+  put_buffers(w, s.magnitude_buffers);
   w.put<uint32_t>(crc32(w.bytes()));
   return write_file_atomic(path, w.bytes());
 }
@@ -74,7 +75,7 @@ Result<RlState> load_rl_state(const std::string& path) {
   std::array<char, 8> magic{};
   r.get_span(std::span<char>(magic));
   const uint32_t format = r.get<uint32_t>();
-  if (format != 1 && format != kFormat)
+  if (format < 1 || format > kFormat)
     return fail_file(path, "unsupported learner state format " + std::to_string(format));
   RlState s;
   if (!get_string(r, s.run_id)) return fail_file(path, "truncated run id");
@@ -88,7 +89,7 @@ Result<RlState> load_rl_state(const std::string& path) {
   std::vector<std::byte> skip(model_size);
   r.get_span(std::span<std::byte>(skip));
   if (!get_buffers(r, s.imit_buffers) || !get_buffers(r, s.anti_buffers) ||
-      (format >= 2 && !get_buffers(r, s.contact_buffers)))
+      (format >= 2 && !get_buffers(r, s.contact_buffers)) || (format >= 3 && !get_buffers(r, s.magnitude_buffers)))
     return fail_file(path, "truncated reward statistics");
   if (r.remaining() != 0) return fail_file(path, "unexpected trailing bytes");
   return s;

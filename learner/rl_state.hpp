@@ -1,10 +1,11 @@
 #pragma once
 // The learner's TrainingState (DESIGN.md): everything that survives a restart, in one file
 // written to a temporary and renamed. Layout, little-endian:
-//   magic "DNCRLST\0" | u32 format (2) | run id (u32 n, bytes) | u64 seed | u32 version
+//   magic "DNCRLST\0" | u32 format (3) | run id (u32 n, bytes) | u64 seed | u32 version
 //   | u32 n | diffusion checkpoint bytes (config, normalizers, params, Adam; step = version)
-//   | 3 trackers (imit, anti, contact): u32 tracks, per track: id (u32 n, bytes), u32 k, f64 r[k]
-//     (format 1, read still: no contact tracker)
+//   | 4 trackers (imit, anti, contact, magnitude): u32 tracks, per track: id (u32 n, bytes),
+//     u32 k, f64 r[k] (read still: format 2 without the magnitude tracker, format 1 without
+//     the contact tracker either)
 //   | u32 CRC-32 of every byte before it.
 
 #include <cstdint>
@@ -23,7 +24,8 @@ struct RlState {
   uint32_t version = 0;              // the weights version published last
   diffusion::Checkpoint model;       // params + Adam state (state.adam), normalizers, config
   std::map<std::string, std::deque<double>> imit_buffers, anti_buffers;
-  std::map<std::string, std::deque<double>> contact_buffers;  // LearnerOptions::contact_weight
+  std::map<std::string, std::deque<double>> contact_buffers;    // LearnerOptions::contact_weight
+  std::map<std::string, std::deque<double>> magnitude_buffers;  // LearnerOptions::magnitude_weight
 };
 
 Status save_rl_state(const std::string& path, const RlState& state);

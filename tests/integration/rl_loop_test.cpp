@@ -1,8 +1,9 @@
 // The whole RL loop as separate processes over real DDS: `dancerl launch local` starts an
 // evaluator, a learner and 2 actors; a tiny model, 3 iterations. Versions 0 -> 3 must be
 // published, the database must hold 3 iteration rows, and every accepted sample exactly
-// once. The run uses the third advantage (--contact-weight): the actors' scores carry the
-// self-contact force it needs, so no sample is dropped for want of it.
+// once. The run uses the advantages beyond the paper (--contact-weight, --magnitude-weight):
+// the actors' scores carry the self-contact force and the magnitude they need, so no sample
+// is dropped for want of them.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -43,7 +44,7 @@ fs::path RlLoop::dir_;
 TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
   const std::string db = (dir_ / "metrics.db").string();
   const std::string cmd = "launch local --actors 2 --iterations 3 --samples-per-iter 8 --samples-per-track 2 "
-                          "--ddim-steps 8 --eval-every 3 --eval-windows 1 --learner-threads 1 --contact-weight 0.5 --run itest --base " +
+                          "--ddim-steps 8 --eval-every 3 --eval-windows 1 --learner-threads 1 --contact-weight 0.5 --magnitude-weight 0.25 --run itest --base " +
                           (dir_ / "tiny.ckpt").string() + " --corpus " + (dir_ / "corpus").string() +
                           " --db " + db + " --domain " + std::to_string(120 + getpid() % 80);
   // launch local writes runs/RUN/ under the working directory.
@@ -64,17 +65,28 @@ TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
     const metrics_store::IterationRecord& it = (*iterations)[static_cast<size_t>(v)];
     EXPECT_EQ(it.version, v);
     EXPECT_EQ(it.samples, 8);
-    bool contact_statistics = false;
-    for (const auto& [name, value] : it.metrics) contact_statistics |= name == "fallback_contact";
+    bool contact_statistics = false, magnitude_statistics = false;
+    for (const auto& [name, value] : it.metrics) {
+      contact_statistics |= name == "fallback_contact";
+      magnitude_statistics |= name == "fallback_magnitude";
+    }
     EXPECT_TRUE(contact_statistics) << "version " << v;
-    for (const auto& [reason, n] : it.dropped) EXPECT_NE(reason, "no_self_contact_metric");
+    EXPECT_TRUE(magnitude_statistics) << "version " << v;
+    for (const auto& [reason, n] : it.dropped) {
+      EXPECT_NE(reason, "no_self_contact_metric");
+      EXPECT_NE(reason, "no_magnitude_metric");
+    }
   }
   const auto runs = store->runs();
   ASSERT_TRUE(runs.has_value());
-  bool recorded = false;
+  bool recorded = false, magnitude_recorded = false;
   for (const auto& summary : *runs)
-    for (const auto& [name, value] : summary.run.params) recorded |= summary.run.run_id == "itest" && name == "contact_weight" && value == "0.5";
+    for (const auto& [name, value] : summary.run.params) {
+      recorded |= summary.run.run_id == "itest" && name == "contact_weight" && value == "0.5";
+      magnitude_recorded |= summary.run.run_id == "itest" && name == "magnitude_weight" && value == "0.25";
+    }
   EXPECT_TRUE(recorded) << "the run's params lack contact_weight 0.5";
+  EXPECT_TRUE(magnitude_recorded) << "the run's params lack magnitude_weight 0.25";
   const auto evaluations = store->evaluations("itest");
   ASSERT_TRUE(evaluations.has_value());
   ASSERT_EQ(evaluations->size(), 2u);  // v0 and the last version

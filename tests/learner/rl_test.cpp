@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <set>
 
 #include "core/common/binary_io.hpp"
@@ -272,7 +273,18 @@ TEST(ContactWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
   const std::atomic<bool> stop{false};
   const auto r = run_learner(o, stop);
   ASSERT_FALSE(r.has_value());
-  EXPECT_NE(r.error().message.find("--contact-weight must be finite"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("--contact-weight and --magnitude-weight must be finite"), std::string::npos)
+      << r.error().message;
+}
+
+TEST(MagnitudeWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
+  LearnerOptions o;
+  o.run = "bad-magnitude-weight";
+  o.magnitude_weight = std::numeric_limits<double>::infinity();
+  const std::atomic<bool> stop{false};
+  const auto r = run_learner(o, stop);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("--magnitude-weight must be finite"), std::string::npos) << r.error().message;
 }
 
 TEST(ShuffledAdvantages, APermutationWithinEachTrackSeededAndNotTheIdentity) {
@@ -306,9 +318,10 @@ TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
   EXPECT_TRUE(params == b.params);
 }
 
-// A state written before the contact tracker (format 1: two trackers) still loads, with no
-// contact statistics; an unknown format is refused by number.
-TEST(RlState, ReadsTheFormatBeforeTheContactTracker) {
+// States written before the magnitude tracker (format 2: three trackers) and before the contact
+// tracker (format 1: two) still load, without those statistics; an unknown format is refused
+// by number.
+TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
   const std::string path = ::testing::TempDir() + "/dancerl_rl_state_v1_" + std::to_string(getpid());
   RlState s;
   s.run_id = "old";
@@ -319,21 +332,41 @@ TEST(RlState, ReadsTheFormatBeforeTheContactTracker) {
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   auto bytes = read_file_bytes(path);
   ASSERT_TRUE(bytes.has_value());
-  // Format 1 is format 2 without the last tracker (here an empty one: u32 0) and its CRC.
+  // Format 2 is format 3 without the last tracker (here an empty one: u32 0), format 1 without
+  // the last two; each then its CRC.
   auto as_format = [&](uint32_t format) {
-    std::vector<std::byte> v(bytes->begin(), bytes->end() - 8);
+    const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
+    std::vector<std::byte> v(bytes->begin(), bytes->end() - 4 - 4 * trackers_cut);
     std::memcpy(v.data() + 8, &format, 4);
     const uint32_t crc = crc32(v);
     const auto* c = reinterpret_cast<const std::byte*>(&crc);
     v.insert(v.end(), c, c + 4);
     return v;
   };
-  ASSERT_TRUE(write_file_atomic(path, as_format(1)).has_value());
-  const auto old = load_rl_state(path);
-  ASSERT_TRUE(old.has_value()) << old.error().message;
-  EXPECT_EQ(old->run_id, "old");
-  EXPECT_EQ(old->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
-  EXPECT_TRUE(old->contact_buffers.empty());
+  for (const uint32_t format : {1u, 2u}) {
+    ASSERT_TRUE(write_file_atomic(path, as_format(format)).has_value());
+    const auto old = load_rl_state(path);
+    ASSERT_TRUE(old.has_value()) << "format " << format << ": " << old.error().message;
+    EXPECT_EQ(old->run_id, "old");
+    EXPECT_EQ(old->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
+    EXPECT_TRUE(old->contact_buffers.empty());
+    EXPECT_TRUE(old->magnitude_buffers.empty());
+  }
+  // A format-2 file read as format 3 lacks the last tracker.
+  {
+    std::vector<std::byte> v = as_format(2);
+    const uint32_t three = 3;
+    std::memcpy(v.data() + 8, &three, 4);
+    v.resize(v.size() - 4);
+    const uint32_t crc = crc32(v);
+    const auto* c = reinterpret_cast<const std::byte*>(&crc);
+    v.insert(v.end(), c, c + 4);
+    ASSERT_TRUE(write_file_atomic(path, v).has_value());
+    const auto short_file = load_rl_state(path);
+    ASSERT_FALSE(short_file.has_value());
+    EXPECT_NE(short_file.error().message.find("truncated reward statistics"), std::string::npos)
+        << short_file.error().message;
+  }
   ASSERT_TRUE(write_file_atomic(path, as_format(7)).has_value());
   const auto unknown = load_rl_state(path);
   ASSERT_FALSE(unknown.has_value());
@@ -357,6 +390,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   s.imit_buffers["t01"] = {0.5, 0.25};
   s.anti_buffers["t01"] = {3.0};
   s.contact_buffers["t02"] = {-0.125, -0.5};
+  s.magnitude_buffers["t03"] = {0.375};
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   const auto loaded = load_rl_state(path);
   ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
@@ -367,6 +401,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   EXPECT_EQ(loaded->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
   EXPECT_EQ(loaded->anti_buffers.at("t01"), s.anti_buffers.at("t01"));
   EXPECT_EQ(loaded->contact_buffers, s.contact_buffers);
+  EXPECT_EQ(loaded->magnitude_buffers, s.magnitude_buffers);
 
   auto bytes = read_file_bytes(path);
   ASSERT_TRUE(bytes.has_value());
