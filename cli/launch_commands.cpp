@@ -40,6 +40,10 @@ extern char** environ;
 namespace dancerl::cli {
 namespace {
 
+// How long the learner holds version 0 for the evaluator (its start-up: the SQLite store, the
+// corpus's held-out windows) before it goes on without it.
+constexpr const char* kEvaluatorWaitS = "30";
+
 struct LaunchOptions {
   int actors = 2;
   int iterations = 20;  // versions in all: with --resume, the saved ones count
@@ -218,7 +222,8 @@ int run_local(LaunchOptions o) {
                                            "--imitation", o.imitation, "--seed", std::to_string(o.seed),
                                            "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
                                            "--threads", std::to_string(o.learner_threads),
-                                           "--ddim-steps", std::to_string(o.ddim_steps)};
+                                           "--ddim-steps", std::to_string(o.ddim_steps),
+                                           "--wait-for-evaluator", kEvaluatorWaitS};
   if (o.resume)
     learner_args.push_back("--resume");
   else

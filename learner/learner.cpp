@@ -164,6 +164,31 @@ Result<size_t> source_index(const std::string& option, const std::vector<std::st
   return fail("learner: " + option + " must be " + listed + ", got '" + value + "'");
 }
 
+// Waits until an evaluator of the run (or of every run) has announced itself on the status
+// topic and every matched reader of the weights has acknowledged them, at most `seconds` in
+// all; says so on a timeout. (The iteration records are no sign of an evaluator: `launch
+// local` reads them too.) The evaluator creates its weights reader before its status writer.
+template <class Participant, class WeightsWriter>
+void hold_for_evaluator(Participant& participant, WeightsWriter& weights, const std::string& run,
+                        double seconds, uint32_t version) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+  auto statuses = bus::Reader<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_reader");
+  bool evaluator = false, acknowledged = false;
+  std::vector<msg::Status> seen;
+  while (statuses && !evaluator && Clock::now() < deadline) {
+    (void)(*statuses)->wait(std::chrono::milliseconds(100));
+    seen.clear();
+    (*statuses)->take(seen);
+    for (const msg::Status& st : seen)
+      evaluator |= st.role() == "evaluator" && (st.run_id().empty() || st.run_id() == run);
+  }
+  while (evaluator && !acknowledged && Clock::now() < deadline)
+    acknowledged = weights.dds()->wait_for_acknowledgments({0, 100000000}) == ReturnCode_t::RETCODE_OK;
+  if (!acknowledged)
+    std::fprintf(stderr, "dancerl learner: no evaluator took version %u within %g s; going on without\n", version,
+                 seconds);
+}
+
 }  // namespace
 
 std::optional<double> anti_freezing_reward(const std::string& source, double r_anti,
@@ -567,6 +592,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     // load). No matched evaluator: returns at once.
     (void)(*iteration_writer)->dds()->wait_for_acknowledgments({1, 0});
     if (on_iteration) on_iteration(summary);
+    if (iterations == 0 && o.wait_for_evaluator_s > 0)
+      hold_for_evaluator(*participant, **weights_writer, o.run, o.wait_for_evaluator_s, rl.version);
 
     ++rl.version;
     ++iterations;

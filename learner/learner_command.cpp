@@ -79,6 +79,10 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance w")->capture_default_str();
   cmd->add_option("--iterations", o->iterations, "Stop after this many updates (0: until stopped)")->capture_default_str();
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Iterations between state saves")->capture_default_str();
+  cmd->add_option("--wait-for-evaluator", o->wait_for_evaluator_s,
+                  "Seconds to hold the first version until an evaluator has it (0: do not wait)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads of the gradient computation")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the tasks")->capture_default_str();

@@ -55,6 +55,8 @@ TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("iteration 3/3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("version 0 vs version 3"), std::string::npos) << r.output;
+  // The learner held version 0 until the evaluator had it (--wait-for-evaluator).
+  EXPECT_EQ(r.output.find("no evaluator took version"), std::string::npos) << r.output;
 
   auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
   ASSERT_TRUE(store.has_value()) << store.error().message;
