@@ -40,8 +40,9 @@ extern char** environ;
 namespace dancerl::cli {
 namespace {
 
-// How long the learner holds version 0 for the evaluator (its start-up: the SQLite store, the
-// corpus's held-out windows) before it goes on without it.
+// How long the learner holds its first version (0, or the saved one on --resume) for the
+// evaluator (whose start-up loads the SQLite store and the corpus's held-out windows) before
+// it goes on without it.
 constexpr const char* kEvaluatorWaitS = "30";
 
 struct LaunchOptions {

@@ -246,8 +246,12 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
           break;
         }
     if (Clock::now() - last_beat > std::chrono::seconds(1)) {
+      // The newest weights taken of its run (-1 for none, or when it archives every run): a
+      // learner holding its first version (--wait-for-evaluator) waits for this.
+      int64_t holds = -1;
+      if (const auto r = runs.find(o.run); !o.run.empty() && r != runs.end() && r->second.model) holds = r->second.version;
       const msg::Status s =
-          wire::make_status(o.run, "evaluator", seq++, -1, worker.busy() ? "evaluating" : "archiving",
+          wire::make_status(o.run, "evaluator", seq++, holds, worker.busy() ? "evaluating" : "archiving",
                             {{"samples", static_cast<double>(report.samples)},
                              {"iterations", static_cast<double>(report.iterations)},
                              {"evaluations", static_cast<double>(report.evaluations)},

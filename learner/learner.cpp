@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -164,27 +166,27 @@ Result<size_t> source_index(const std::string& option, const std::vector<std::st
   return fail("learner: " + option + " must be " + listed + ", got '" + value + "'");
 }
 
-// Waits until an evaluator of the run (or of every run) has announced itself on the status
-// topic and every matched reader of the weights has acknowledged them, at most `seconds` in
-// all; says so on a timeout. (The iteration records are no sign of an evaluator: `launch
-// local` reads them too.) The evaluator creates its weights reader before its status writer.
-template <class Participant, class WeightsWriter>
-void hold_for_evaluator(Participant& participant, WeightsWriter& weights, const std::string& run,
-                        double seconds, uint32_t version) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+// Waits until an evaluator of the run says (on the status topic) that it has taken weights
+// `version` or newer, at most `seconds`, or until stopped; says so when it gives up.
+template <class Participant>
+void hold_for_evaluator(Participant& participant, const std::string& run, double seconds, uint32_t version,
+                        const std::atomic<bool>& stop) {
   auto statuses = bus::Reader<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_reader");
-  bool evaluator = false, acknowledged = false;
+  if (!statuses) {
+    std::fprintf(stderr, "dancerl learner: cannot wait for an evaluator: %s\n", statuses.error().message.c_str());
+    return;
+  }
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
   std::vector<msg::Status> seen;
-  while (statuses && !evaluator && Clock::now() < deadline) {
+  while (!stop.load() && Clock::now() < deadline) {
     (void)(*statuses)->wait(std::chrono::milliseconds(100));
     seen.clear();
     (*statuses)->take(seen);
     for (const msg::Status& st : seen)
-      evaluator |= st.role() == "evaluator" && (st.run_id().empty() || st.run_id() == run);
+      if (st.role() == "evaluator" && st.run_id() == run && st.weights_version() >= static_cast<int64_t>(version))
+        return;
   }
-  while (evaluator && !acknowledged && Clock::now() < deadline)
-    acknowledged = weights.dds()->wait_for_acknowledgments({0, 100000000}) == ReturnCode_t::RETCODE_OK;
-  if (!acknowledged)
+  if (!stop.load())
     std::fprintf(stderr, "dancerl learner: no evaluator took version %u within %g s; going on without\n", version,
                  seconds);
 }
@@ -232,11 +234,15 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
-  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.contact_weight) ||
-      !std::isfinite(o.magnitude_weight))
-    return fail("learner: --alpha, --beta, --contact-weight and --magnitude-weight must be finite numbers");
+  for (const auto& [name, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--beta", o.beta},
+                                    std::pair{"--contact-weight", o.contact_weight},
+                                    std::pair{"--magnitude-weight", o.magnitude_weight}})
+    if (!std::isfinite(value)) return fail("learner: " + std::string(name) + " must be finite, got " + std::to_string(value));
   const auto anti_source = source_index("--anti-freezing", anti_freezing_sources(), o.anti_freezing);
   if (!anti_source) return std::unexpected(anti_source.error());
+  if (o.anti_freezing == "magnitude" && o.magnitude_weight != 0)
+    return fail("learner: --magnitude-weight adds the magnitude beside A_anti; with --anti-freezing magnitude "
+                "A_anti is the magnitude already (use one or the other)");
   const auto imitation_source = source_index("--imitation", imitation_sources(), o.imitation);
   if (!imitation_source) return std::unexpected(imitation_source.error());
   const std::string state_path =
@@ -303,12 +309,26 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   update.adam.learning_rate = o.learning_rate;
   update.max_grad_norm = o.max_grad_norm;
   const AdvantageConfig advantage_config{.ranks = o.rank_advantages};
-  StatTracker imit(advantage_config), anti(advantage_config), contact(advantage_config),
-      magnitude(advantage_config);
+  StatTracker imit(advantage_config), anti(advantage_config);
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
-  contact.set_buffers(rl.contact_buffers);
-  magnitude.set_buffers(rl.magnitude_buffers);
+  // The advantages beyond the paper's two, each normalized per track from one sample metric.
+  struct ExtraTerm {
+    const char* metric;       // the per-sample metric it is made of
+    double sign;              // -1: less of it is better
+    double weight;
+    const char* drop_kind;    // a trajectory without the metric is dropped as this
+    const char* fallback;     // the iteration metric counting its batch-normalized samples
+    std::map<std::string, std::deque<double>>* buffers;  // its statistics in the learner state
+    StatTracker tracker;
+    int fallbacks = 0;
+  };
+  std::array<ExtraTerm, 2> extra = {
+      ExtraTerm{"self_contact_force", -1.0, o.contact_weight, "no_self_contact_metric", "fallback_contact",
+                &rl.contact_buffers, StatTracker(advantage_config)},
+      ExtraTerm{"magnitude", 1.0, o.magnitude_weight, "no_magnitude_metric", "fallback_magnitude",
+                &rl.magnitude_buffers, StatTracker(advantage_config)}};
+  for (ExtraTerm& e : extra) e.tracker.set_buffers(*e.buffers);
 
   // Heartbeats from their own thread: a gradient step takes seconds.
   std::atomic<bool> beating{true};
@@ -387,8 +407,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   auto save = [&]() -> Status {
     rl.imit_buffers = imit.buffers();
     rl.anti_buffers = anti.buffers();
-    rl.contact_buffers = contact.buffers();
-    rl.magnitude_buffers = magnitude.buffers();
+    for (const ExtraTerm& e : extra) *e.buffers = e.tracker.buffers();
     rl.model.state.step = rl.version;
     return save_rl_state(state_path, rl);
   };
@@ -468,12 +487,11 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
           drop(dropped, t.actor_id(), "no_imitation_metric", "no " + o.imitation + " metric among its metrics");
           continue;
         }
-        if (o.contact_weight != 0 && !metric(metrics, "self_contact_force")) {
-          drop(dropped, t.actor_id(), "no_self_contact_metric", "no self_contact_force among its metrics");
-          continue;
-        }
-        if (o.magnitude_weight != 0 && !metric(metrics, "magnitude")) {
-          drop(dropped, t.actor_id(), "no_magnitude_metric", "no magnitude among its metrics");
+        const auto lacking = std::find_if(extra.begin(), extra.end(), [&](const ExtraTerm& e) {
+          return e.weight != 0 && !metric(metrics, e.metric);
+        });
+        if (lacking != extra.end()) {
+          drop(dropped, t.actor_id(), lacking->drop_kind, std::string("no ") + lacking->metric + " among its metrics");
           continue;
         }
         Sample& s = samples[t.task_id()];
@@ -509,25 +527,19 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       r_imit.push_back(s.r_imit);
       r_anti.push_back(s.r_anti);
     }
-    int fallback_imit = 0, fallback_anti = 0, fallback_contact = 0, fallback_magnitude = 0;
+    int fallback_imit = 0, fallback_anti = 0;
     const std::vector<double> a_imit = imit.update(track_ids, r_imit, &fallback_imit);
     const std::vector<double> a_anti = anti.update(track_ids, r_anti, &fallback_anti);
-    std::vector<double> a_contact(samples.size(), 0.0);
-    if (o.contact_weight != 0) {
-      std::vector<double> r_contact;  // minus self_contact_force, which every accepted sample has
-      for (const NamedValues& values : sample_metrics) r_contact.push_back(-*metric(values, "self_contact_force"));
-      a_contact = contact.update(track_ids, r_contact, &fallback_contact);
-    }
-    std::vector<double> a_magnitude(samples.size(), 0.0);
-    if (o.magnitude_weight != 0) {
-      std::vector<double> r_magnitude;  // every accepted sample has the metric
-      for (const NamedValues& values : sample_metrics) r_magnitude.push_back(*metric(values, "magnitude"));
-      a_magnitude = magnitude.update(track_ids, r_magnitude, &fallback_magnitude);
-    }
     std::vector<double> advantages(samples.size());
-    for (size_t i = 0; i < samples.size(); ++i)
-      advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i] + o.contact_weight * a_contact[i] +
-                      o.magnitude_weight * a_magnitude[i];
+    for (size_t i = 0; i < samples.size(); ++i) advantages[i] = o.alpha * a_imit[i] + o.beta * a_anti[i];
+    for (ExtraTerm& e : extra) {
+      if (e.weight == 0) continue;
+      std::vector<double> rewards;  // every accepted sample has the metric
+      for (const NamedValues& values : sample_metrics) rewards.push_back(e.sign * *metric(values, e.metric));
+      e.fallbacks = 0;
+      const std::vector<double> a = e.tracker.update(track_ids, rewards, &e.fallbacks);
+      for (size_t i = 0; i < samples.size(); ++i) advantages[i] += e.weight * a[i];
+    }
     if (o.shuffle_advantages)
       advantages = shuffled_within_tracks(track_ids, advantages, nn::mix64(rl.seed ^ (0x9e37ULL + rl.version)));
     const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, advantages,
@@ -562,8 +574,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         named("lr", o.learning_rate), named("wait_s", wait_s), named("gradient_s", gradient_s),
         named("publish_s", publish_s), named("max_log_prob_diff", step.max_log_prob_diff),
         named("fallback_imit", fallback_imit), named("fallback_anti", fallback_anti)};
-    if (o.contact_weight != 0) metrics.push_back(named("fallback_contact", fallback_contact));
-    if (o.magnitude_weight != 0) metrics.push_back(named("fallback_magnitude", fallback_magnitude));
+    for (const ExtraTerm& e : extra)
+      if (e.weight != 0) metrics.push_back(named(e.fallback, e.fallbacks));
     std::map<std::string, std::pair<double, int>> metric_sums;
     for (const NamedValues& values : sample_metrics)
       for (const auto& [name, value] : values) {
@@ -593,7 +605,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     (void)(*iteration_writer)->dds()->wait_for_acknowledgments({1, 0});
     if (on_iteration) on_iteration(summary);
     if (iterations == 0 && o.wait_for_evaluator_s > 0)
-      hold_for_evaluator(*participant, **weights_writer, o.run, o.wait_for_evaluator_s, rl.version);
+      hold_for_evaluator(*participant, o.run, o.wait_for_evaluator_s, rl.version, stop);
 
     ++rl.version;
     ++iterations;

@@ -71,10 +71,11 @@ struct LearnerOptions {
   double guidance = 2.0;
   int iterations = 0;      // stop after publishing this many new versions (0: until stopped)
   int checkpoint_every = 5;
-  // Hold the first version published (after its samples are in, before the next version's
-  // weights replace it on the transient-local weights topic) until an evaluator has matched
-  // and acknowledged it, for up to this many seconds (0: do not wait). `launch local` sets it,
-  // so its evaluator evaluates version 0 even when its start-up outlasts an iteration.
+  // Hold the first version this process publishes (version 0, or the saved one on --resume)
+  // after its update, before the next version's weights replace it on the keep-last-1 weights
+  // topic, until an evaluator of the run reports on the status topic that it has taken it;
+  // at most this many seconds (0: do not wait). `launch local` sets it, so its evaluator
+  // evaluates version 0 even when its start-up outlasts an iteration.
   double wait_for_evaluator_s = 0;
   int threads = 2;
   int domain = 0;

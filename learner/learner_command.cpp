@@ -80,7 +80,7 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_option("--iterations", o->iterations, "Stop after this many updates (0: until stopped)")->capture_default_str();
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Iterations between state saves")->capture_default_str();
   cmd->add_option("--wait-for-evaluator", o->wait_for_evaluator_s,
-                  "Seconds to hold the first version until an evaluator has it (0: do not wait)")
+                  "Seconds to hold the first version published until an evaluator of the run reports it has taken it (0: do not wait)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads of the gradient computation")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();

@@ -21,6 +21,7 @@
 
 #include "idl/bus/shm_cleanup.hpp"
 #include "tests/support/run_command.hpp"
+#include "tests/support/text_file.hpp"
 
 namespace dancerl {
 namespace {
@@ -30,12 +31,7 @@ using testing::run_dancerl;
 
 const fs::path kSource = DANCERL_SOURCE_DIR;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 class TempDir {
  public:
@@ -64,10 +60,10 @@ std::string qos_part(const std::string& xml) {
 const char* const kProfiles[] = {"lan-multicast.xml", "discovery-client.xml", "large-data.xml"};
 
 TEST(DeployProfiles, EachHasTheBuiltInQosOfEveryTopic) {
-  const std::string built_in = qos_part(read_file(kSource / "deploy/fastdds/profiles.xml"));
+  const std::string built_in = qos_part(read_text(kSource / "deploy/fastdds/profiles.xml"));
   ASSERT_FALSE(built_in.empty());
   for (const char* name : kProfiles) {
-    const std::string xml = read_file(kSource / "deploy/fastdds" / name);
+    const std::string xml = read_text(kSource / "deploy/fastdds" / name);
     EXPECT_EQ(qos_part(xml), built_in)
         << name
         << ": its reader and writer profiles differ from profiles.xml; "
@@ -97,7 +93,7 @@ TEST(DeployProfiles, EachLoadsInFastDdsAndARoleStartsWithIt) {
   }
   // The same check fails on a file Fast DDS cannot take.
   TempDir dir("profiles");
-  std::string broken = read_file(kSource / "deploy/fastdds/lan-multicast.xml");
+  std::string broken = read_text(kSource / "deploy/fastdds/lan-multicast.xml");
   broken = broken.substr(0, broken.size() / 2);
   const auto bad = run_dancerl_env("DANCERL_PROFILES=" + dir.write("broken.xml", broken),
                                    "actor --domain 222 --exit-idle 1");
@@ -239,7 +235,7 @@ TEST(LaunchCluster, BadHostsFilesAreRefusedWithTheLineAndTheReason) {
 // every ${VAR} of a unit is set in dancerl.env.
 TEST(DeploySystemd, UnitsUseOnlyRealOptionsAndDefinedVariables) {
   const fs::path dir = kSource / "deploy/systemd";
-  const std::string env = read_file(dir / "dancerl.env");
+  const std::string env = read_text(dir / "dancerl.env");
   std::set<std::string> defined;
   {
     std::istringstream in(env);
@@ -256,7 +252,7 @@ TEST(DeploySystemd, UnitsUseOnlyRealOptionsAndDefinedVariables) {
                                                     {"dancerl-actor@.service", "actor"},
                                                     {"dancerl-discovery.service", ""}};
   for (const auto& [unit, role] : units) {
-    const std::string text = read_file(dir / unit);
+    const std::string text = read_text(dir / unit);
     ASSERT_FALSE(text.empty()) << unit;
     EXPECT_NE(text.find("EnvironmentFile=/etc/dancerl/dancerl.env"), std::string::npos) << unit;
     const std::regex var(R"(\$\{?([A-Z][A-Z_]+)\}?)");
@@ -295,7 +291,7 @@ TEST(DeploySystemd, SystemdAnalyzeVerifyAcceptsTheUnits) {
   std::string files;
   for (const auto& e : fs::directory_iterator(kSource / "deploy/systemd")) {
     if (e.path().extension() != ".service") continue;
-    std::string text = read_file(e.path());
+    std::string text = read_text(e.path());
     for (size_t at = text.find("/opt/dancerl/dancerl "); at != std::string::npos;
          at = text.find("/opt/dancerl/dancerl ", at + exe.size()))
       text.replace(at, std::string("/opt/dancerl/dancerl").size(), exe);

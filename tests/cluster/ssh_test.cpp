@@ -14,11 +14,11 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
 
 #include "tests/cluster/cluster_run.hpp"
 #include "tests/support/run_command.hpp"
+#include "tests/support/text_file.hpp"
 
 namespace dancerl {
 namespace {
@@ -31,12 +31,7 @@ using testing::sh;
 constexpr const char* kSshd = "/usr/sbin/sshd";
 constexpr int kPort = 2222;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::read_text;
 
 // The pids in DIR/actor-*.pid (what launch cluster wrote on the "remote" host).
 std::set<pid_t> actor_pids(const fs::path& dir) {
@@ -45,7 +40,7 @@ std::set<pid_t> actor_pids(const fs::path& dir) {
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
     if (name.rfind("actor-", 0) != 0 || e.path().extension() != ".pid") continue;
-    const pid_t pid = static_cast<pid_t>(std::atol(read_file(e.path()).c_str()));
+    const pid_t pid = static_cast<pid_t>(std::atol(read_text(e.path()).c_str()));
     if (pid > 0) pids.insert(pid);
   }
   return pids;
@@ -134,7 +129,7 @@ TEST(ClusterSsh, LaunchClusterCopiesAndStartsActorsOverSshThenStopsThem) {
   ASSERT_EQ(started.size(), 2u) << launch_log;
   for (pid_t pid : started) {
     EXPECT_TRUE(alive(pid)) << "actor " << pid << " is not running:\n"
-                            << read_file(remote / "actor-0.log");
+                            << read_text(remote / "actor-0.log");
     // Started in host 1's namespace (sshd's), not in ours.
     std::string ns_of_actor, ns_of_sshd;
     sh("readlink /proc/" + std::to_string(pid) + "/ns/net", &ns_of_actor);
@@ -144,7 +139,7 @@ TEST(ClusterSsh, LaunchClusterCopiesAndStartsActorsOverSshThenStopsThem) {
 
   // The run completes on those actors alone.
   ASSERT_TRUE(run.archived_iterations(2, std::chrono::seconds(90)))
-      << "actor-0.log:\n" << read_file(remote / "actor-0.log");
+      << "actor-0.log:\n" << read_text(remote / "actor-0.log");
   const double run_s = testing::seconds_since(t0);
   std::set<std::string> actors;
   for (const auto& s : run.samples()) actors.insert(s.actor_id);

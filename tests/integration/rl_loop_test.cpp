@@ -15,11 +15,13 @@
 
 #include "storage/metrics/store.hpp"
 #include "tests/support/run_command.hpp"
+#include "tests/support/text_file.hpp"
 
 namespace dancerl {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::read_text;
 using testing::run_dancerl;
 
 class RlLoop : public ::testing::Test {
@@ -55,8 +57,11 @@ TEST_F(RlLoop, ThreeIterationsWithTwoActorsOverDds) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("iteration 3/3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("version 0 vs version 3"), std::string::npos) << r.output;
-  // The learner held version 0 until the evaluator had it (--wait-for-evaluator).
-  EXPECT_EQ(r.output.find("no evaluator took version"), std::string::npos) << r.output;
+  // The learner held version 0 until the evaluator had it (--wait-for-evaluator): its log
+  // (launch local writes each role's output to runs/RUN/ROLE.log) does not say it gave up.
+  const std::string learner_log = read_text(dir_ / "runs" / "itest" / "learner.log");
+  EXPECT_NE(learner_log.find("dancerl learner: run itest"), std::string::npos) << learner_log;
+  EXPECT_EQ(learner_log.find("no evaluator took version"), std::string::npos) << learner_log;
 
   auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
   ASSERT_TRUE(store.has_value()) << store.error().message;

@@ -273,8 +273,7 @@ TEST(ContactWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
   const std::atomic<bool> stop{false};
   const auto r = run_learner(o, stop);
   ASSERT_FALSE(r.has_value());
-  EXPECT_NE(r.error().message.find("--contact-weight and --magnitude-weight must be finite"), std::string::npos)
-      << r.error().message;
+  EXPECT_NE(r.error().message.find("--contact-weight must be finite"), std::string::npos) << r.error().message;
 }
 
 TEST(MagnitudeWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
@@ -285,6 +284,17 @@ TEST(MagnitudeWeight, ANonFiniteWeightIsRefusedBeforeAnythingStarts) {
   const auto r = run_learner(o, stop);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("--magnitude-weight must be finite"), std::string::npos) << r.error().message;
+}
+
+TEST(MagnitudeWeight, IsRefusedBesideAnAntiFreezingAdvantageMadeOfTheMagnitude) {
+  LearnerOptions o;
+  o.run = "magnitude-twice";
+  o.anti_freezing = "magnitude";
+  o.magnitude_weight = 0.5;
+  const std::atomic<bool> stop{false};
+  const auto r = run_learner(o, stop);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("with --anti-freezing magnitude"), std::string::npos) << r.error().message;
 }
 
 TEST(ShuffledAdvantages, APermutationWithinEachTrackSeededAndNotTheIdentity) {
@@ -334,14 +344,16 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
   ASSERT_TRUE(bytes.has_value());
   // Format 2 is format 3 without the last tracker (here an empty one: u32 0), format 1 without
   // the last two; each then its CRC.
-  auto as_format = [&](uint32_t format) {
-    const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
-    std::vector<std::byte> v(bytes->begin(), bytes->end() - 4 - 4 * trackers_cut);
+  auto with_format_and_crc = [](std::vector<std::byte> v, uint32_t format) {
     std::memcpy(v.data() + 8, &format, 4);
     const uint32_t crc = crc32(v);
     const auto* c = reinterpret_cast<const std::byte*>(&crc);
     v.insert(v.end(), c, c + 4);
     return v;
+  };
+  auto as_format = [&](uint32_t format) {
+    const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
+    return with_format_and_crc(std::vector<std::byte>(bytes->begin(), bytes->end() - 4 - 4 * trackers_cut), format);
   };
   for (const uint32_t format : {1u, 2u}) {
     ASSERT_TRUE(write_file_atomic(path, as_format(format)).has_value());
@@ -355,13 +367,8 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
   // A format-2 file read as format 3 lacks the last tracker.
   {
     std::vector<std::byte> v = as_format(2);
-    const uint32_t three = 3;
-    std::memcpy(v.data() + 8, &three, 4);
     v.resize(v.size() - 4);
-    const uint32_t crc = crc32(v);
-    const auto* c = reinterpret_cast<const std::byte*>(&crc);
-    v.insert(v.end(), c, c + 4);
-    ASSERT_TRUE(write_file_atomic(path, v).has_value());
+    ASSERT_TRUE(write_file_atomic(path, with_format_and_crc(std::move(v), 3)).has_value());
     const auto short_file = load_rl_state(path);
     ASSERT_FALSE(short_file.has_value());
     EXPECT_NE(short_file.error().message.find("truncated reward statistics"), std::string::npos)
