@@ -168,9 +168,8 @@ Result<size_t> source_index(const std::string& option, const std::vector<std::st
 
 // Waits until an evaluator of the run says (on the status topic) that it has taken weights
 // `version` or newer, at most `seconds`, or until stopped; says so when it gives up.
-template <class Participant>
-void hold_for_evaluator(Participant& participant, const std::string& run, double seconds, uint32_t version,
-                        const std::atomic<bool>& stop) {
+void hold_for_evaluator(const std::shared_ptr<bus::Participant>& participant, const std::string& run, double seconds,
+                        uint32_t version, const std::atomic<bool>& stop) {
   auto statuses = bus::Reader<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_reader");
   if (!statuses) {
     std::fprintf(stderr, "dancerl learner: cannot wait for an evaluator: %s\n", statuses.error().message.c_str());
