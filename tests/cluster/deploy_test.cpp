@@ -8,7 +8,6 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -297,14 +296,9 @@ TEST(DeploySystemd, SystemdAnalyzeVerifyAcceptsTheUnits) {
       text.replace(at, std::string("/opt/dancerl/dancerl").size(), exe);
     files += " " + dir.write(e.path().filename().string(), text);
   }
-  FILE* pipe = popen(("systemd-analyze verify" + files + " 2>&1").c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
-  const int status = pclose(pipe);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
-  EXPECT_EQ(out, "") << "systemd-analyze verify:" << files;
+  const testing::CommandResult r = testing::run_shell("systemd-analyze verify" + files + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output, "") << "systemd-analyze verify:" << files;
 }
 
 // Fake Fast DDS files in a folder of our own: a lock held (flock) means a live owner.

@@ -8,21 +8,18 @@
 
 #include <cstdio>
 #include <thread>
+#include <utility>
+
+#include "tests/support/run_command.hpp"
 
 extern char** environ;
 
 namespace dancerl::testing {
 
 int sh(const std::string& command, std::string* out) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return -1;
-  std::string text;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) text.append(buf, n);
-  const int status = pclose(pipe);
-  if (out != nullptr) *out = text;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  CommandResult r = run_shell(command + " 2>&1");
+  if (out != nullptr) *out = std::move(r.output);
+  return r.exit_code;
 }
 
 std::string cluster_skip_reason() {

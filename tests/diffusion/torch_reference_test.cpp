@@ -17,6 +17,7 @@
 
 #include "core/diffusion/denoiser.hpp"
 #include "tests/diffusion/diffusion_test_util.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::diffusion {
 namespace {
@@ -101,19 +102,12 @@ bool run_torch(const std::vector<fs::path>& dirs) {
   std::string command = std::string(kPython) + " " + script;
   for (const fs::path& dir : dirs) command += " " + dir.string();
   command += " 2>&1";
-  std::string output;
-  FILE* pipe = popen(command.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  if (pipe == nullptr) return false;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
-  const int status = pclose(pipe);
-  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  const dancerl::testing::CommandResult r = dancerl::testing::run_shell(command);
+  const bool ok = r.exit_code == 0;  // also false when popen itself failed
   EXPECT_TRUE(ok) << command << " failed (Debian's python3-torch missing? "
                   << "deploy/install-deps.sh installs it):\n"
-                  << output;
-  std::printf("%s", output.c_str());
+                  << r.output;
+  std::printf("%s", r.output.c_str());
   return ok;
 }
 

@@ -1,14 +1,12 @@
 #include "tests/interchange/test_motion.hpp"
 
-#include <sys/wait.h>
-
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <numbers>
+#include <utility>
 
 #include "core/motion/fk.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::interchange::testing {
 
@@ -54,20 +52,8 @@ double max_joint_error_m(const motion::Motion& a, const motion::Motion& b) {
 }
 
 Run run(const std::string& command) {
-  Run r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string dancerl_exe() {
-  const char* env = std::getenv("DANCERL_EXE");
-  return env != nullptr ? env : DANCERL_EXE;
+  dancerl::testing::CommandResult r = dancerl::testing::run_shell(command + " 2>&1");
+  return {r.exit_code, std::move(r.output)};
 }
 
 }  // namespace dancerl::interchange::testing

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/motion/motion.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::interchange::testing {
 
@@ -27,6 +28,6 @@ struct Run {
 Run run(const std::string& command);
 
 // The dancerl executable under test.
-std::string dancerl_exe();
+using dancerl::testing::dancerl_exe;
 
 }  // namespace dancerl::interchange::testing

@@ -1,29 +1,23 @@
 // Runs the real `dancerl motion info|import` and checks output and exit codes.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 
 #include "core/common/binary_io.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/motion/npy.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::motion {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int code = -1;
-  std::string out, err;
-};
+using dancerl::testing::SplitResult;
 
 class MotionCommands : public ::testing::Test {
  protected:
@@ -36,23 +30,9 @@ class MotionCommands : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  CommandResult run(const std::string& args) {
-    const char* env = std::getenv("DANCERL_EXE");
-    const std::string exe = env ? env : DANCERL_EXE;
-    const std::string cmd =
-        "'" + exe + "' " + args + " >'" + path("out.txt") + "' 2>'" + path("err.txt") + "'";
-    const int status = std::system(cmd.c_str());
-    CommandResult r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("out.txt"));
-    r.err = slurp(path("err.txt"));
-    return r;
+  // stdout and stderr apart: the errors are checked to be one line on stderr, stdout empty.
+  SplitResult run(const std::string& args) {
+    return dancerl::testing::run_dancerl_split(args, dir_);
   }
   // A 1 s clip at 60 fps walking 1.2 m along +x, upright in AMASS's z-up convention.
   std::string amass_npz() {
@@ -77,31 +57,31 @@ class MotionCommands : public ::testing::Test {
 
 TEST_F(MotionCommands, ImportThenInfo) {
   const std::string npz = amass_npz();
-  const CommandResult imp = run("motion import '" + npz + "' --out '" + path("walk.motion") + "'");
-  ASSERT_EQ(imp.code, 0) << imp.err;
+  const SplitResult imp = run("motion import '" + npz + "' --out '" + path("walk.motion") + "'");
+  ASSERT_EQ(imp.exit_code, 0) << imp.err;
   EXPECT_NE(imp.out.find("31 frames at 30 fps"), std::string::npos) << imp.out;
   const auto m = read_motion(path("walk.motion"));
   ASSERT_TRUE(m.has_value());
   EXPECT_NEAR(m->root_position(0, 2), 0.901, 1e-9);  // grounded for the 1.70 m body
 
-  const CommandResult info = run("motion info '" + path("walk.motion") + "' --json");
-  ASSERT_EQ(info.code, 0) << info.err;
+  const SplitResult info = run("motion info '" + path("walk.motion") + "' --json");
+  ASSERT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("\"frames\": 31"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("\"duration_s\": 1.03333"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("\"root_travel_m\": 1.2,"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("\"checksum_ok\": true"), std::string::npos);
-  const CommandResult text = run("motion info '" + path("walk.motion") + "'");
+  const SplitResult text = run("motion info '" + path("walk.motion") + "'");
   EXPECT_NE(text.out.find("root travel   1.200 m"), std::string::npos) << text.out;
 }
 
 TEST_F(MotionCommands, CorruptMotionIsOneLineAndExitOne) {
   const std::string npz = amass_npz();
-  ASSERT_EQ(run("motion import '" + npz + "' --out '" + path("w.motion") + "'").code, 0);
+  ASSERT_EQ(run("motion import '" + npz + "' --out '" + path("w.motion") + "'").exit_code, 0);
   auto bytes = *read_file_bytes(path("w.motion"));
   bytes[200] ^= std::byte{0x40};
   ASSERT_TRUE(write_file_atomic(path("w.motion"), bytes).has_value());
-  const CommandResult r = run("motion info '" + path("w.motion") + "'");
-  EXPECT_EQ(r.code, 1);
+  const SplitResult r = run("motion info '" + path("w.motion") + "'");
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err,
             "dancerl: error: " + path("w.motion") + ": bad checksum (the file is corrupt)\n");
   EXPECT_TRUE(r.out.empty());
@@ -110,19 +90,19 @@ TEST_F(MotionCommands, CorruptMotionIsOneLineAndExitOne) {
 TEST_F(MotionCommands, BadNpzNamesTheKey) {
   const std::vector<double> poses(2 * 70, 0.0);
   ASSERT_TRUE(write_npz(path("bad.npz"), {{"poses", make_npy({2, 70}, poses)}}).has_value());
-  const CommandResult r =
+  const SplitResult r =
       run("motion import '" + path("bad.npz") + "' --out '" + path("x.motion") + "'");
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err, "dancerl: error: " + path("bad.npz") + ": missing key 'trans'\n");
   EXPECT_FALSE(fs::exists(path("x.motion")));
-  const CommandResult missing = run("motion info '" + path("nothing.motion") + "'");
-  EXPECT_EQ(missing.code, 1);
+  const SplitResult missing = run("motion info '" + path("nothing.motion") + "'");
+  EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find(path("nothing.motion") + ": cannot open"), std::string::npos);
 }
 
 TEST_F(MotionCommands, BadFlagIsRejected) {
-  const CommandResult r = run("motion import x.npz --out y.motion --up x");
-  EXPECT_NE(r.code, 0);
+  const SplitResult r = run("motion import x.npz --out y.motion --up x");
+  EXPECT_NE(r.exit_code, 0);
 }
 
 }  // namespace

@@ -3,33 +3,21 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
 #include "core/music/audio.hpp"
 #include "tests/music/synth.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::music {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using dancerl::testing::SplitResult;
 
 class MusicCli : public ::testing::Test {
  protected:
@@ -39,16 +27,9 @@ class MusicCli : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  CommandResult dancerl(const std::string& args) const {
-    const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
-    const std::string command = std::string("'") + DANCERL_EXE + "' " + args + " >'" +
-                                out.string() + "' 2>'" + err.string() + "'";
-    const int status = std::system(command.c_str());
-    CommandResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+  // stdout and stderr apart: stdout is parsed as JSON / CSV, errors must be alone on stderr.
+  SplitResult dancerl(const std::string& args) const {
+    return dancerl::testing::run_dancerl_split(args, dir_);
   }
   fs::path dir_;
 };
@@ -57,7 +38,7 @@ TEST_F(MusicCli, FeaturesJson) {
   const std::string wav = (dir_ / "drums.wav").string();
   const auto track = testing::drum_track({.bpm = 120, .duration_s = 4}, 22050);
   ASSERT_TRUE(write_wav(wav, track.samples, 22050));
-  const CommandResult r = dancerl("music features '" + wav + "' --json");
+  const SplitResult r = dancerl("music features '" + wav + "' --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["sample_rate"], 15360);
@@ -74,7 +55,7 @@ TEST_F(MusicCli, FeaturesJson) {
 TEST_F(MusicCli, FeaturesCsvHasAHeaderAndOneRowPerFrame) {
   const std::string wav = (dir_ / "tone.wav").string();
   ASSERT_TRUE(write_wav(wav, testing::tone(440.0, 1.0, 15360), 15360));
-  const CommandResult r = dancerl("music features '" + wav + "' --csv");
+  const SplitResult r = dancerl("music features '" + wav + "' --csv");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::istringstream lines(r.out);
   std::string header, line;
@@ -88,7 +69,7 @@ TEST_F(MusicCli, FeaturesCsvHasAHeaderAndOneRowPerFrame) {
 TEST_F(MusicCli, BeatsJson) {
   const std::string wav = (dir_ / "click.wav").string();
   ASSERT_TRUE(write_wav(wav, testing::click_track(120, 8, 22050).samples, 22050));
-  const CommandResult r = dancerl("music beats '" + wav + "' --json");
+  const SplitResult r = dancerl("music beats '" + wav + "' --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["tempo_bpm"].get<double>(), 120.0, 0.5);
@@ -99,7 +80,7 @@ TEST_F(MusicCli, BeatsJson) {
 TEST_F(MusicCli, MissingFileIsOneLineOnStderrAndNonZeroExit) {
   const std::string missing = (dir_ / "missing.wav").string();
   for (const std::string sub : {"features", "beats"}) {
-    const CommandResult r = dancerl("music " + sub + " '" + missing + "' --json");
+    const SplitResult r = dancerl("music " + sub + " '" + missing + "' --json");
     EXPECT_NE(r.exit_code, 0);
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_EQ(r.err, "dancerl: error: " + missing + ": no such file\n");
@@ -110,7 +91,7 @@ TEST_F(MusicCli, TruncatedWavIsOneLineOnStderr) {
   const std::string wav = (dir_ / "cut.wav").string();
   ASSERT_TRUE(write_wav(wav, testing::tone(440.0, 1.0, 8000), 8000));
   fs::resize_file(wav, 1000);
-  const CommandResult r = dancerl("music beats '" + wav + "'");
+  const SplitResult r = dancerl("music beats '" + wav + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // exactly one line
   EXPECT_NE(r.err.find(wav + ": truncated"), std::string::npos) << r.err;

@@ -1,8 +1,6 @@
 // `dancerl physics mjcf` and `dancerl physics imitate`, run as a user would.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
@@ -10,30 +8,15 @@
 #include "core/motion/motion_file.hpp"
 #include "core/physics/humanoid.hpp"
 #include "tests/physics/test_motions.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::physics {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code;
-  std::string output;
-};
-
-CommandResult run(const std::string& args) {
-  const char* exe = std::getenv("DANCERL_EXE");
-  const std::string command = std::string(exe ? exe : DANCERL_EXE) + " " + args + " 2>&1";
-  CommandResult r{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using dancerl::testing::CommandResult;
+using dancerl::testing::run_dancerl;
 
 fs::path temp_dir() {
   const fs::path dir =
@@ -44,7 +27,7 @@ fs::path temp_dir() {
 
 TEST(PhysicsCli, MjcfWritesAModelMuJoCoLoads) {
   const fs::path out = temp_dir() / "humanoid.xml";
-  const CommandResult r = run("physics mjcf --out " + out.string() + " --height 1.8");
+  const CommandResult r = run_dancerl("physics mjcf --out " + out.string() + " --height 1.8");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("24 bodies"), std::string::npos) << r.output;
   char error[1000] = "";
@@ -57,7 +40,7 @@ TEST(PhysicsCli, MjcfWritesAModelMuJoCoLoads) {
 }
 
 TEST(PhysicsCli, MjcfRejectsABadHeight) {
-  const CommandResult r = run("physics mjcf --out /tmp/never.xml --height 7");
+  const CommandResult r = run_dancerl("physics mjcf --out /tmp/never.xml --height 7");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_FALSE(fs::exists("/tmp/never.xml"));
 }
@@ -67,7 +50,8 @@ TEST(PhysicsCli, ImitatePrintsRewardsAsJson) {
   const fs::path in = dir / "stand.motion", out = dir / "imitated.motion";
   ASSERT_TRUE(
       motion::write_motion(in.string(), motion::rest_motion(60, motion::make_skeleton(1.70))));
-  const CommandResult r = run("physics imitate " + in.string() + " --json --out " + out.string());
+  const CommandResult r =
+      run_dancerl("physics imitate " + in.string() + " --json --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const size_t at = r.output.find("\"r_imit\": ");
   ASSERT_NE(at, std::string::npos) << r.output;
@@ -80,7 +64,7 @@ TEST(PhysicsCli, ImitatePrintsRewardsAsJson) {
 }
 
 TEST(PhysicsCli, ImitateNamesAMissingFile) {
-  const CommandResult r = run("physics imitate /nonexistent/x.motion");
+  const CommandResult r = run_dancerl("physics imitate /nonexistent/x.motion");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("/nonexistent/x.motion"), std::string::npos) << r.output;
 }
@@ -92,7 +76,7 @@ TEST(PhysicsCli, ScorePrintsRewardsAndMetrics) {
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   const motion::Motion arm = testing::arm_through_torso(testing::squat_dance(skeleton, 90), 30, 30);
   ASSERT_TRUE(motion::write_motion(in.string(), arm));
-  CommandResult r = run("score " + in.string() + " --json");
+  CommandResult r = run_dancerl("score " + in.string() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* key :
        {"\"r_imit\":", "\"r_anti\":", "\"r_policy\":", "\"failed\":", "\"penetration_rate\":",
@@ -101,16 +85,16 @@ TEST(PhysicsCli, ScorePrintsRewardsAndMetrics) {
   EXPECT_EQ(r.output.find("\"bas\":"), std::string::npos) << r.output;  // no music given
   const size_t at = r.output.find("\"penetration_rate\":");
   EXPECT_GT(std::stod(r.output.substr(at + 19)), 0.0) << r.output;
-  r = run("score " + in.string());
+  r = run_dancerl("score " + in.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("r_imit"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("penetration_rate"), std::string::npos) << r.output;
   // (A NaN cannot reach a .motion file: write_motion refuses it; score_test covers NaN.)
   ASSERT_TRUE(motion::write_motion(nan.string(), motion::slice(arm, 0, 2)));
-  r = run("score " + nan.string());
+  r = run_dancerl("score " + nan.string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("at least 3"), std::string::npos) << r.output;
-  r = run("score " + in.string() + " --beats-from-music /nonexistent/m.wav");
+  r = run_dancerl("score " + in.string() + " --beats-from-music /nonexistent/m.wav");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/m.wav"), std::string::npos) << r.output;
   fs::remove_all(dir);
@@ -123,10 +107,11 @@ TEST(PhysicsCli, RenderImitatedPaintsPenetrationRed) {
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   ASSERT_TRUE(motion::write_motion(
       in.string(), testing::arm_through_torso(testing::squat_dance(skeleton, 90), 30, 30)));
-  CommandResult r = run("render " + in.string() + " --imitated --frame 45 --out " + png.string());
+  CommandResult r =
+      run_dancerl("render " + in.string() + " --imitated --frame 45 --out " + png.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("r_imit"), std::string::npos) << r.output;
-  r = run("render " + in.string() + " --no-highlight --frame 45 --out " + plain.string());
+  r = run_dancerl("render " + in.string() + " --no-highlight --frame 45 --out " + plain.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat highlighted = cv::imread(png.string()), normal = cv::imread(plain.string());
   ASSERT_FALSE(highlighted.empty());

@@ -1,28 +1,25 @@
 // Runs the real `dancerl render` and checks its outputs, exit codes and one-line errors.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
-#include <sstream>
 
 #include "core/motion/motion_file.hpp"
+#include "tests/support/run_command.hpp"
+#include "tests/support/text_file.hpp"
 
 namespace dancerl::render {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int code = -1;
-  std::string out, err;
-};
+using dancerl::testing::read_text;
+using dancerl::testing::SplitResult;
 
 class RenderCommand : public ::testing::Test {
  protected:
@@ -39,23 +36,9 @@ class RenderCommand : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  CommandResult run(const std::string& args) {
-    const char* env = std::getenv("DANCERL_EXE");
-    const std::string exe = env ? env : DANCERL_EXE;
-    const std::string cmd =
-        "'" + exe + "' render " + args + " >'" + path("out.txt") + "' 2>'" + path("err.txt") + "'";
-    const int status = std::system(cmd.c_str());
-    CommandResult r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("out.txt"));
-    r.err = slurp(path("err.txt"));
-    return r;
+  // stdout and stderr apart: the errors are checked to be one line on stderr.
+  SplitResult run(const std::string& args) {
+    return dancerl::testing::run_dancerl_split("render " + args, dir_);
   }
 
   fs::path dir_;
@@ -64,7 +47,7 @@ class RenderCommand : public ::testing::Test {
 TEST_F(RenderCommand, WritesAVideo) {
   const auto r = run(path("clip.motion") + " --out " + path("clip.mp4") +
                      " --width 320 --height 240 --seconds 0.5");
-  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("15 frames"), std::string::npos) << r.out;
   cv::VideoCapture capture(path("clip.mp4"));
   ASSERT_TRUE(capture.isOpened());
@@ -74,13 +57,13 @@ TEST_F(RenderCommand, WritesAVideo) {
 
 TEST_F(RenderCommand, WritesAStillFrame) {
   const auto r = run(path("clip.motion") + " --frame 12 --out " + path("frame.png"));
-  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(cv::imread(path("frame.png")).size(), cv::Size(640, 480));
 }
 
 // Every failure is one line on stderr naming the problem, a non-zero exit, and no output.
-void expect_one_line_error(const CommandResult& r, const std::string& expected) {
-  EXPECT_NE(r.code, 0);
+void expect_one_line_error(const SplitResult& r, const std::string& expected) {
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
@@ -92,7 +75,7 @@ TEST_F(RenderCommand, MissingMotionFile) {
 }
 
 TEST_F(RenderCommand, BadChecksum) {
-  std::string bytes = slurp(path("clip.motion"));
+  std::string bytes = read_text(path("clip.motion"));
   bytes[100] ^= 0x55;  // inside the payload
   std::ofstream(path("corrupt.motion"), std::ios::binary) << bytes;
   const auto r = run(path("corrupt.motion") + " --out " + path("a.mp4"));

@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -22,11 +21,13 @@
 #include "core/music/features.hpp"
 #include "storage/corpus/music_synth.hpp"
 #include "tests/storage/corpus/checks.hpp"
+#include "tests/support/run_command.hpp"
 
 namespace dancerl::corpus {
 namespace {
 
 namespace fs = std::filesystem;
+using dancerl::testing::run_dancerl;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -165,36 +166,29 @@ TEST(CorpusIntegration, SameSeedGivesTheSameBytes) {
   EXPECT_EQ(differ_from_other, files);
 }
 
-int run(const std::string& command, std::string* output) {
-  const testing::TempDir tmp("cli_out");
-  const std::string out_file = tmp.path() + "/out.txt";
-  const int status = std::system((command + " > " + out_file + " 2>&1").c_str());
-  std::ifstream in(out_file);
-  *output = std::string(std::istreambuf_iterator<char>(in), {});
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 TEST(CorpusIntegration, CommandLineMakesAndDescribesACorpus) {
-  const std::string exe = std::getenv("DANCERL_EXE") ? std::getenv("DANCERL_EXE") : DANCERL_EXE;
   const testing::TempDir dir_tmp("cli_corpus");
   const std::string& dir = dir_tmp.path();
-  std::string out;
-  ASSERT_EQ(run(exe + " corpus make --out " + dir + " --tracks 2 --dancers 2 --seed 9", &out), 0)
-      << out;
-  EXPECT_NE(out.find("2 tracks"), std::string::npos) << out;
-  ASSERT_EQ(run(exe + " corpus info " + dir + " --json", &out), 0) << out;
-  const auto j = nlohmann::json::parse(out);
+  auto r = run_dancerl("corpus make --out " + dir + " --tracks 2 --dancers 2 --seed 9");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 tracks"), std::string::npos) << r.output;
+  r = run_dancerl("corpus info " + dir + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["tracks"], 2);
   EXPECT_EQ(j["clips"], 4);
   EXPECT_EQ(j["seed"], 9);
-  ASSERT_EQ(run(exe + " corpus info " + dir, &out), 0) << out;
-  EXPECT_NE(out.find("tracks per style"), std::string::npos) << out;
+  r = run_dancerl("corpus info " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("tracks per style"), std::string::npos) << r.output;
   // Bad input: one line naming the problem, non-zero exit.
-  EXPECT_EQ(run(exe + " corpus info " + dir + "/nowhere", &out), 1);
-  EXPECT_NE(out.find("nowhere/manifest.json"), std::string::npos) << out;
-  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
-  EXPECT_NE(run(exe + " corpus make --out " + dir + " --artifact-share 2", &out), 0);
-  EXPECT_NE(out.find("--artifact-share"), std::string::npos) << out;
+  r = run_dancerl("corpus info " + dir + "/nowhere");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("nowhere/manifest.json"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  r = run_dancerl("corpus make --out " + dir + " --artifact-share 2");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--artifact-share"), std::string::npos) << r.output;
 }
 
 // Acceptance 4: on every track of the default corpus, core/music's beat tracker finds
