@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
 #include <thread>
 
+#include "actor/task_choice.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/motion/edge_frame.hpp"
 #include "core/nn/random.hpp"
@@ -29,6 +31,13 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// The task another actor of the same version announced (dancerl/status, counter "task").
+struct PeerTask {
+  uint32_t task = 0;
+  Clock::time_point since;  // when this actor first heard it
+  double task_s = 0;        // the peer's mean seconds per task, 0 before its first
+};
+
 // The model of the weights the actor holds, with its sampler.
 struct Current {
   std::string run_id;
@@ -38,7 +47,13 @@ struct Current {
   std::unique_ptr<diffusion::Denoiser<float>> denoiser;
   std::set<uint32_t> done;     // accepted by the learner (dancerl/progress)
   std::set<uint32_t> mine;     // published by this actor for this version
+  std::map<std::string, PeerTask> peers;  // what the other actors work on, by "host:pid"
 };
+
+// Mean seconds per task of an actor from its counters (0 before its first).
+double mean_task_s(double sample_s, double score_s, double published) {
+  return published > 0 ? (sample_s + score_s) / published : 0.0;
+}
 
 }  // namespace
 
@@ -56,6 +71,9 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   if (!trajectory_writer) return std::unexpected(trajectory_writer.error());
   auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
+  // The other actors' heartbeats: which task each works on (task_choice.hpp).
+  auto status_reader = bus::Reader<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_reader");
+  if (!status_reader) return std::unexpected(status_reader.error());
 
   const std::string actor_id = wire::process_id();
   const auto started = Clock::now();
@@ -65,6 +83,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   std::optional<msg::Catalog> catalog;
   std::optional<Current> current;
   uint64_t heartbeat = 0;
+  int64_t working_on = -1;  // the task being sampled and scored, -1 when none
   auto last_heartbeat = Clock::now() - std::chrono::seconds(10);
   auto last_weights = Clock::now();
   auto last_published = Clock::now();  // or the last redo of unaccepted tasks
@@ -83,7 +102,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
          {"failed_writes", static_cast<double>(report.failed_writes)},
          {"refused_weights", static_cast<double>(report.refused_weights)},
          {"sample_s", report.sample_s}, {"score_s", report.score_s}, {"idle_s", report.idle_s},
-         {"uptime_s", seconds_since(started)}});
+         {"uptime_s", seconds_since(started)}, {"task", static_cast<double>(working_on)}});
     (void)(*status_writer)->write(s);
     last_heartbeat = Clock::now();
   };
@@ -147,22 +166,58 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     for (const msg::Progress& p : progress)
       if (current && p.run_id() == current->run_id && p.version() == current->version)
         current->done.insert(p.done().begin(), p.done().end());
+    std::vector<msg::Status> statuses;
+    (*status_reader)->take(statuses);
+    for (const msg::Status& st : statuses) {
+      if (!current || st.role() != "actor" || st.run_id() != current->run_id) continue;
+      const std::string peer = wire::status_sender(st);
+      if (peer == actor_id) continue;
+      const std::optional<double> task = wire::status_counter(st, "task");
+      if (st.weights_version() != static_cast<int64_t>(current->version) || !task || *task < 0) {
+        current->peers.erase(peer);  // idle, on another version, or an actor without the counter
+        continue;
+      }
+      auto [it, fresh] = current->peers.try_emplace(peer);
+      if (fresh || it->second.task != static_cast<uint32_t>(*task))
+        it->second = {static_cast<uint32_t>(*task), Clock::now(), 0.0};
+      it->second.task_s = mean_task_s(wire::status_counter(st, "sample_s").value_or(0),
+                                      wire::status_counter(st, "score_s").value_or(0),
+                                      wire::status_counter(st, "published").value_or(0));
+    }
     return changed;
   };
 
   uint64_t pick_counter = 0;
   while (!stop.load()) {
+    working_on = -1;
     poll();
     if (seconds_since(last_heartbeat) >= 1.0) send_heartbeat();
     if (o.max_samples > 0 && report.published >= o.max_samples) break;
     if (o.exit_idle_s > 0 && seconds_since(last_weights) > o.exit_idle_s) break;
     const bool ready = current && catalog && catalog->run_id() == current->run_id;
-    // Tasks nobody finished and this actor has not done; among them one at random, so two
-    // actors rarely take the same one (and when they do, the learner keeps the first).
+    // Tasks nobody finished and this actor has not done; among them one no other actor is
+    // working on, at random (task_choice.hpp; when two take the same, the learner keeps the
+    // first).
     std::vector<const msg::Task*> open;
     if (ready)
       for (const msg::Task& t : current->tasks)
         if (!current->done.count(t.id()) && !current->mine.count(t.id())) open.push_back(&t);
+    std::optional<size_t> chosen;
+    if (!open.empty()) {
+      std::vector<uint32_t> ids;
+      for (const msg::Task* t : open) ids.push_back(t->id());
+      std::vector<Claim> claims;
+      for (const auto& [peer, p] : current->peers) claims.push_back({p.task, seconds_since(p.since), p.task_s});
+      chosen = choose_task(ids, claims, mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)),
+                           nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++));
+    }
+    if (!chosen && !open.empty()) {  // every open task is in other hands: wait for them
+      state = "waiting for the last tasks";
+      const auto idle = Clock::now();
+      (*weights_reader)->wait(std::chrono::milliseconds(100));
+      report.idle_s += seconds_since(idle);
+      continue;
+    }
     if (open.empty()) {
       // Tasks this actor published that the learner has not accepted after kRedoAfterS
       // were lost: a network cut longer than the participant lease unmatches the writer,
@@ -184,7 +239,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       report.idle_s += seconds_since(idle);
       continue;
     }
-    const msg::Task task = *open[nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++) % open.size()];
+    const msg::Task task = *open[*chosen];
     const msg::Track* track = wire::find_track(*catalog, task.track_id());
     const diffusion::DenoiserConfig& config = current->model.config;
     if (track == nullptr || task.start_frame() < 0 || task.start_frame() + config.frames > track->frames()) {
@@ -194,6 +249,8 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       continue;
     }
     state = "sampling v" + std::to_string(current->version);
+    working_on = task.id();
+    send_heartbeat();  // tells the other actors at once (task_choice.hpp)
     const auto t_sample = Clock::now();
     const Matrix<float> features =
         wire::track_features(*track).middleRows(task.start_frame(), config.frames);

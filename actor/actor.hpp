@@ -1,6 +1,7 @@
 #pragma once
 // `dancerl actor`: a stateless worker. It learns the catalog and the newest weights from the
-// topics, picks a task of the current version that nobody has finished (dancerl/progress),
+// topics, picks a task of the current version that nobody has finished (dancerl/progress) and
+// no other actor is working on (their heartbeats; task_choice.hpp),
 // samples the dance (DDIM with eta > 0, guidance), scores it in MuJoCo, and publishes the
 // trajectory. New weights are taken as soon as they arrive; a sample of weights that were
 // replaced while it was being made is not published. Heartbeats on dancerl/status.

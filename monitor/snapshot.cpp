@@ -4,22 +4,16 @@
 #include <cmath>
 #include <tuple>
 
+#include "idl/wire/wire.hpp"
+
 namespace dancerl::monitor {
 
 namespace {
 
-std::string peer_id(const msg::Status& s) {
-  return s.host() + ":" + std::to_string(s.pid());
-}
-
-std::optional<double> counter(const msg::Status& s, const std::string& name) {
-  for (const msg::Counter& c : s.counters())
-    if (c.name() == name && std::isfinite(c.value())) return c.value();
-  return std::nullopt;
-}
+using wire::status_counter;
 
 int64_t counter_or_zero(const msg::Status& s, const std::string& name) {
-  return static_cast<int64_t>(counter(s, name).value_or(0));
+  return static_cast<int64_t>(status_counter(s, name).value_or(0));
 }
 
 std::optional<double> metric(const msg::Iteration& it, const std::string& name) {
@@ -75,11 +69,11 @@ void Tracker::invalid(const std::string& topic, const std::string& kind) {
 }
 
 void Tracker::on_status(const msg::Status& status, double now_s) {
-  Peer& p = peers_[peer_id(status)];
+  Peer& p = peers_[wire::status_sender(status)];
   p.last = status;
   p.received_s = now_s;
   ++p.heartbeats;
-  if (auto published = counter(status, "published"))
+  if (auto published = status_counter(status, "published"))
     p.beats.push_back({now_s, static_cast<double>(status.time_ns()) * 1e-9, *published});
   expire(now_s);
 }
@@ -157,7 +151,7 @@ Snapshot Tracker::snapshot(double now_s) const {
       if (first != nullptr && last->sender_s - first->sender_s >= kMinRateSpan_s)
         a.samples_per_s =
             std::max(0.0, last->published - first->published) / (last->sender_s - first->sender_s);
-      if (auto uptime = counter(s, "uptime_s"); uptime && *uptime >= 1.0)
+      if (auto uptime = status_counter(s, "uptime_s"); uptime && *uptime >= 1.0)
         a.average_samples_per_s = static_cast<double>(a.published) / *uptime;
       if (auto t = trajectories_.find(id); t != trajectories_.end())
         a.trajectories =
@@ -170,8 +164,8 @@ Snapshot Tracker::snapshot(double now_s) const {
       l.state = s.state();
       l.version = s.weights_version();
       l.iterations = counter_or_zero(s, "iterations");
-      if (auto c = counter(s, "collected")) l.collected = static_cast<int64_t>(*c);
-      if (auto n = counter(s, "needed")) l.needed = static_cast<int64_t>(*n);
+      if (auto c = status_counter(s, "collected")) l.collected = static_cast<int64_t>(*c);
+      if (auto n = status_counter(s, "needed")) l.needed = static_cast<int64_t>(*n);
       if (!l.collected || !l.needed)
         if (auto pr = progress_.find(s.run_id());
             pr != progress_.end() && static_cast<int64_t>(pr->second.version()) == l.version) {

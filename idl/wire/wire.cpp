@@ -263,6 +263,16 @@ msg::Status make_status(const std::string& run_id, const std::string& role, uint
   return s;
 }
 
+std::string status_sender(const msg::Status& status) {
+  return status.host() + ":" + std::to_string(status.pid());
+}
+
+std::optional<double> status_counter(const msg::Status& status, const std::string& name) {
+  for (const msg::Counter& c : status.counters())
+    if (c.name() == name && std::isfinite(c.value())) return c.value();
+  return std::nullopt;
+}
+
 std::string host_name() {
   char name[256] = {};
   if (gethostname(name, sizeof name - 1) != 0) return "unknown";

@@ -93,6 +93,11 @@ msg::Status make_status(const std::string& run_id, const std::string& role, uint
                         int64_t weights_version, const std::string& state,
                         const Counters& counters = {});
 
+// "host:pid" of the process that sent `status` (what process_id() gives there).
+std::string status_sender(const msg::Status& status);
+// The value of counter `name` of a heartbeat; nullopt when absent or not finite.
+std::optional<double> status_counter(const msg::Status& status, const std::string& name);
+
 // "host:pid" of this process.
 std::string process_id();
 std::string host_name();
