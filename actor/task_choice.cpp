@@ -11,8 +11,10 @@ bool worth_taking(const Claim& claim, double own_task_s) {
   const double expected_s = claim.task_s > 0 ? claim.task_s : own_task_s;
   if (expected_s <= 0) return claim.age_s > kUnknownHolderDeadAfterS;
   if (claim.age_s > 2 * expected_s) return true;  // the holder is presumed dead
-  // This actor, starting now, would be done before the holder is expected to be.
-  return own_task_s > 0 && own_task_s < expected_s - claim.age_s;
+  // The holder is slow: it is expected to need more than twice what this actor would,
+  // starting now. (Without the factor two, actors of the same speed took each other's last
+  // tasks on the noise of their means.)
+  return own_task_s > 0 && 2 * own_task_s < expected_s - claim.age_s;
 }
 
 }  // namespace

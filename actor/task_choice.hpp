@@ -5,8 +5,9 @@
 // ln(open tasks) times per iteration and per pair of actors (measured: 5 of 128 with two
 // actors), and each such copy is a whole sample thrown away. A task another actor holds is
 // still taken when that is worth it, so a slow or dead actor never holds an iteration up:
-// when this actor would finish it before the holder is expected to, or when the holder has
-// had it for more than twice what a task takes it (it is presumed dead).
+// when the holder is expected to need more than twice as long as this actor would, starting
+// now (a slow holder), or when it has had the task for more than twice what a task takes it
+// (it is presumed dead).
 
 #include <cstdint>
 #include <optional>

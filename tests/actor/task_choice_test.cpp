@@ -36,7 +36,12 @@ TEST(TaskChoice, WaitsWhenTheHoldersAreExpectedToFinishFirst) {
   EXPECT_FALSE(choose({7}, {{7, 0.5, 1.5}}, 1.5).has_value());
 }
 
-TEST(TaskChoice, TakesAHeldTaskItWouldFinishSooner) {
+TEST(TaskChoice, LeavesAHolderOfTheSameSpeedAlone) {
+  // Just started, a hair slower: taking it would save nothing worth a sample.
+  EXPECT_FALSE(choose({7}, {{7, 0.01, 1.71}}, 1.66).has_value());
+}
+
+TEST(TaskChoice, TakesTheTaskOfASlowHolder) {
   // The holder takes 6 s a task and has had it 1 s; this actor needs 1.5 s.
   EXPECT_EQ(choose({7}, {{7, 1.0, 6.0}}, 1.5), std::optional<size_t>(0));
   // ... but not while a task nobody holds is open.
