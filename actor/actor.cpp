@@ -71,9 +71,15 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   if (!trajectory_writer) return std::unexpected(trajectory_writer.error());
   auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
-  // The other actors' heartbeats: which task each works on (task_choice.hpp).
+  // The other actors' heartbeats: which task each works on (task_choice.hpp). Without them
+  // (DDS-Security permissions made before actors read dancerl/status) the actor still works,
+  // only blind to the others' tasks.
   auto status_reader = bus::Reader<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_reader");
-  if (!status_reader) return std::unexpected(status_reader.error());
+  if (!status_reader)
+    std::fprintf(stderr,
+                 "dancerl actor: cannot read dancerl/status (%s): going on without knowing which tasks the other "
+                 "actors work on (with --secure: make the certificates again with deploy/security/make-certs.sh)\n",
+                 status_reader.error().message.c_str());
 
   const std::string actor_id = wire::process_id();
   const auto started = Clock::now();
@@ -167,7 +173,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       if (current && p.run_id() == current->run_id && p.version() == current->version)
         current->done.insert(p.done().begin(), p.done().end());
     std::vector<msg::Status> statuses;
-    (*status_reader)->take(statuses);
+    if (status_reader) (*status_reader)->take(statuses);
     for (const msg::Status& st : statuses) {
       if (!current || st.role() != "actor" || st.run_id() != current->run_id) continue;
       const std::string peer = wire::status_sender(st);

@@ -66,7 +66,7 @@ publishes() {
 subscribes() {
   case "$1" in
     learner) echo "$t_trajectories $t_status" ;;
-    actor) echo "$t_catalog $t_weights $t_progress" ;;
+    actor) echo "$t_catalog $t_weights $t_progress $t_status" ;;
     evaluator|monitor) echo "$t_all" ;;
     launch) echo "$t_iterations $t_status" ;;
   esac

@@ -203,7 +203,7 @@ TEST_F(Security, MakeCertsSignsEachRoleWithTheTopicsItNeeds) {
   EXPECT_NE(governance.find("<data_protection_kind>ENCRYPT<"), std::string::npos);
   // What each role may publish and subscribe to (README "Security").
   const std::map<std::string, std::pair<std::string, std::string>> expected = {
-      {"actor", {"trajectories status", "catalog weights progress"}},
+      {"actor", {"trajectories status", "catalog weights progress status"}},
       {"learner", {"catalog weights progress iterations status", "trajectories status"}},
       {"evaluator", {"status", "catalog weights progress trajectories iterations status"}},
   };
