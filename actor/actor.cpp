@@ -217,19 +217,13 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       chosen = choose_task(ids, claims, mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)),
                            nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++));
     }
-    if (!chosen && !open.empty()) {  // every open task is in other hands: wait for them
-      state = "waiting for the last tasks";
-      const auto idle = Clock::now();
-      (*weights_reader)->wait(std::chrono::milliseconds(100));
-      report.idle_s += seconds_since(idle);
-      continue;
-    }
-    if (open.empty()) {
+    if (!chosen) {  // nothing to take now
       // Tasks this actor published that the learner has not accepted after kRedoAfterS
       // were lost: a network cut longer than the participant lease unmatches the writer,
       // and what it wrote meanwhile is never resent. Once a reader is matched again they
       // are redone (a copy the learner already has is dropped as a duplicate).
-      if (ready && seconds_since(last_published) > kRedoAfterS && (*trajectory_writer)->matched() > 0) {
+      if (ready && open.empty() && seconds_since(last_published) > kRedoAfterS &&
+          (*trajectory_writer)->matched() > 0) {
         const size_t redo =
             std::erase_if(current->mine, [&](uint32_t id) { return current->done.count(id) == 0; });
         last_published = Clock::now();
@@ -239,7 +233,10 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
           continue;
         }
       }
-      state = ready ? "waiting for new weights" : "waiting for the catalog and weights";
+      // Open tasks left means every one is in other hands (task_choice.hpp).
+      state = !open.empty() ? "waiting for the last tasks"
+              : ready      ? "waiting for new weights"
+                           : "waiting for the catalog and weights";
       const auto idle = Clock::now();
       (*weights_reader)->wait(std::chrono::milliseconds(100));
       report.idle_s += seconds_since(idle);

@@ -2,8 +2,8 @@
 // Which task of the current version an actor takes next. Every actor announces the task it is
 // working on in its heartbeat (dancerl/status, counter "task"), so the others leave it alone:
 // without that, actors picking at random among the open tasks took the same one about
-// ln(open tasks) times per iteration and per pair of actors (measured: 5 of 128 with two
-// actors), and each such copy is a whole sample thrown away. A task another actor holds is
+// ln(open tasks) times per iteration and per pair of actors (measured: 4-7 extra samples per
+// 128 tasks with two actors), and each such copy is a whole sample thrown away. A task another actor holds is
 // still taken when that is worth it, so a slow or dead actor never holds an iteration up:
 // when the holder is expected to need more than twice as long as this actor would, starting
 // now (a slow holder), or when it has had the task for more than twice what a task takes it

@@ -18,7 +18,7 @@ namespace dancerl::interchange {
 namespace {
 
 bool have_assimp() {
-  return testing::run("command -v assimp").code == 0;
+  return testing::run("command -v assimp").exit_code == 0;
 }
 
 // "Nodes:              29" -> 29 (-1 when absent).
@@ -37,7 +37,7 @@ struct Dump {
 Dump assimp_dump(const std::string& model, const std::string& xml) {
   Dump d;
   const testing::Run r = testing::run("assimp dump " + model + " " + xml);
-  if (r.code != 0) return d;
+  if (r.exit_code != 0) return d;
   std::ifstream in(xml);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -107,7 +107,7 @@ TEST(Assimp, ReadsTheBvh) {
   const std::string path = dir + "/dance.bvh";
   ASSERT_TRUE(write_bvh(path, m, motion::make_skeleton()));
   const testing::Run info = testing::run("assimp info " + path);
-  ASSERT_EQ(info.code, 0) << info.output;
+  ASSERT_EQ(info.exit_code, 0) << info.output;
   const int nodes = info_count(info.output, "Nodes");
   std::printf("assimp info dance.bvh: Nodes %d, Animations %d, Animation Channels %d, Bones %d\n",
               nodes, info_count(info.output, "Animations"),
@@ -137,7 +137,7 @@ TEST(Assimp, ReadsTheGlb) {
   const std::string path = dir + "/dance.glb";
   ASSERT_TRUE(write_glb(path, m, motion::make_skeleton()));
   const testing::Run info = testing::run("assimp info " + path);
-  ASSERT_EQ(info.code, 0) << info.output;
+  ASSERT_EQ(info.exit_code, 0) << info.output;
   const int nodes = info_count(info.output, "Nodes");
   std::printf(
       "assimp info dance.glb: Nodes %d, Meshes %d, Animations %d, Animation Channels %d, Bones %d, "

@@ -112,7 +112,7 @@ TEST(GlbPythonReader, ReadsSkeletonFramesDurationAndPositions) {
   double worst_m = 0;
   for (const int frame : {0, 137, 599}) {
     const testing::Run r = testing::run(reader_command(path, frame));
-    ASSERT_EQ(r.code, 0) << r.output;
+    ASSERT_EQ(r.exit_code, 0) << r.output;
     const ReaderOutput out = parse_reader(r.output);
     if (frame == 0)
       std::printf("glb_reader.py says:\n%s", r.output.substr(0, r.output.find("frame 0")).c_str());
@@ -145,7 +145,7 @@ TEST(GlbPythonReader, RejectsACorruptFile) {
   glb.resize(glb.size() - 8);  // truncated: the header's length no longer matches
   ASSERT_TRUE(write_file_atomic(dir + "/cut.glb", glb));
   const testing::Run r = testing::run(reader_command(dir + "/cut.glb", 0));
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("header length"), std::string::npos) << r.output;
 }
 

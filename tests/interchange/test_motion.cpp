@@ -3,7 +3,6 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
-#include <utility>
 
 #include "core/motion/fk.hpp"
 #include "tests/support/run_command.hpp"
@@ -52,8 +51,7 @@ double max_joint_error_m(const motion::Motion& a, const motion::Motion& b) {
 }
 
 Run run(const std::string& command) {
-  dancerl::testing::CommandResult r = dancerl::testing::run_shell(command + " 2>&1");
-  return {r.exit_code, std::move(r.output)};
+  return dancerl::testing::run_shell(command + " 2>&1");
 }
 
 }  // namespace dancerl::interchange::testing

@@ -21,10 +21,7 @@ std::string temp_dir(const std::string& name);
 double max_joint_error_m(const motion::Motion& a, const motion::Motion& b);
 
 // Runs a shell command, returning its exit code and what it printed (stdout and stderr).
-struct Run {
-  int code = -1;
-  std::string output;
-};
+using Run = dancerl::testing::CommandResult;
 Run run(const std::string& command);
 
 // The dancerl executable under test.
