@@ -64,6 +64,7 @@ struct LaunchOptions {
   std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
   bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
   bool rank_advantages = false;          // learner::LearnerOptions::rank_advantages
+  int skip_final_steps = 0;              // learner::LearnerOptions::skip_final_steps
   uint64_t seed = 1;                     // learner::LearnerOptions::seed (tasks, windows, sampling seeds)
   int eval_every = 5;
   int eval_windows = 4;  // held-out windows per test track in each evaluation
@@ -224,6 +225,7 @@ int run_local(LaunchOptions o) {
                                            "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
                                            "--threads", std::to_string(o.learner_threads),
                                            "--ddim-steps", std::to_string(o.ddim_steps),
+                                           "--skip-final-steps", std::to_string(o.skip_final_steps),
                                            "--wait-for-evaluator", kEvaluatorWaitS};
   if (o.resume)
     learner_args.push_back("--resume");
@@ -357,6 +359,10 @@ void add_launch_commands(CLI::App& app) {
                   "The learner permutes the advantages within each track (a diagnostic null run)");
   local->add_flag("--rank-advantages", o->rank_advantages,
                   "The learner normalizes the ranks of each track's rewards instead of the rewards (beyond the paper)");
+  local->add_option("--skip-final-steps", o->skip_final_steps,
+                    "The learner's gradient leaves out each chain's last K denoising steps, mostly noise "
+                    "(beyond the paper; 0: every step)")
+      ->capture_default_str();
   local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
   local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();

@@ -233,6 +233,9 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
+  if (o.skip_final_steps < 0 || o.skip_final_steps >= o.ddim_steps)
+    return fail("learner: --skip-final-steps must lie in 0 .. --ddim-steps - 1 (" + std::to_string(o.ddim_steps - 1) +
+                "), got " + std::to_string(o.skip_final_steps));
   for (const auto& [name, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--beta", o.beta},
                                     std::pair{"--contact-weight", o.contact_weight},
                                     std::pair{"--magnitude-weight", o.magnitude_weight}})
@@ -307,6 +310,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   UpdateConfig update;
   update.adam.learning_rate = o.learning_rate;
   update.max_grad_norm = o.max_grad_norm;
+  update.skip_final_steps = o.skip_final_steps;
   const AdvantageConfig advantage_config{.ranks = o.rank_advantages};
   StatTracker imit(advantage_config), anti(advantage_config);
   imit.set_buffers(rl.imit_buffers);
@@ -366,6 +370,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       {"imitation_source", static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
       {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
       {"rank_advantages", o.rank_advantages ? 1.0 : 0.0},
+      {"skip_final_steps", o.skip_final_steps},
       {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
       {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
       {"width", static_cast<double>(rl.model.config.width)},

@@ -65,6 +65,14 @@ struct LearnerOptions {
   // the rewards (AdvantageConfig::ranks), so each advantage depends only on the order of the
   // track's rewards and no single outlier carries the step.
   bool rank_advantages = false;
+  // Beyond the paper: the gradient sums d log p over a chain's denoising steps but the last
+  // `skip_final_steps` (DDPO's implementations subsample timesteps the same way). Step k's
+  // term is A c_x0 z / sigma_k through the denoiser: what a step carries about the reward
+  // does not grow as sigma shrinks, its noise does, and with the cosine schedule's 50 DDIM
+  // steps c_x0 / sigma is 154 at the last step, 19 at the one before and below 1 for the
+  // first 37, so the last step alone holds ~97 % of the noise variance of the sum.
+  // 0, the default, is the paper's method (every step).
+  int skip_final_steps = 0;
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;

@@ -73,6 +73,10 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_flag("--rank-advantages", o->rank_advantages,
                 "Beyond the paper: normalize the ranks of each track's rewards instead of the rewards "
                 "(no single outlier carries the step)");
+  cmd->add_option("--skip-final-steps", o->skip_final_steps,
+                  "Beyond the paper: the gradient leaves out each chain's last K denoising steps, whose "
+                  "tiny sigma makes their terms mostly noise (0: every step, the paper's method)")
+      ->capture_default_str();
   cmd->add_option("--max-grad-norm", o->max_grad_norm, "Gradient clipping (0: off)")->capture_default_str();
   cmd->add_option("--ddim-steps", o->ddim_steps, "DDIM steps the actors sample with")->capture_default_str();
   cmd->add_option("--eta", o->eta, "DDIM eta (> 0)")->capture_default_str();

@@ -12,13 +12,16 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
                        const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
                        int chunk, std::span<const Sample> samples, std::span<const double> advantages,
                        std::span<const T> params, nn::Buffer<T>& grads,
-                       double* max_log_prob_diff) {
+                       double* max_log_prob_diff, int skip_final_steps) {
   grads.assign(static_cast<size_t>(model.parameter_count()), T(0));
   if (samples.empty()) return 0.0;
   diffusion::Sampler<T> sampler(model, pool, sampler_config);
   const std::vector<int> grid =
       diffusion::ddim_timesteps(sampler_config.train_steps, sampler_config.steps);
   const auto steps = static_cast<size_t>(sampler_config.steps);
+  DANCERL_NN_CHECK(0 <= skip_final_steps && skip_final_steps < sampler_config.steps,
+                   "skip_final_steps must leave at least one step");
+  const auto summed = steps - static_cast<size_t>(skip_final_steps);
   const Index frames = model.config().frames;
   double objective = 0;
   double worst = 0;
@@ -46,8 +49,9 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
       chunk_advantages.push_back(advantages[i]);
     }
     const std::vector<double> recomputed =
-        sampler.log_prob_gradient(params, chain, music, chunk_advantages, grads);
-    for (size_t k = 0; k < steps; ++k)
+        sampler.log_prob_gradient(params, chain, music, chunk_advantages, grads,
+                                  {.begin = 0, .end = static_cast<int>(summed)});
+    for (size_t k = 0; k < summed; ++k)
       for (Index s = 0; s < s_count; ++s) {
         const size_t at = k * static_cast<size_t>(s_count) + static_cast<size_t>(s);
         objective += chunk_advantages[static_cast<size_t>(s)] * recomputed[at];
@@ -63,11 +67,11 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
 template double policy_gradient<float>(const diffusion::Denoiser<float>&, const diffusion::SamplerConfig&,
                                        nn::ThreadPool&, int, std::span<const Sample>,
                                        std::span<const double>, std::span<const float>,
-                                       nn::Buffer<float>&, double*);
+                                       nn::Buffer<float>&, double*, int);
 template double policy_gradient<double>(const diffusion::Denoiser<double>&, const diffusion::SamplerConfig&,
                                         nn::ThreadPool&, int, std::span<const Sample>,
                                         std::span<const double>, std::span<const double>,
-                                        nn::Buffer<double>&, double*);
+                                        nn::Buffer<double>&, double*, int);
 
 UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
                                   const diffusion::SamplerConfig& sampler_config,
@@ -79,7 +83,7 @@ UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
   nn::Buffer<float> grads;
   report.objective = policy_gradient<float>(model, sampler_config, pool, config.chunk, samples,
                                      advantages, std::span<const float>(params), grads,
-                                     &report.max_log_prob_diff);
+                                     &report.max_log_prob_diff, config.skip_final_steps);
   for (float& g : grads) g = -g;  // minimize L = -J
   report.grad_norm = config.max_grad_norm > 0 ? nn::clip_grad_norm<float>(grads, config.max_grad_norm)
                                               : nn::global_norm<float>(grads);

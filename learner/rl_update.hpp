@@ -4,7 +4,8 @@
 //   J = (1/B) sum_s A_s sum_k log p_theta(x_{k+1,s} | x_{k,s}, c_s),
 //   A_s = alpha A_imit,s + beta A_anti,s   (per-track normalized, advantage.hpp)
 // The gradient of J over every denoising step of every sample is accumulated, then one
-// clipped AdamW step on L = -J. Samples are replayed in chunks (one ParallelDenoiser batch
+// clipped AdamW step on L = -J. Beyond the paper, `skip_final_steps` leaves a chain's last
+// steps out of the sum over k (LearnerOptions::skip_final_steps says why). Samples are replayed in chunks (one ParallelDenoiser batch
 // of `chunk` chains) to bound memory.
 
 #include <cstdint>
@@ -35,12 +36,13 @@ struct UpdateConfig {
   nn::AdamConfig adam{.learning_rate = 1e-5, .weight_decay = 0.0, .decoupled_weight_decay = true};
   double max_grad_norm = 1.0;  // <= 0: no clipping
   int chunk = 8;               // chains replayed together
+  int skip_final_steps = 0;    // the sum over k stops this many steps before x_0 (0: the paper's)
 };
 
 struct UpdateReport {
   double objective = 0;       // J before the step
   double grad_norm = 0;       // of dL/dtheta, before clipping
-  double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step
+  double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step of those summed
   bool skipped = false;       // non-finite gradient or objective: parameters unchanged
 };
 
@@ -52,13 +54,14 @@ UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
                                   std::span<const double> advantages, nn::Buffer<float>& params,
                                   nn::AdamState<float>& adam);
 
-// The gradient dJ/dtheta alone (grads is overwritten), and J; what the step above uses
-// (T = float). T = double replays the same float chains in double (the reference tests).
+// The gradient dJ/dtheta alone (grads is overwritten), and J (over the steps summed); what
+// the step above uses (T = float). T = double replays the same float chains in double (the
+// reference tests).
 template <class T>
 double policy_gradient(const diffusion::Denoiser<T>& model,
                        const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
                        int chunk, std::span<const Sample> samples, std::span<const double> advantages,
                        std::span<const T> params, nn::Buffer<T>& grads,
-                       double* max_log_prob_diff = nullptr);
+                       double* max_log_prob_diff = nullptr, int skip_final_steps = 0);
 
 }  // namespace dancerl::learner

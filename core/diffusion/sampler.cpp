@@ -172,8 +172,10 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
 template <class T>
 std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>& chain,
                                        const Matrix<T>& music, std::span<const double> advantages,
-                                       nn::GradsView<T>* grads) {
+                                       nn::GradsView<T>* grads, StepRange steps) {
   DANCERL_NN_CHECK(config_.eta > 0, "eta must be > 0 for a log-probability");
+  const int end = steps.end < 0 ? config_.steps : steps.end;
+  DANCERL_NN_CHECK(0 <= steps.begin && steps.begin <= end && end <= config_.steps, "step range");
   DANCERL_NN_CHECK(chain.timesteps == grid_, "chain from another DDIM grid");
   DANCERL_NN_CHECK(chain.latents.size() == grid_.size(), "chain latents");
   encode(params, music);
@@ -186,9 +188,9 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
     worker_grads_.zero(&runner_.pool());
   }
   std::vector<double> log_probs;
-  log_probs.reserve(static_cast<size_t>(config_.steps * sequences_));
+  log_probs.reserve(static_cast<size_t>((end - steps.begin) * sequences_));
   const T w = static_cast<T>(config_.guidance);
-  for (int k = 0; k < config_.steps; ++k) {
+  for (int k = steps.begin; k < end; ++k) {
     const int t = grid_[static_cast<size_t>(k)], t_prev = grid_[static_cast<size_t>(k) + 1];
     const DdimCoefficients c =
         ddim_coefficients(schedule_.alpha_bar[static_cast<size_t>(t)],
@@ -240,17 +242,17 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
 template <class T>
 std::vector<double> Sampler<T>::log_probs(nn::ParamsView<T> params, const Chain<T>& chain,
                                           const Matrix<T>& music) {
-  return replay(params, chain, music, {}, nullptr);
+  return replay(params, chain, music, {}, nullptr, {});
 }
 
 template <class T>
 std::vector<double> Sampler<T>::log_prob_gradient(nn::ParamsView<T> params, const Chain<T>& chain,
                                                   const Matrix<T>& music,
                                                   std::span<const double> advantages,
-                                                  nn::GradsView<T> grads) {
+                                                  nn::GradsView<T> grads, StepRange steps) {
   DANCERL_NN_CHECK(static_cast<Index>(grads.size()) == denoiser_.parameter_count(),
                    "gradient buffer size");
-  return replay(params, chain, music, advantages, &grads);
+  return replay(params, chain, music, advantages, &grads, steps);
 }
 
 template class Sampler<float>;

@@ -13,7 +13,7 @@
 // once per chain. Noise is counter-based from the seed (x_T: stream 1, z of step k: stream
 // 2 + k), so a chain depends only on (params, music, seed, config) and the thread count.
 //
-// log_prob_gradient recomputes every step's forward pass on the recorded latents (inference
+// log_prob_gradient recomputes each step's forward pass on the recorded latents (inference
 // mode: no dropout), so with the same thread count the recomputed log-probabilities equal the
 // recorded ones exactly, and back-propagates advantage * d log p through the mean, the clamp
 // (gradient 1 where -1 <= pre-clamp <= 1, as torch.clamp) and both passes (w for the
@@ -57,6 +57,14 @@ struct SampleOptions {
   bool record_latents = true;
 };
 
+// Steps begin .. end - 1 of a chain (end -1: to its last step). The learner's gradient may
+// leave out a chain's last steps (LearnerOptions::skip_final_steps): there sigma is tiny
+// and d log p / d x0 = c_x0 z / sigma is mostly noise.
+struct StepRange {
+  int begin = 0;
+  int end = -1;
+};
+
 template <class T>
 struct Chain {
   Index sequences = 0;
@@ -92,12 +100,13 @@ class Sampler {
   std::vector<double> log_probs(nn::ParamsView<T> params, const Chain<T>& chain,
                                 const Matrix<T>& music);
 
-  // grads += sum_s advantages[s] * sum_k d log p_k,s / d params (a gradient of the
-  // objective to maximize: a learner minimizing -A log p negates). Returns the recomputed
-  // log-probabilities.
+  // grads += sum_s advantages[s] * sum_k d log p_k,s / d params, k in `steps` (a gradient
+  // of the objective to maximize: a learner minimizing -A log p negates). Returns the
+  // recomputed log-probabilities of those steps (their count * S, ordered as
+  // Chain::log_probs); only those steps are replayed.
   std::vector<double> log_prob_gradient(nn::ParamsView<T> params, const Chain<T>& chain,
                                         const Matrix<T>& music, std::span<const double> advantages,
-                                        nn::GradsView<T> grads);
+                                        nn::GradsView<T> grads, StepRange steps = {});
 
  private:
   // The guided batch's music (passes * S sequences) and the pre-clamp guided x0 of x_t.
@@ -109,7 +118,7 @@ class Sampler {
                         std::vector<double>& out) const;
   std::vector<double> replay(nn::ParamsView<T> params, const Chain<T>& chain,
                              const Matrix<T>& music, std::span<const double> advantages,
-                             nn::GradsView<T>* grads);
+                             nn::GradsView<T>* grads, StepRange steps);
 
   const Denoiser<T>& denoiser_;
   SamplerConfig config_;

@@ -110,6 +110,41 @@ TEST(Sampler, RecomputedLogProbsEqualTheRecordedOnes) {
   EXPECT_NE(sampler.log_probs(moved, chain, music), chain.log_probs);
 }
 
+// A step range replays only its steps: the gradients of two ranges that split the chain
+// add up to the whole chain's (in double, to rounding), and each returns its steps'
+// log-probabilities in Chain::log_probs' order.
+TEST(Sampler, GradientsOfStepRangesAddUpToTheWholeChain) {
+  const Denoiser<double> model(tiny_config(kFrames));
+  const Buffer<double> params = jittered_params<double>(model.layout(), 4);
+  nn::ThreadPool pool(2);
+  Sampler<double> sampler(model, pool, SamplerConfig{.steps = 5});
+  const Md music = random_matrix(2 * kFrames, kMusicChannels, 6);
+  const Chain<double> chain = sampler.sample(params, music, 8);
+  const std::vector<double> advantages = {0.8, -1.3};
+  Buffer<double> whole = model.layout().zeros<double>();
+  Buffer<double> split = model.layout().zeros<double>();
+  Buffer<double> head = model.layout().zeros<double>();
+  sampler.log_prob_gradient(params, chain, music, advantages, whole);
+  const std::vector<double> first = sampler.log_prob_gradient(params, chain, music, advantages, head, {.begin = 0, .end = 3});
+  split = head;
+  const std::vector<double> rest = sampler.log_prob_gradient(params, chain, music, advantages, split, {.begin = 3});
+  ASSERT_EQ(first.size(), 3u * 2u);
+  ASSERT_EQ(rest.size(), 2u * 2u);
+  for (size_t i = 0; i < first.size(); ++i) EXPECT_DOUBLE_EQ(first[i], chain.log_probs[i]);
+  for (size_t i = 0; i < rest.size(); ++i) EXPECT_DOUBLE_EQ(rest[i], chain.log_probs[first.size() + i]);
+  double scale = 0, worst = 0, head_off = 0;
+  for (size_t i = 0; i < whole.size(); ++i) {
+    scale = std::max(scale, std::abs(whole[i]));
+    worst = std::max(worst, std::abs(split[i] - whole[i]));
+    head_off = std::max(head_off, std::abs(head[i] - whole[i]));
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(worst, 1e-10 * scale);
+  EXPECT_GT(head_off, 1e-3 * scale);  // the last two steps do contribute
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(sampler.log_prob_gradient(params, chain, music, advantages, head, {.begin = 4, .end = 6}), "step range");
+}
+
 TEST(Sampler, LogProbIsTheGaussianDensityOfTheGuidedStep) {
   // Everything recomputed by hand for step k from plain single-workspace Denoiser calls and
   // REFERENCE.md's eps formulation.

@@ -151,6 +151,56 @@ TEST(PolicyGradient, GradientEqualsASampleBySampleReferenceOfEquation4) {
   EXPECT_LE(worst_f, 1e-2) << "float vs double " << worst_f;
 }
 
+// --skip-final-steps K: the sum over k stops K steps before x_0; the reference is the
+// sampler's gradient over the leading steps of each chain, averaged over the batch.
+TEST(PolicyGradient, SkippedFinalStepsAreLeftOutOfTheSum) {
+  nn::ThreadPool pool(2);
+  const Batch b = make_batch(pool, 3);
+  const diffusion::Denoiser<double> model(b.config);
+  const nn::Buffer<double> params(b.params.begin(), b.params.end());
+  diffusion::Sampler<double> sampler(model, pool, b.sampler);
+  nn::Buffer<double> reference(params.size(), 0.0);
+  for (size_t s = 0; s < b.samples.size(); ++s) {
+    diffusion::Chain<double> chain;
+    chain.sequences = 1;
+    chain.frames = b.config.frames;
+    chain.timesteps = diffusion::ddim_timesteps(b.sampler.train_steps, b.sampler.steps);
+    for (const auto& latent : b.samples[s].latents) chain.latents.push_back(latent.cast<double>());
+    nn::Buffer<double> g(params.size(), 0.0);
+    const std::vector<double> one = {b.advantages[s]};
+    sampler.log_prob_gradient(params, chain, b.samples[s].music.cast<double>(), one, g,
+                              {.begin = 0, .end = b.sampler.steps - 1});
+    for (size_t i = 0; i < g.size(); ++i) reference[i] += g[i] / 3.0;
+  }
+  nn::Buffer<double> skipped, every;
+  double worst_diff = 0;
+  policy_gradient<double>(model, b.sampler, pool, 2, b.samples, b.advantages, params, skipped, &worst_diff, 1);
+  policy_gradient<double>(model, b.sampler, pool, 2, b.samples, b.advantages, params, every);
+  double scale = 0, worst = 0, off = 0;
+  for (size_t i = 0; i < reference.size(); ++i) {
+    scale = std::max(scale, std::abs(reference[i]));
+    worst = std::max(worst, std::abs(skipped[i] - reference[i]));
+    off = std::max(off, std::abs(every[i] - reference[i]));
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(worst, 1e-10 * scale);
+  EXPECT_GT(off, 1e-3 * scale);
+  EXPECT_LT(worst_diff, 1e-3);
+}
+
+TEST(SkipFinalSteps, AllOrNegativeStepsAreRefusedBeforeAnythingStarts) {
+  for (const int skip : {-1, 50, 60}) {
+    LearnerOptions o;
+    o.run = "bad-skip";
+    o.skip_final_steps = skip;
+    const std::atomic<bool> stop{false};
+    const auto r = run_learner(o, stop);
+    ASSERT_FALSE(r.has_value());
+    EXPECT_NE(r.error().message.find("--skip-final-steps must lie in 0 .. --ddim-steps - 1 (49), got " + std::to_string(skip)),
+              std::string::npos) << r.error().message;
+  }
+}
+
 TEST(PolicyGradient, UpdateIsOneAdamStepOnMinusTheGradient) {
   nn::ThreadPool pool(2);
   const Batch b = make_batch(pool, 5);
