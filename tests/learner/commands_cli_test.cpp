@@ -220,6 +220,16 @@ TEST_F(CommandsCli, ThreadCountsAreCheckedByEveryCommand) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// --skip-final-steps must leave a step of the gradient; launch says so before it starts any role.
+TEST_F(CommandsCli, LaunchRefusesSkippingEveryStepBeforeStartingAnything) {
+  const CommandResult r = run("launch local --ddim-steps 20 --skip-final-steps 20 --run skip-all --db " +
+                              (dir_ / "skip.db").string());
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("--skip-final-steps must lie in 0 .. --ddim-steps - 1 (19), got 20"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "skip.db"));
+}
+
 }  // namespace
 }  // namespace dancerl::learner
 
