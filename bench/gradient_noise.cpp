@@ -13,8 +13,8 @@
 //
 //   gradient_noise --ckpt FILE --corpus DIR [--windows 16] [--seeds 4] [--reward self_contact]
 //                  [--threads 2] [--seed 1]
-// Memory: two accumulators of the parameters per band and half, and one sample's band
-// gradients (~250 MB for the small model). Exit code 0, or 1 on bad input.
+// Memory: two double accumulators of the parameters per band (one per half; ~290 MB for the
+// small model's 1.8 M parameters and 10 bands). Exit code 0, or 1 on bad input.
 
 #include <algorithm>
 #include <chrono>
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   std::vector<std::vector<double>> half_sum(2 * bands, std::vector<double>(p, 0.0));  // [band * 2 + half]
   std::vector<double> band_sq(bands, 0.0), prefix_sq(bands, 0.0);  // sum over samples of |h|^2
   size_t half_count[2] = {0, 0};
-  std::vector<nn::Buffer<float>> h(bands);
+  nn::Buffer<float> h;  // one sample's gradient over one band
   std::fprintf(stderr, "replaying %zu chains in %zu bands...\n", n, bands);
   for (size_t s = 0; s < n; ++s) {
     diffusion::Chain<float> one;
@@ -156,12 +156,12 @@ int main(int argc, char** argv) {
     ++half_count[half];
     std::vector<double> prefix(p, 0.0);
     for (size_t b = 0; b < bands; ++b) {
-      h[b].assign(p, 0.0f);
-      sampler.log_prob_gradient(params, one, one_music, a, h[b], {.begin = edges[b], .end = edges[b + 1]});
+      h.assign(p, 0.0f);
+      sampler.log_prob_gradient(params, one, one_music, a, h, {.begin = edges[b], .end = edges[b + 1]});
       double sq = 0, psq = 0;
       std::vector<double>& acc = half_sum[b * 2 + half];
       for (size_t i = 0; i < p; ++i) {
-        const double v = h[b][i];
+        const double v = h[i];
         acc[i] += v;
         sq += v * v;
         prefix[i] += v;

@@ -33,6 +33,7 @@
 #include "idl/wire/wire.hpp"
 #include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
+#include "learner/rl_update.hpp"
 #include "storage/metrics/store.hpp"
 
 extern char** environ;
@@ -156,9 +157,8 @@ void print_table(const metrics_store::MetricsStore& store, const std::string& ru
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
   if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
-  if (o.skip_final_steps < 0 || o.skip_final_steps >= o.ddim_steps)
-    return report(Error{"launch: --skip-final-steps must lie in 0 .. --ddim-steps - 1 (" + std::to_string(o.ddim_steps - 1) +
-                        "), got " + std::to_string(o.skip_final_steps)});
+  if (auto ok = learner::check_skip_final_steps(o.skip_final_steps, o.ddim_steps); !ok)
+    return report(Error{"launch: " + ok.error().message});
   std::vector<std::string> needed;
   if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
   needed.push_back(o.corpus);

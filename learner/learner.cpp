@@ -233,9 +233,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                 "--ddim-steps, --eta and --lr must be positive");
   if (auto ok = diffusion::check_sampler_config({.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance}); !ok)
     return fail("learner: " + ok.error().message);
-  if (o.skip_final_steps < 0 || o.skip_final_steps >= o.ddim_steps)
-    return fail("learner: --skip-final-steps must lie in 0 .. --ddim-steps - 1 (" + std::to_string(o.ddim_steps - 1) +
-                "), got " + std::to_string(o.skip_final_steps));
+  if (auto ok = check_skip_final_steps(o.skip_final_steps, o.ddim_steps); !ok)
+    return fail("learner: " + ok.error().message);
   for (const auto& [name, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--beta", o.beta},
                                     std::pair{"--contact-weight", o.contact_weight},
                                     std::pair{"--magnitude-weight", o.magnitude_weight}})

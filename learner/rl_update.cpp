@@ -2,10 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/diffusion/schedule.hpp"
 
 namespace dancerl::learner {
+
+Status check_skip_final_steps(int skip_final_steps, int ddim_steps) {
+  if (skip_final_steps < 0 || skip_final_steps >= ddim_steps)
+    return fail("--skip-final-steps must lie in 0 .. --ddim-steps - 1 (" + std::to_string(ddim_steps - 1) + "), got " +
+                std::to_string(skip_final_steps));
+  return {};
+}
 
 template <class T>
 double policy_gradient(const diffusion::Denoiser<T>& model,

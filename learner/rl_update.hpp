@@ -39,6 +39,11 @@ struct UpdateConfig {
   int skip_final_steps = 0;    // the sum over k stops this many steps before x_0 (0: the paper's)
 };
 
+// Whether `skip_final_steps` leaves a step of a `ddim_steps` chain in the gradient (0 ..
+// ddim_steps - 1), as a message naming the option: what the learner and `launch local` check
+// before they start.
+Status check_skip_final_steps(int skip_final_steps, int ddim_steps);
+
 struct UpdateReport {
   double objective = 0;       // J before the step
   double grad_norm = 0;       // of dL/dtheta, before clipping
