@@ -11,7 +11,9 @@
 // track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
 // magnitude of motion, mean r_imit, falls; the means carry their standard error, the
 // penetration rate also its median (a few dances penetrate a lot, most not at all), and the
-// change against the base its paired t (the same track and seed in both rows). Writes a
+// change against the base its paired t (the same track and seed in both rows). A second
+// table splits PFC into its parts (the root's normalised acceleration, what normalises it,
+// the feet's horizontal steps), to see which one a change of PFC comes from. Writes a
 // markdown table (--out) and, with --motions DIR, every dance as DIR/<row>-<track>-<seed>.motion.
 //
 //   paper_tables --corpus DIR --base CKPT [--model NAME=FILE ...] [--seconds 20] [--seeds 4]
@@ -34,7 +36,9 @@
 #include "core/diffusion/checkpoint.hpp"
 #include "core/diffusion/long_dance.hpp"
 #include "core/diffusion/sampler.hpp"
+#include "core/metrics/foot_contact.hpp"
 #include "core/motion/edge_frame.hpp"
+#include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/features.hpp"
 #include "core/nn/random.hpp"
@@ -60,6 +64,11 @@ struct Options {
 
 // Per-dance values of one row, in the column order below.
 const std::vector<std::string> kColumns = {"penetration_rate", "pfc", "bas", "magnitude", "r_imit"};
+// PFC's parts per dance (core/metrics/foot_contact.hpp): the mean normalised root
+// acceleration a_n, what it is normalised by (max |a|, m/s^2), the mean product of the two
+// feet's horizontal steps m_L m_R (x 10^4, PFC's scale) and the mean horizontal step of the
+// slower foot min(m_L, m_R) (cm per frame).
+const std::vector<std::string> kPfcParts = {"pfc.mean_a_n", "pfc.max_a", "pfc.mean_mL_mR", "pfc.slower_foot_cm"};
 
 struct Row {
   std::string name;
@@ -108,6 +117,20 @@ dancerl::Status add_scored(Row& row, physics::Scorer& scorer, const motion::Moti
     }
   }
   if (score->failed) ++row.falls;
+  const auto kinematics = motion::forward_kinematics(m, motion::make_skeleton());
+  auto pfc = metrics::physical_foot_contact(kinematics.positions, m.fps);
+  if (!pfc) return std::unexpected(pfc.error());
+  double a_n = 0, feet = 0, slower = 0;
+  const auto terms = static_cast<double>(pfc->root_acceleration.size());
+  for (size_t t = 0; t < pfc->root_acceleration.size(); ++t) {
+    a_n += pfc->root_acceleration[t] / terms;
+    feet += 1e4 * pfc->left_displacement[t] * pfc->right_displacement[t] / terms;
+    slower += 100 * std::min(pfc->left_displacement[t], pfc->right_displacement[t]) / terms;
+  }
+  row.values["pfc.mean_a_n"].push_back(a_n);
+  row.values["pfc.max_a"].push_back(pfc->max_root_acceleration);
+  row.values["pfc.mean_mL_mR"].push_back(feet);
+  row.values["pfc.slower_foot_cm"].push_back(slower);
   row.dances.push_back(m);
   if (imitated != nullptr) *imitated = std::move(score->imitated);
   return {};
@@ -298,6 +321,15 @@ int run(const Options& o) {
     for (const std::string& c : kColumns)
       md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " (t " + paired_t(rows[i], base, c) + ") |";
     md += "\n";
+  }
+  md += "\nPFC's parts (core/metrics/foot_contact.hpp; PFC = 10^4 mean_t m_L m_R a_n): the mean normalised "
+        "root acceleration a_n, max |a| that normalises it (m/s^2), 10^4 x the mean product of the feet's "
+        "horizontal steps m_L m_R, and the mean step of the slower foot (cm per frame):\n\n"
+        "| Method | PFC | mean a_n | max \\|a\\| | 10^4 mean m_L m_R | slower foot |\n| --- | --- | --- | --- | --- | --- |\n";
+  for (const Row& row : rows) {
+    md += "| " + row.name + " | " + cell(row, "pfc");
+    for (const std::string& c : kPfcParts) md += " | " + cell(row, c);
+    md += " |\n";
   }
   char footer[256];
   std::snprintf(footer, sizeof footer,

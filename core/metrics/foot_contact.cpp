@@ -39,6 +39,7 @@ Result<FootContactResult> physical_foot_contact(const RowMatrixXd& positions, do
     sum += r.left_displacement[t] * r.right_displacement[t] * r.root_acceleration[t];
   }
   r.pfc = 1e4 * sum / steps;
+  r.max_root_acceleration = max_a;
   return r;
 }
 

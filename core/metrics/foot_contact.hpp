@@ -22,6 +22,7 @@ inline constexpr double kMinRootAcceleration = 1e-6;  // m/s^2
 
 struct FootContactResult {
   double pfc = 0;                          // 10^4 * mean of the per-frame terms
+  double max_root_acceleration = 0;        // max_t |a_t|, m/s^2: what a_n is divided by
   std::vector<double> root_acceleration;   // (frames - 2) a_n, in [0, 1]
   std::vector<double> left_displacement;   // (frames - 2) m_L, m per frame
   std::vector<double> right_displacement;  // (frames - 2) m_R, m per frame

@@ -41,6 +41,7 @@ TEST(FootContact, AgreesWithAHandComputation) {
   const auto r = physical_foot_contact(hand_clip());
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_NEAR(r->pfc, 0.5, 1e-9);
+  EXPECT_NEAR(r->max_root_acceleration, 18.0, 1e-9);
   const double a[] = {0.5, 0.5, 1.0}, ml[] = {0.01, 0.01, 0.0}, mr[] = {0.02, 0.01, 0.02};
   for (int t = 0; t < 3; ++t) {
     EXPECT_NEAR(r->root_acceleration[t], a[t], 1e-9);
