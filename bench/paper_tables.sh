@@ -1,27 +1,55 @@
 #!/usr/bin/env bash
 # Issue 6: the paper's table on the embedded corpus, with one command:
 #
-#   bench/paper_tables.sh [BUILD_DIR] [ITERATIONS]        (default: build 20)
+#   bench/paper_tables.sh [BUILD_DIR] [ITERATIONS]     (default: build, and 15 iterations;
+#                                                       20 with PAPER_METHOD=paper)
 #
-# 1. RL fine-tuning of the shipped base model twice with `dancerl launch local` (2 actors,
-#    the default learner settings): with the imitation and anti-freezing rewards (alpha = beta
-#    = 1) and without the anti-freezing reward (beta = 0); both runs in one metrics database.
-# 2. bench/paper_tables: 20 s dances for every held-out test track and 4 fixed seeds from the
+# 1. RL fine-tuning of the shipped base model twice with `dancerl launch local` (2 actors):
+#    with the imitation and anti-freezing rewards, and without the anti-freezing reward
+#    (beta = 0); both runs in one metrics database. Which rewards and gradient, PAPER_METHOD:
+#      self-contact  (default) the configuration that gives the paper's effect here (README,
+#                    "The paper's table"): the imitation advantage from the per-track ranks of
+#                    minus the simulation's self-contact force, ranked eq. 6 at beta 0.5, the
+#                    gradient without each chain's last 10 denoising steps, 64 samples per
+#                    step (8 per track): `--imitation self_contact --rank-advantages --beta 0.5
+#                    --skip-final-steps 10 --samples-per-iter 64 --samples-per-track 8`
+#      paper         the paper's method as REFERENCE.md gives it, the learner's defaults: eq. 5
+#                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
+#                    16 samples per step
+# 2. bench/paper_tables: 20 s dances for every held-out test track and fixed seeds from the
 #    base model, the base model with projection and both fine-tuned models, scored in MuJoCo,
-#    against the corpus's clean test clips: penetration rate, PFC, BAS, Div_k/Div_g,
-#    magnitude, mean r_imit.
+#    against the corpus's clean test clips: penetration rate, PFC (and its parts), BAS,
+#    Div_k/Div_g, magnitude, mean r_imit.
 # 3. bench/results/paper_tables.md (the table, the date, the machine, the wall time, the
 #    command), bench/results/paper_tables.png (held-out penetration rate and magnitude over
 #    the fine-tuning iterations of both runs) and runs/paper-<time>/side_by_side.mp4 (one test
 #    track, base on the left, fine-tuned on the right, penetrating parts red, with its music).
 #
-# Needs the corpus at ./corpus (made when missing) and models/base-small.ckpt. Extra
-# settings for both fine-tuning runs go in PAPER_LAUNCH_OPTIONS (e.g. "--lr 3e-5"); the first
-# run's anti-freezing weight in PAPER_BETA (default: the learner's), the number of seeds per
-# test track in PAPER_SEEDS (default 4).
+# Needs the corpus at ./corpus (made when missing) and models/base-small.ckpt. Other settings:
+# PAPER_SEEDS (seeds per test track, default 8), PAPER_BETA (the first run's anti-freezing
+# weight; default 0.5, or 1 with PAPER_METHOD=paper) and PAPER_LAUNCH_OPTIONS (more `launch
+# local` options for both runs, e.g. "--seed 2" or "--lr 3e-5"; an option the method or the
+# evaluation (--eval-windows 8 --eval-every 5) already sets is refused as given twice).
 set -euo pipefail
 build=${1:-build}
-iterations=${2:-20}
+method=${PAPER_METHOD:-self-contact}
+case "$method" in
+  self-contact)
+    method_options=(--imitation self_contact --rank-advantages --skip-final-steps 10
+                    --samples-per-iter 64 --samples-per-track 8)
+    default_iterations=15 default_beta=0.5
+    with_anti="RL fine-tuned (ranked self-contact + anti-freezing)"
+    without_anti="RL fine-tuned, ranked self-contact, no anti-freezing" ;;
+  paper)
+    method_options=()
+    default_iterations=20 default_beta=1
+    with_anti="RL fine-tuned (imitation + anti-freezing)"
+    without_anti="RL fine-tuned, no anti-freezing" ;;
+  *) echo "paper_tables: PAPER_METHOD is self-contact (the default) or paper, not '$method'" >&2; exit 2 ;;
+esac
+iterations=${2:-$default_iterations}
+beta=${PAPER_BETA:-$default_beta}
+seeds=${PAPER_SEEDS:-8}
 dancerl="$build/dancerl"
 tables="$build/bench/paper_tables"
 for tool in "$dancerl" "$tables"; do
@@ -35,22 +63,22 @@ mkdir -p "$dir" bench/results
 db="$dir/metrics.db"
 start=$(date +%s)
 read -r -a extra <<< "${PAPER_LAUNCH_OPTIONS:-}"
-beta_option=()
-[ -n "${PAPER_BETA:-}" ] && beta_option=(--beta "$PAPER_BETA")
-seeds=${PAPER_SEEDS:-4}
+# The held-out evaluation behind the PNG: 8 fixed 5 s windows per test track every 5 versions
+# (the launch's default of 4 rests on a few windows that penetrate a lot).
+eval_options=(--eval-windows 8 --eval-every 5)
 
-echo "== fine-tuning with imitation + anti-freezing rewards ($iterations iterations)"
+echo "== fine-tuning with imitation + anti-freezing rewards (PAPER_METHOD=$method, beta $beta, $iterations iterations)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-anti" --db "$db" \
-  --base "$base" "${beta_option[@]}" "${extra[@]}"
-echo "== fine-tuning with the imitation reward only (beta = 0)"
+  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${extra[@]}"
+echo "== fine-tuning without the anti-freezing reward (beta = 0)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-only" --db "$db" \
-  --base "$base" --beta 0 "${extra[@]}"
+  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${extra[@]}"
 finetune_end=$(date +%s)
 
 echo "== the table"
 "$tables" --corpus corpus --base "$base" \
-  --model "RL fine-tuned (imitation + anti-freezing)=runs/paper-$stamp-imit-anti/learner.state" \
-  --model "RL fine-tuned, no anti-freezing=runs/paper-$stamp-imit-only/learner.state" \
+  --model "$with_anti=runs/paper-$stamp-imit-anti/learner.state" \
+  --model "$without_anti=runs/paper-$stamp-imit-only/learner.state" \
   --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md"
 end=$(date +%s)
 
@@ -58,10 +86,12 @@ end=$(date +%s)
   --run "paper-$stamp-imit-anti" --run "paper-$stamp-imit-only" \
   --title "held-out evaluation over fine-tuning (dancerl, embedded corpus)" --out bench/results/paper_tables.png
 
-# One test track, seed 0: base (left) against fine-tuned (right).
+# One test track, seed 0: base (left) against fine-tuned (right). bench/paper_tables names
+# a row's files after its name with every other character than a letter or digit as '_'.
+fine_tuned=$(printf '%s' "$with_anti" | tr -c '[:alnum:]' '_')
 track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
 "$dancerl" render "$dir/motions/Base-$track-0.motion" \
-  --beside "$dir/motions/RL_fine_tuned__imitation___anti_freezing_-$track-0.motion" \
+  --beside "$dir/motions/$fine_tuned-$track-0.motion" \
   --music "corpus/music/$track.wav" --out "$dir/side_by_side.mp4" || echo "paper_tables: the video failed (see above)"
 
 {
@@ -69,14 +99,17 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
+  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
+  echo "Both runs: \`launch local --actors 2 --iterations $iterations ${method_options[*]}${extra[*]:+ ${extra[*]}}\`, the first with"
+  echo "\`--beta $beta\`, the second with \`--beta 0\`."
   echo
   cat "$dir/table.md"
   echo
   echo "Held-out evaluation during fine-tuning: the evaluator's fixed-seed 5 s windows of the"
-  echo "test tracks (\`launch local --eval-windows\` per track, every \`--eval-every\` versions; 4 and 5"
-  echo "unless PAPER_LAUNCH_OPTIONS says otherwise; \`dancerl query --db $db eval\`, a few columns):"
+  echo "test tracks (\`${eval_options[*]}\`: windows per track and versions between evaluations;"
+  echo "\`dancerl query --db $db eval\`, a few columns). They are 5 s windows, not the table's 20 s dances,"
+  echo "and their mean rests on the few windows that penetrate a lot:"
   echo
   "$dancerl" query --db "$db" eval --csv | python3 -c '
 import csv, sys
