@@ -91,7 +91,7 @@ end=$(date +%s)
 fine_tuned=$(printf '%s' "$with_anti" | tr -c '[:alnum:]' '_')
 track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
 "$dancerl" render "$dir/motions/Base-$track-0.motion" \
-  --beside "$dir/motions/$fine_tuned-$track-0.motion" \
+  --beside "$dir/motions/$fine_tuned-$track-0.motion" --labels "base model,RL fine-tuned" \
   --music "corpus/music/$track.wav" --out "$dir/side_by_side.mp4" || echo "paper_tables: the video failed (see above)"
 
 {

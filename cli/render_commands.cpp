@@ -2,13 +2,15 @@
 // music muxed in when given) or, with --frame, one still (.png / .jpg). Body parts that
 // penetrate a non-adjacent part (core/metrics/penetration.hpp) are painted red; with
 // --imitated the humanoid's imitation (core/physics) is drawn beside the reference, with
-// --beside OTHER a second clip (e.g. base model against fine-tuned, same music).
+// --beside OTHER a second clip (e.g. base model against fine-tuned, same music); --labels
+// captions each side.
 
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "cli/command.hpp"
 #include "core/metrics/penetration.hpp"
@@ -22,6 +24,7 @@ namespace {
 struct RenderArgs {
   std::string motion_path, out, music;
   std::string beside;          // a second clip drawn on the right
+  std::vector<std::string> labels;  // captions of the clips, left (or only) first
   int width = 640, height = 480;
   double seconds = 0;  // 0: the whole clip
   int frame = -1;      // >= 0: a still of this frame
@@ -72,8 +75,12 @@ Result<std::vector<render::BodyTrack>> make_tracks(const RenderArgs& args,
     imitated = std::move(*other);
     motions.push_back(&imitated);
   }
+  if (args.labels.size() > motions.size())
+    return fail("--labels gives " + std::to_string(args.labels.size()) + " captions for " +
+                std::to_string(motions.size()) + (motions.size() == 1 ? " clip" : " clips"));
   for (size_t i = 0; i < motions.size(); ++i) {
     render::BodyTrack track = render::make_track(*motions[i], skeleton, options.fps);
+    if (i < args.labels.size()) track.label = args.labels[i];
     if (args.highlight) {
       auto parts = penetrating_parts(*motions[i], skeleton, options.fps);
       if (!parts) return std::unexpected(parts.error());
@@ -150,6 +157,10 @@ void add_render_commands(CLI::App& app) {
   cmd->add_option("--body-height", args->body_height_m,
                   "height of the body the clip is played on (m)")
       ->capture_default_str();
+  cmd->add_option("--labels", args->labels,
+                  "captions at the top, LEFT[,RIGHT] (with --beside or --imitated), ASCII")
+      ->delimiter(',')
+      ->expected(1, 2);
   cmd->add_flag("--imitated", args->imitated,
                 "draw the simulated humanoid's imitation beside the reference (right)");
   cmd->add_option("--beside", args->beside,

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 extern char** environ;
@@ -104,6 +105,23 @@ BodyTrack make_track(const motion::Kinematics& kinematics) {
   return track;
 }
 
+void draw_labels(cv::Mat& image, std::span<const BodyTrack> tracks) {
+  const double scale = 0.7 * image.rows / 480.0;
+  const int thickness = std::max(1, static_cast<int>(std::lround(2.5 * scale)));
+  for (const BodyTrack& track : tracks) {
+    if (track.label.empty()) continue;
+    const double side = track.style.offset.x();
+    const int centre = side < 0 ? image.cols / 4 : side > 0 ? 3 * image.cols / 4 : image.cols / 2;
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(track.label, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
+    const cv::Point at(std::max(2, centre - size.width / 2), 8 + size.height);
+    cv::putText(image, track.label, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(30, 30, 30), thickness + 2,
+                cv::LINE_AA);
+    cv::putText(image, track.label, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), thickness,
+                cv::LINE_AA);
+  }
+}
+
 std::vector<BodyInstance> bodies_at(std::span<const BodyTrack> tracks, int frame) {
   std::vector<BodyInstance> bodies;
   bodies.reserve(tracks.size());
@@ -169,7 +187,9 @@ Result<cv::Mat> render_still(std::span<const BodyTrack> tracks, int frame,
   Camera view;
   for (int f = 0; f <= frame; ++f) view = camera.update(bodies_at(tracks, f));
   FrameRenderer renderer(options);
-  return renderer.render(view, bodies_at(tracks, frame)).clone();
+  cv::Mat image = renderer.render(view, bodies_at(tracks, frame)).clone();
+  draw_labels(image, tracks);
+  return image;
 }
 
 Status write_still(const std::string& path, const cv::Mat& image) {
@@ -228,13 +248,19 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
     }
     FrameRenderer renderer(options);
     TrackCamera camera(options);
+    const bool labelled = std::any_of(tracks.begin(), tracks.end(), [](const BodyTrack& t) { return !t.label.empty(); });
+    cv::Mat captioned;
     double render_s = 0;
     for (int f = 0; f < frames; ++f) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<BodyInstance> bodies = bodies_at(tracks, f);
       const cv::Mat& image = renderer.render(camera.update(bodies), bodies);
+      if (labelled) {
+        image.copyTo(captioned);
+        draw_labels(captioned, tracks);
+      }
       render_s += seconds_since(t0);
-      writer.write(image);
+      writer.write(labelled ? captioned : image);
     }
     writer.release();
     report.frames = frames;

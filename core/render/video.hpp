@@ -25,6 +25,9 @@ struct BodyTrack {
   // or the floor). Empty: nothing highlighted.
   std::vector<std::uint32_t> highlighted_parts;
   cv::Scalar highlight_colour{40, 40, 230};  // red
+  // A caption at the top of the picture, above the track's side (left, middle or right by
+  // the sign of style.offset.x), e.g. which model danced it. Empty: none.
+  std::string label;
 
   int frames() const { return static_cast<int>(positions.rows()); }
 };
@@ -33,6 +36,9 @@ struct BodyTrack {
 BodyTrack make_track(const motion::Motion& motion, const motion::Skeleton& skeleton, double fps);
 // A track from joint positions already computed.
 BodyTrack make_track(const motion::Kinematics& kinematics);
+
+// Writes each track's label onto `image` (white with a dark outline, ASCII only).
+void draw_labels(cv::Mat& image, std::span<const BodyTrack> tracks);
 
 // The bodies of frame `frame` (a shorter track holds its last frame).
 std::vector<BodyInstance> bodies_at(std::span<const BodyTrack> tracks, int frame);

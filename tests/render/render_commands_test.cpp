@@ -69,6 +69,16 @@ void expect_one_line_error(const SplitResult& r, const std::string& expected) {
   EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
 }
 
+TEST_F(RenderCommand, LabelsNeedAClipEach) {
+  const auto ok = run(path("clip.motion") + " --beside " + path("clip.motion") +
+                      " --labels base,fine-tuned --frame 3 --out " + path("frame.png"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const auto extra = run(path("clip.motion") + " --labels base,fine-tuned --frame 3 --out " + path("one.png"));
+  EXPECT_NE(extra.exit_code, 0);
+  EXPECT_NE(extra.err.find("--labels gives 2 captions for 1 clip"), std::string::npos) << extra.err;
+  EXPECT_FALSE(fs::exists(path("one.png")));
+}
+
 TEST_F(RenderCommand, MissingMotionFile) {
   expect_one_line_error(run(path("none.motion") + " --out " + path("a.mp4")), "none.motion");
   EXPECT_FALSE(fs::exists(path("a.mp4")));

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <vector>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -188,6 +189,31 @@ TEST_F(Video, HighlightedPartsFollowTheirFrames) {
   };
   EXPECT_GT(red_pixels(*render_still(std::span(&track, 1), 10, {})), 150);
   EXPECT_EQ(red_pixels(*render_still(std::span(&track, 1), 11, {})), 0);
+}
+
+TEST_F(Video, LabelsAreWrittenAboveTheirSideOnly) {
+  BodyTrack left = two_second_track(), right = two_second_track();
+  left.style.offset = Vec3(-0.9, 0, 0);
+  right.style.offset = Vec3(0.9, 0, 0);
+  const std::vector<BodyTrack> plain{left, right};
+  left.label = "base";
+  const std::vector<BodyTrack> labelled{left, right};
+  const cv::Mat a = *render_still(plain, 20, {}), b = *render_still(labelled, 20, {});
+  // White caption pixels in the top strip: none without a label, some above the left body.
+  auto white = [](const cv::Mat& image, int x0, int x1) {
+    int n = 0;
+    for (int y = 0; y < 40; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+        n += p[0] > 230 && p[1] > 230 && p[2] > 230;
+      }
+    return n;
+  };
+  EXPECT_EQ(white(a, 0, 640), 0);
+  EXPECT_GT(white(b, 0, 320), 20);
+  EXPECT_EQ(white(b, 320, 640), 0);
+  // Below the caption the picture is unchanged.
+  EXPECT_EQ(cv::norm(a.rowRange(60, 480), b.rowRange(60, 480), cv::NORM_INF), 0);
 }
 
 TEST_F(Video, RejectsBadOutputsSizesAndFrames) {
