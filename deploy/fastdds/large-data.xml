@@ -164,6 +164,12 @@
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>2</sec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <!-- A record lost on the way (or sent before the reader had matched) is repaired at the
+           next heartbeat: 0.5 s rather than Fast DDS's 3 s, so that a learner's wait for its
+           acknowledgment (1 s per iteration, at exit) covers a repair. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>500000000</nanosec></heartbeatPeriod>
+      </times>
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
       </topic>

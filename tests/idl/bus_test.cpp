@@ -7,6 +7,8 @@
 
 #include <thread>
 
+#include "idl/rl.h"
+#include "idl/rlPubSubTypes.h"
 #include "idl/status.h"
 #include "idl/statusPubSubTypes.h"
 
@@ -97,6 +99,20 @@ TEST(Bus, DomainOutOfRangeIsAnError) {
 TEST(Bus, EmbeddedProfilesNameTheStatusProfiles) {
   EXPECT_NE(embedded_profiles().find("status_writer"), std::string::npos);
   EXPECT_NE(embedded_profiles().find("status_reader"), std::string::npos);
+}
+
+// The iteration record's writer repairs a lost record within 0.5 s (Fast DDS's default is
+// 3 s, longer than the learner waits for an acknowledgment): the profile's <times> reach
+// the writer.
+TEST(Bus, IterationWriterHeartbeatsEveryHalfSecond) {
+  auto participant = Participant::create({.domain = private_domain(), .name = "test-heartbeat"});
+  ASSERT_TRUE(participant) << participant.error().message;
+  auto writer = Writer<dancerl::msg::IterationPubSubType>::create(*participant, "dancerl/iterations",
+                                                                  "iteration_writer");
+  ASSERT_TRUE(writer) << writer.error().message;
+  const auto& period = (*writer)->dds()->get_qos().reliable_writer_qos().times.heartbeatPeriod;
+  EXPECT_EQ(period.seconds, 0);
+  EXPECT_EQ(period.nanosec, 500000000u);
 }
 
 }  // namespace
