@@ -620,14 +620,17 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   // Let late readers take the last weights, and the evaluator the last iteration record,
   // before the participant goes (a reliable sample not yet acknowledged dies with it). A
   // learner resumed for a short run can end before the evaluator has even matched its
-  // record writer (acknowledgments are then "complete" at once): give it up to 3 s to match,
-  // then a matched reader up to 10 s to acknowledge (a record sent before the reader had
-  // matched the writer arrives with a later heartbeat; ClusterFaults.LearnerKilledThenResumed
-  // under CI load). Returns as soon as every matched reader has acknowledged.
+  // record writer (acknowledgments are then "complete" at once): give it up to 3 s to match.
+  // The weights get 2 s (an actor killed earlier stays matched until its lease ends and never
+  // acknowledges); the record up to 10 s, as it is the evaluator's only copy (one sent before
+  // the reader had matched arrives with a later heartbeat: ClusterFaults.LearnerKilledThenResumed
+  // under CI load). Each returns as soon as every matched reader has acknowledged.
   for (int i = 0; i < 30 && (*iteration_writer)->matched() == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  for (eprosima::fastdds::dds::DataWriter* writer : {(*weights_writer)->dds(), (*iteration_writer)->dds()})
-    for (int i = 0; i < 50 && writer->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
+  const std::pair<eprosima::fastdds::dds::DataWriter*, int> waits[] = {{(*weights_writer)->dds(), 10},
+                                                                       {(*iteration_writer)->dds(), 50}};
+  for (const auto& [writer, tries] : waits)
+    for (int i = 0; i < tries && writer->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
   return report;
 }
 
