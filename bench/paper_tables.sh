@@ -12,7 +12,9 @@
 #                    minus the simulation's self-contact force, ranked eq. 6 at beta 0.5, the
 #                    gradient without each chain's last 10 denoising steps, 64 samples per
 #                    step (8 per track): `--imitation self_contact --rank-advantages --beta 0.5
-#                    --skip-final-steps 10 --samples-per-iter 64 --samples-per-track 8`
+#                    --skip-final-steps 10 --samples-per-iter 64 --samples-per-track 8`;
+#                    PAPER_SAMPLES sets the samples per step (e.g. 128, with 20 iterations:
+#                    the goal on more draws, README)
 #      paper         the paper's method as REFERENCE.md gives it, the learner's defaults: eq. 5
 #                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
 #                    16 samples per step
@@ -33,10 +35,13 @@
 set -euo pipefail
 build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
+samples=${PAPER_SAMPLES:-64}
+[[ "$samples" =~ ^[1-9][0-9]*$ ]] || { echo "paper_tables: PAPER_SAMPLES is a number of samples per step (e.g. 128), not '$samples'" >&2; exit 2; }
+[ -z "${PAPER_SAMPLES:-}" ] || [ "$method" = self-contact ] || { echo "paper_tables: PAPER_SAMPLES is for PAPER_METHOD=self-contact (the paper method keeps the learner's 16)" >&2; exit 2; }
 case "$method" in
   self-contact)
     method_options=(--imitation self_contact --rank-advantages --skip-final-steps 10
-                    --samples-per-iter 64 --samples-per-track 8)
+                    --samples-per-iter "$samples" --samples-per-track 8)
     default_iterations=15 default_beta=0.5
     with_anti="RL fine-tuned (ranked self-contact + anti-freezing)"
     without_anti="RL fine-tuned, ranked self-contact, no anti-freezing" ;;
@@ -99,7 +104,7 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
+  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
   both="${method_options[*]}${extra[*]:+ ${extra[*]}}"
   echo "Both runs: \`launch local --actors 2 --iterations $iterations${both:+ ${both# }}\`, the first with"
