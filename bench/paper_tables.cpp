@@ -122,13 +122,14 @@ dancerl::Status add_scored(Row& row, physics::Scorer& scorer, const motion::Moti
   const auto kinematics = motion::forward_kinematics(m, scorer.humanoid().skeleton());
   auto pfc = metrics::physical_foot_contact(kinematics.positions, m.fps);
   if (!pfc) return std::unexpected(pfc.error());
-  double parts[4] = {0, pfc->max_root_acceleration, 0, 0};  // in kPfcParts' order
+  double a_n = 0, feet = 0, slower = 0;
   const auto terms = static_cast<double>(pfc->root_acceleration.size());
   for (size_t t = 0; t < pfc->root_acceleration.size(); ++t) {
-    parts[0] += pfc->root_acceleration[t] / terms;
-    parts[2] += 1e4 * pfc->left_displacement[t] * pfc->right_displacement[t] / terms;
-    parts[3] += 100 * std::min(pfc->left_displacement[t], pfc->right_displacement[t]) / terms;
+    a_n += pfc->root_acceleration[t] / terms;
+    feet += 1e4 * pfc->left_displacement[t] * pfc->right_displacement[t] / terms;
+    slower += 100 * std::min(pfc->left_displacement[t], pfc->right_displacement[t]) / terms;
   }
+  const double parts[] = {a_n, pfc->max_root_acceleration, feet, slower};  // in kPfcParts' order
   for (size_t i = 0; i < kPfcParts.size(); ++i) row.values[kPfcParts[i]].push_back(parts[i]);
   row.dances.push_back(m);
   if (imitated != nullptr) *imitated = std::move(score->imitated);

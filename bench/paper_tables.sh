@@ -37,7 +37,6 @@ build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
 samples=${PAPER_SAMPLES:-64}
 [[ "$samples" =~ ^[1-9][0-9]*$ ]] || { echo "paper_tables: PAPER_SAMPLES is a number of samples per step (e.g. 128), not '$samples'" >&2; exit 2; }
-[ -z "${PAPER_SAMPLES:-}" ] || [ "$method" = self-contact ] || { echo "paper_tables: PAPER_SAMPLES is for PAPER_METHOD=self-contact (the paper method keeps the learner's 16)" >&2; exit 2; }
 case "$method" in
   self-contact)
     method_options=(--imitation self_contact --rank-advantages --skip-final-steps 10
@@ -46,6 +45,7 @@ case "$method" in
     with_anti="RL fine-tuned (ranked self-contact + anti-freezing)"
     without_anti="RL fine-tuned, ranked self-contact, no anti-freezing" ;;
   paper)
+    [ -z "${PAPER_SAMPLES:-}" ] || { echo "paper_tables: PAPER_SAMPLES is for PAPER_METHOD=self-contact (the paper method keeps the learner's 16)" >&2; exit 2; }
     method_options=()
     default_iterations=20 default_beta=1
     with_anti="RL fine-tuned (imitation + anti-freezing)"

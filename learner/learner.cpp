@@ -627,10 +627,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   // under CI load). Each returns as soon as every matched reader has acknowledged.
   for (int i = 0; i < 30 && (*iteration_writer)->matched() == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const std::pair<eprosima::fastdds::dds::DataWriter*, int> waits[] = {{(*weights_writer)->dds(), 10},
-                                                                       {(*iteration_writer)->dds(), 50}};
-  for (const auto& [writer, tries] : waits)
-    for (int i = 0; i < tries && writer->wait_for_acknowledgments({0, 200000000}) != ReturnCode_t::RETCODE_OK; ++i) {}
+  (void)(*weights_writer)->dds()->wait_for_acknowledgments({2, 0});
+  (void)(*iteration_writer)->dds()->wait_for_acknowledgments({10, 0});
   return report;
 }
 
