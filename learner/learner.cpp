@@ -39,6 +39,9 @@ namespace {
 // The last iteration record, CDR-serialized beside the state file (written like it: a
 // temporary file, then renamed). A resumed learner republishes it: the learner can die
 // before a late-matching evaluator took the record, and the evaluator upserts iterations.
+// It is written every iteration and the state every --checkpoint-every: a learner killed
+// between two saves leaves a record newer than its state, which the resumed learner does
+// not republish (it redoes that iteration and sends the new record).
 std::string last_iteration_path(const std::string& state_path) {
   return state_path + ".last_iteration";
 }
@@ -301,7 +304,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
 
   if (auto w = (*catalog_writer)->write(music->catalog); !w) return std::unexpected(w.error());
   if (o.resume)
-    if (auto last = load_last_iteration(state_path, o.run)) (void)(*iteration_writer)->write(*last);
+    if (auto last = load_last_iteration(state_path, o.run); last && last->version() + 1 == rl.version)
+      (void)(*iteration_writer)->write(*last);
 
   const diffusion::Denoiser<float> model(rl.model.config);
   nn::ThreadPool pool(o.threads);

@@ -150,5 +150,35 @@ TEST_F(RlLoop, ResumedRunGoesOnFromItsSavedVersion) {
   EXPECT_EQ(evaluations->back().version, 4);
 }
 
+// A learner killed between two state saves leaves its last iteration record newer than its
+// state (the record is written every iteration, the state every --checkpoint-every). Made
+// here by putting back the state of version 2 beside the record of version 3: the resumed
+// learner redoes version 2 and must not republish the stale record (launch would print
+// "iteration 4/3" before "iteration 3/3").
+TEST_F(RlLoop, ResumedRunDoesNotRepublishARecordNewerThanItsState) {
+  const std::string db = (dir_ / "stale.db").string();
+  const std::string common = " --actors 1 --samples-per-iter 2 --samples-per-track 2 --ddim-steps 4 --eval-every 10 "
+                             "--eval-windows 1 --learner-threads 1 --run rstale --corpus " + (dir_ / "corpus").string() +
+                             " --db " + db + " --domain " + std::to_string(120 + (getpid() + 60) % 80);
+  const fs::path state = dir_ / "runs" / "rstale" / "learner.state";
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_);
+  const auto first = run_dancerl("launch local --iterations 2 --base " + (dir_ / "tiny.ckpt").string() + common);
+  std::error_code copied;
+  fs::copy_file(state, dir_ / "state-v2", fs::copy_options::overwrite_existing, copied);
+  const auto further = run_dancerl("launch local --resume --iterations 4" + common);
+  fs::copy_file(dir_ / "state-v2", state, fs::copy_options::overwrite_existing, copied);
+  const auto redone = run_dancerl("launch local --resume --iterations 3" + common);
+  fs::current_path(cwd);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  ASSERT_FALSE(copied) << copied.message();
+  ASSERT_EQ(further.exit_code, 0) << further.output;
+  ASSERT_NE(further.output.find("iteration 4/4"), std::string::npos) << further.output;
+  ASSERT_EQ(redone.exit_code, 0) << redone.output;
+  EXPECT_NE(redone.output.find("from version 2"), std::string::npos) << redone.output;
+  EXPECT_NE(redone.output.find("iteration 3/3"), std::string::npos) << redone.output;
+  EXPECT_EQ(redone.output.find("iteration 4/"), std::string::npos) << redone.output;
+}
+
 }  // namespace
 }  // namespace dancerl
