@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Issue 6: the paper's table on the embedded corpus, with one command:
 #
-#   bench/paper_tables.sh [BUILD_DIR] [ITERATIONS]     (default: build, and 15 iterations;
-#                                                       20 with PAPER_METHOD=paper)
+#   bench/paper_tables.sh [BUILD_DIR] [ITERATIONS]     (default: build, and 20 iterations)
 #
 # 1. RL fine-tuning of the shipped base model twice with `dancerl launch local` (2 actors):
 #    with the imitation and anti-freezing rewards, and without the anti-freezing reward
@@ -10,11 +9,11 @@
 #      self-contact  (default) the configuration that gives the paper's effect here (README,
 #                    "The paper's table"): the imitation advantage from the per-track ranks of
 #                    minus the simulation's self-contact force, ranked eq. 6 at beta 0.5, the
-#                    gradient without each chain's last 10 denoising steps, 64 samples per
+#                    gradient without each chain's last 10 denoising steps, 128 samples per
 #                    step (8 per track): `--imitation self_contact --rank-advantages --beta 0.5
-#                    --skip-final-steps 10 --samples-per-iter 64 --samples-per-track 8`;
-#                    PAPER_SAMPLES sets the samples per step (e.g. 128, with 20 iterations:
-#                    the goal on more draws, README)
+#                    --skip-final-steps 10 --samples-per-iter 128 --samples-per-track 8`;
+#                    PAPER_SAMPLES sets the samples per step (64 with 15 iterations: half the
+#                    time, the goal on two draws of three, README)
 #      paper         the paper's method as REFERENCE.md gives it, the learner's defaults: eq. 5
 #                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
 #                    16 samples per step
@@ -35,24 +34,24 @@
 set -euo pipefail
 build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
-samples=${PAPER_SAMPLES:-64}
-[[ "$samples" =~ ^[1-9][0-9]*$ ]] || { echo "paper_tables: PAPER_SAMPLES is a number of samples per step (e.g. 128), not '$samples'" >&2; exit 2; }
+samples=${PAPER_SAMPLES:-128}
+[[ "$samples" =~ ^[1-9][0-9]*$ ]] || { echo "paper_tables: PAPER_SAMPLES is a number of samples per step (e.g. 64), not '$samples'" >&2; exit 2; }
 case "$method" in
   self-contact)
     method_options=(--imitation self_contact --rank-advantages --skip-final-steps 10
                     --samples-per-iter "$samples" --samples-per-track 8)
-    default_iterations=15 default_beta=0.5
+    default_beta=0.5
     with_anti="RL fine-tuned (ranked self-contact + anti-freezing)"
     without_anti="RL fine-tuned, ranked self-contact, no anti-freezing" ;;
   paper)
     [ -z "${PAPER_SAMPLES:-}" ] || { echo "paper_tables: PAPER_SAMPLES is for PAPER_METHOD=self-contact (the paper method keeps the learner's 16)" >&2; exit 2; }
     method_options=()
-    default_iterations=20 default_beta=1
+    default_beta=1
     with_anti="RL fine-tuned (imitation + anti-freezing)"
     without_anti="RL fine-tuned, no anti-freezing" ;;
   *) echo "paper_tables: PAPER_METHOD is self-contact (the default) or paper, not '$method'" >&2; exit 2 ;;
 esac
-iterations=${2:-$default_iterations}
+iterations=${2:-20}
 beta=${PAPER_BETA:-$default_beta}
 seeds=${PAPER_SEEDS:-8}
 dancerl="$build/dancerl"
