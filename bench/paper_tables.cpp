@@ -18,6 +18,12 @@
 //
 //   paper_tables --corpus DIR --base CKPT [--model NAME=FILE ...] [--seconds 20] [--seeds 4]
 //                [--threads 2] [--steps 50] [--guidance 2] [--out FILE.md] [--motions DIR]
+//                [--proj-friction F] [--proj-residual B]
+//
+// --proj-friction and --proj-residual change the humanoid that projects (the floor's
+// friction; the bound of the pelvis's residual force and torque, in body weights and body
+// weights x height), not the one that scores: to see how much "w/ Proj"'s PFC owes to feet
+// held by friction and a body that cannot be pushed about while they slide.
 
 #include <CLI/CLI.hpp>
 
@@ -60,6 +66,8 @@ struct Options {
   int threads = 2;
   int steps = 50;
   double guidance = 2;
+  double proj_friction = physics::HumanoidConfig{}.floor_friction;
+  double proj_residual = physics::ImitatorConfig{}.residual_force_max_bw;
 };
 
 // Per-dance values of one row, in the column order below.
@@ -221,6 +229,18 @@ int run(const Options& o) {
   physics::ScoreConfig score_config;
   score_config.features = false;
   physics::Scorer scorer(score_config);
+  // The projection's own humanoid, when it differs from the scoring one.
+  physics::ScoreConfig proj_config = score_config;
+  proj_config.humanoid.floor_friction = o.proj_friction;
+  proj_config.imitator.residual_force_max_bw = o.proj_residual;
+  proj_config.imitator.residual_torque_max_bw_h = o.proj_residual;
+  const bool own_projection = o.proj_friction != score_config.humanoid.floor_friction ||
+                              o.proj_residual != score_config.imitator.residual_force_max_bw ||
+                              o.proj_residual != score_config.imitator.residual_torque_max_bw_h;
+  physics::Scorer proj_scorer(proj_config);
+  char proj_suffix[96] = "";
+  if (own_projection)
+    std::snprintf(proj_suffix, sizeof proj_suffix, " (friction %g, residual %g)", o.proj_friction, o.proj_residual);
   nn::ThreadPool pool(o.threads);
   std::vector<Row> rows;
 
@@ -262,7 +282,7 @@ int run(const Options& o) {
     const diffusion::Denoiser<float> denoiser(ck->config);
     diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
     Row row{.name = models[mi].name};
-    Row projected{.name = models[mi].name + " w/ Proj"};
+    Row projected{.name = models[mi].name + " w/ Proj" + proj_suffix};
     for (const TestTrack& t : tracks) {
       const std::vector<double> beats = beats_within(*t.info, o.seconds);
       for (int s = 0; s < o.seeds; ++s) {
@@ -274,8 +294,13 @@ int run(const Options& o) {
         if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
         const motion::Motion m = motion::decode(*dance, music::kFps).motion;
         motion::Motion imitated;
-        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 ? &imitated : nullptr); !ok)
+        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && !own_projection ? &imitated : nullptr); !ok)
           return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        if (mi == 0 && own_projection) {
+          auto projection = proj_scorer.score(m, beats);
+          if (!projection) return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()), 1;
+          imitated = std::move(projection->imitated);
+        }
         if (mi == 0)
           if (auto ok = add_scored(projected, scorer, imitated, beats, nullptr); !ok)
             return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
@@ -363,9 +388,16 @@ int main(int argc, char** argv) {
   app.add_option("--guidance", o.guidance, "Classifier-free guidance w")->capture_default_str();
   app.add_option("--out", o.out, "Markdown table to write");
   app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
+  app.add_option("--proj-friction", o.proj_friction, "Floor friction of the humanoid that projects (not the scoring one)")
+      ->capture_default_str();
+  app.add_option("--proj-residual", o.proj_residual,
+                 "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
+  if (!(o.proj_friction > 0) || !(o.proj_residual >= 0))
+    return std::fprintf(stderr, "paper_tables: --proj-friction > 0 and --proj-residual >= 0\n"), 1;
   if (auto ok = diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance}); !ok)
     return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   return run(o);
