@@ -12,8 +12,8 @@
 #                    gradient without each chain's last 10 denoising steps, 128 samples per
 #                    step (8 per track): `--imitation self_contact --rank-advantages --beta 0.5
 #                    --skip-final-steps 10 --samples-per-iter 128 --samples-per-track 8`;
-#                    PAPER_SAMPLES sets the samples per step (64 with 15 iterations: half the
-#                    time, the goal on two draws of three, README)
+#                    PAPER_SAMPLES sets the samples per step (64 with 15 iterations: ~37 min
+#                    against ~90, the goal on two draws of three, README)
 #      paper         the paper's method as REFERENCE.md gives it, the learner's defaults: eq. 5
 #                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
 #                    16 samples per step
