@@ -36,6 +36,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -229,18 +230,20 @@ int run(const Options& o) {
   physics::ScoreConfig score_config;
   score_config.features = false;
   physics::Scorer scorer(score_config);
-  // The projection's own humanoid, when it differs from the scoring one.
-  physics::ScoreConfig proj_config = score_config;
-  proj_config.humanoid.floor_friction = o.proj_friction;
-  proj_config.imitator.residual_force_max_bw = o.proj_residual;
-  proj_config.imitator.residual_torque_max_bw_h = o.proj_residual;
-  const bool own_projection = o.proj_friction != score_config.humanoid.floor_friction ||
-                              o.proj_residual != score_config.imitator.residual_force_max_bw ||
-                              o.proj_residual != score_config.imitator.residual_torque_max_bw_h;
-  physics::Scorer proj_scorer(proj_config);
+  // The projection's own humanoid, only when it differs from the scoring one (otherwise the
+  // base row's imitation is the projection).
+  std::optional<physics::Scorer> proj_scorer;
   char proj_suffix[96] = "";
-  if (own_projection)
+  if (o.proj_friction != score_config.humanoid.floor_friction ||
+      o.proj_residual != score_config.imitator.residual_force_max_bw ||
+      o.proj_residual != score_config.imitator.residual_torque_max_bw_h) {
+    physics::ScoreConfig proj_config = score_config;
+    proj_config.humanoid.floor_friction = o.proj_friction;
+    proj_config.imitator.residual_force_max_bw = o.proj_residual;
+    proj_config.imitator.residual_torque_max_bw_h = o.proj_residual;
+    proj_scorer.emplace(proj_config);
     std::snprintf(proj_suffix, sizeof proj_suffix, " (friction %g, residual %g)", o.proj_friction, o.proj_residual);
+  }
   nn::ThreadPool pool(o.threads);
   std::vector<Row> rows;
 
@@ -294,10 +297,10 @@ int run(const Options& o) {
         if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
         const motion::Motion m = motion::decode(*dance, music::kFps).motion;
         motion::Motion imitated;
-        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && !own_projection ? &imitated : nullptr); !ok)
+        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && !proj_scorer ? &imitated : nullptr); !ok)
           return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
-        if (mi == 0 && own_projection) {
-          auto projection = proj_scorer.score(m, beats);
+        if (mi == 0 && proj_scorer) {
+          auto projection = proj_scorer->score(m, beats);
           if (!projection) return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()), 1;
           imitated = std::move(projection->imitated);
         }

@@ -40,8 +40,9 @@ namespace {
 // temporary file, then renamed). A resumed learner republishes it: the learner can die
 // before a late-matching evaluator took the record, and the evaluator upserts iterations.
 // It is written every iteration and the state every --checkpoint-every: a learner killed
-// between two saves leaves a record newer than its state, which the resumed learner does
-// not republish (it redoes that iteration and sends the new record).
+// between two saves leaves a record newer than its state, which is not the state's (the
+// resumed learner redoes that iteration and sends the new record). Loaded only when it is
+// the record of the iteration that made the state of `run` at `version`.
 std::string last_iteration_path(const std::string& state_path) {
   return state_path + ".last_iteration";
 }
@@ -54,7 +55,8 @@ void save_last_iteration(const std::string& state_path, msg::Iteration& it) {
                           std::as_bytes(std::span(payload.data, payload.length)));
 }
 
-std::optional<msg::Iteration> load_last_iteration(const std::string& state_path, const std::string& run) {
+std::optional<msg::Iteration> load_last_iteration(const std::string& state_path, const std::string& run,
+                                                  uint32_t version) {
   const auto bytes = read_file_bytes(last_iteration_path(state_path));
   if (!bytes || bytes->empty()) return std::nullopt;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes->size()));
@@ -62,7 +64,7 @@ std::optional<msg::Iteration> load_last_iteration(const std::string& state_path,
   payload.length = static_cast<uint32_t>(bytes->size());
   msg::IterationPubSubType type;
   msg::Iteration it;
-  if (!type.deserialize(&payload, &it) || it.run_id() != run) return std::nullopt;
+  if (!type.deserialize(&payload, &it) || it.run_id() != run || it.version() + 1 != version) return std::nullopt;
   return it;
 }
 
@@ -304,8 +306,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
 
   if (auto w = (*catalog_writer)->write(music->catalog); !w) return std::unexpected(w.error());
   if (o.resume)
-    if (auto last = load_last_iteration(state_path, o.run); last && last->version() + 1 == rl.version)
-      (void)(*iteration_writer)->write(*last);
+    if (auto last = load_last_iteration(state_path, o.run, rl.version)) (void)(*iteration_writer)->write(*last);
 
   const diffusion::Denoiser<float> model(rl.model.config);
   nn::ThreadPool pool(o.threads);
