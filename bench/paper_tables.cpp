@@ -5,7 +5,7 @@
 //   Base              the base model's dances
 //   Base w/ Proj      the base model's dances replaced by the humanoid's imitation of them
 //                     (the paper's "EDGE w/ Proj"); its r_imit is that of imitating the
-//                     projected motion again
+//                     projected motion again; one row per --proj-residual
 //   NAME              each --model NAME=FILE (a learner state or any checkpoint)
 // Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, BAS (the
 // track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
@@ -18,12 +18,13 @@
 //
 //   paper_tables --corpus DIR --base CKPT [--model NAME=FILE ...] [--seconds 20] [--seeds 4]
 //                [--threads 2] [--steps 50] [--guidance 2] [--out FILE.md] [--motions DIR]
-//                [--proj-friction F] [--proj-residual B]
+//                [--proj-friction F] [--proj-residual B ...]
 //
 // --proj-friction and --proj-residual change the humanoid that projects (the floor's
 // friction; the bound of the pelvis's residual force and torque, in body weights and body
 // weights x height), not the one that scores: to see how much "w/ Proj"'s PFC owes to feet
-// held by friction and a body that cannot be pushed about while they slide.
+// held by friction and a body that cannot be pushed about while they slide. Given several
+// times, --proj-residual gives a projection row for each bound (each with --proj-friction).
 
 #include <CLI/CLI.hpp>
 
@@ -37,6 +38,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -68,7 +70,7 @@ struct Options {
   int steps = 50;
   double guidance = 2;
   double proj_friction = physics::HumanoidConfig{}.floor_friction;
-  double proj_residual = physics::ImitatorConfig{}.residual_force_max_bw;
+  std::vector<double> proj_residuals = {physics::ImitatorConfig{}.residual_force_max_bw};
 };
 
 // Per-dance values of one row, in the column order below.
@@ -230,20 +232,32 @@ int run(const Options& o) {
   physics::ScoreConfig score_config;
   score_config.features = false;
   physics::Scorer scorer(score_config);
-  // The projection's own humanoid, only when it differs from the scoring one (otherwise the
-  // base row's imitation is the projection).
-  std::optional<physics::Scorer> proj_scorer;
-  char proj_suffix[96] = "";
-  if (o.proj_friction != score_config.humanoid.floor_friction ||
-      o.proj_residual != score_config.imitator.residual_force_max_bw ||
-      o.proj_residual != score_config.imitator.residual_torque_max_bw_h) {
-    physics::ScoreConfig proj_config = score_config;
-    proj_config.humanoid.floor_friction = o.proj_friction;
-    proj_config.imitator.residual_force_max_bw = o.proj_residual;
-    proj_config.imitator.residual_torque_max_bw_h = o.proj_residual;
-    proj_scorer.emplace(proj_config);
-    std::snprintf(proj_suffix, sizeof proj_suffix, " (friction %g, residual %g)", o.proj_friction, o.proj_residual);
+  // One projection per residual bound, each with its own humanoid only when that differs
+  // from the scoring one (otherwise the base row's imitation is the projection).
+  struct Projection {
+    std::optional<physics::Scorer> scorer;
+    Row row;
+  };
+  std::vector<Projection> projections;
+  for (const double residual : o.proj_residuals) {
+    Projection& p = projections.emplace_back();
+    p.row.name = "Base w/ Proj";
+    if (o.proj_friction != score_config.humanoid.floor_friction ||
+        residual != score_config.imitator.residual_force_max_bw ||
+        residual != score_config.imitator.residual_torque_max_bw_h) {
+      physics::ScoreConfig proj_config = score_config;
+      proj_config.humanoid.floor_friction = o.proj_friction;
+      proj_config.imitator.residual_force_max_bw = residual;
+      proj_config.imitator.residual_torque_max_bw_h = residual;
+      p.scorer.emplace(proj_config);
+      char suffix[96];
+      std::snprintf(suffix, sizeof suffix, " (friction %g, residual %g)", o.proj_friction, residual);
+      p.row.name += suffix;
+    }
   }
+  // The scoring humanoid's imitation is kept from the base row when a projection uses it.
+  const bool keep_imitation = std::any_of(projections.begin(), projections.end(),
+                                          [](const Projection& p) { return !p.scorer; });
   nn::ThreadPool pool(o.threads);
   std::vector<Row> rows;
 
@@ -285,7 +299,6 @@ int run(const Options& o) {
     const diffusion::Denoiser<float> denoiser(ck->config);
     diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
     Row row{.name = models[mi].name};
-    Row projected{.name = models[mi].name + " w/ Proj" + proj_suffix};
     for (const TestTrack& t : tracks) {
       const std::vector<double> beats = beats_within(*t.info, o.seconds);
       for (int s = 0; s < o.seeds; ++s) {
@@ -297,16 +310,21 @@ int run(const Options& o) {
         if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
         const motion::Motion m = motion::decode(*dance, music::kFps).motion;
         motion::Motion imitated;
-        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && !proj_scorer ? &imitated : nullptr); !ok)
+        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr); !ok)
           return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
-        if (mi == 0 && proj_scorer) {
-          auto projection = proj_scorer->score(m, beats);
-          if (!projection) return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()), 1;
-          imitated = std::move(projection->imitated);
-        }
-        if (mi == 0)
-          if (auto ok = add_scored(projected, scorer, imitated, beats, nullptr); !ok)
+        // Projections of the base model's dances, each scored by the scoring humanoid.
+        for (Projection& p : mi == 0 ? std::span(projections) : std::span<Projection>()) {
+          const motion::Motion* projected = &imitated;
+          std::optional<physics::Score> own;
+          if (p.scorer) {
+            auto projection = p.scorer->score(m, beats);
+            if (!projection) return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()), 1;
+            own = std::move(*projection);
+            projected = &own->imitated;
+          }
+          if (auto ok = add_scored(p.row, scorer, *projected, beats, nullptr); !ok)
             return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        }
         if (!o.motions.empty()) {
           const std::string stem = o.motions + "/" + file_name(models[mi].name) + "-" + t.info->id + "-" + std::to_string(s);
           if (auto ok = motion::write_motion(stem + ".motion", m); !ok)
@@ -319,7 +337,8 @@ int run(const Options& o) {
       }
     }
     rows.push_back(std::move(row));
-    if (mi == 0) rows.push_back(std::move(projected));
+    if (mi == 0)
+      for (Projection& p : projections) rows.push_back(std::move(p.row));
   }
 
   for (Row& row : rows) {
@@ -393,13 +412,15 @@ int main(int argc, char** argv) {
   app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
   app.add_option("--proj-friction", o.proj_friction, "Floor friction of the humanoid that projects (not the scoring one)")
       ->capture_default_str();
-  app.add_option("--proj-residual", o.proj_residual,
-                 "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator")
+  app.add_option("--proj-residual", o.proj_residuals,
+                 "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator; "
+                 "repeatable: a projection row for each")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
-  if (!(o.proj_friction > 0) || !(o.proj_residual >= 0))
+  if (!(o.proj_friction > 0) || o.proj_residuals.empty() ||
+      !std::all_of(o.proj_residuals.begin(), o.proj_residuals.end(), [](double b) { return b >= 0; }))
     return std::fprintf(stderr, "paper_tables: --proj-friction > 0 and --proj-residual >= 0\n"), 1;
   if (auto ok = diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance}); !ok)
     return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;

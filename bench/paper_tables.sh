@@ -20,7 +20,9 @@
 # 2. bench/paper_tables: 20 s dances for every held-out test track and fixed seeds from the
 #    base model, the base model with projection and both fine-tuned models, scored in MuJoCo,
 #    against the corpus's clean test clips: penetration rate, PFC (and its parts), BAS,
-#    Div_k/Div_g, magnitude, mean r_imit.
+#    Div_k/Div_g, magnitude, mean r_imit. Two projection rows: with the scoring humanoid's
+#    residual bound (0.2 body weights: flight and balance on nothing stay untrackable) and
+#    with a bound of 1 body weight, which can carry the pelvis while the feet slide (README).
 # 3. bench/results/paper_tables.md (the table, the date, the machine, the wall time, the
 #    command), bench/results/paper_tables.png (held-out penetration rate and magnitude over
 #    the fine-tuning iterations of both runs) and runs/paper-<time>/side_by_side.mp4 (one test
@@ -83,6 +85,7 @@ echo "== the table"
 "$tables" --corpus corpus --base "$base" \
   --model "$with_anti=runs/paper-$stamp-imit-anti/learner.state" \
   --model "$without_anti=runs/paper-$stamp-imit-only/learner.state" \
+  --proj-residual 0.2 --proj-residual 1 \
   --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md"
 end=$(date +%s)
 
