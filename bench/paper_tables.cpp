@@ -419,7 +419,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
-  if (!(o.proj_friction > 0) || o.proj_residuals.empty() ||
+  if (!(o.proj_friction > 0) ||
       !std::all_of(o.proj_residuals.begin(), o.proj_residuals.end(), [](double b) { return b >= 0; }))
     return std::fprintf(stderr, "paper_tables: --proj-friction > 0 and --proj-residual >= 0\n"), 1;
   if (auto ok = diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance}); !ok)
