@@ -14,6 +14,12 @@
 //     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
 //     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
 //
+//   physics_bench twins [--corpus DIR]
+//     acceptance 6 paired: every artifact event against its clip's clean twin (the same clip
+//     regenerated without its artifacts, corpus::synthesize_clip), the 5 s window centred on
+//     the event in both: mean r_imit of each, the share of pairs where the twin scores
+//     higher, and the AUC of the twins' windows against the artifact windows.
+//
 //   physics_bench diag [--repeats N]
 //     the first N windows of the corpus (150-frame stride, clean clips and artifact windows),
 //     one line each: the reference's fastest joint (m/s), r_imit, failure, residual, distance.
@@ -48,7 +54,9 @@
 #include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/score.hpp"
+#include "storage/corpus/corpus.hpp"
 #include "storage/corpus/manifest.hpp"
+#include "storage/corpus/pose.hpp"
 
 namespace {
 
@@ -404,6 +412,106 @@ int run_corpus(const corpus::Corpus& c, int stride) {
   return 0;
 }
 
+// Acceptance 6 paired: every artifact event of the corpus against its clip's clean twin
+// (corpus::synthesize_clip without the artifacts: the same music, dancer, moves and no-jump
+// ranges, none of the clip's events), the 5 s window centred on the event scored in both.
+int run_twins(const corpus::Corpus& c) {
+  if (c.generator_version != corpus::kGeneratorVersion || c.tracks.empty() || c.clips.empty() ||
+      c.clips.size() % c.tracks.size() != 0) {
+    std::fprintf(stderr, "twins: %s is not a corpus of this generator (%.*s)\n", c.dir.c_str(),
+                 static_cast<int>(corpus::kGeneratorVersion.size()),
+                 corpus::kGeneratorVersion.data());
+    return 1;
+  }
+  corpus::CorpusConfig config;
+  config.seed = c.seed;
+  config.artifact_share = c.artifact_share;
+  config.tracks = static_cast<int>(c.tracks.size());
+  config.dancers_per_track = static_cast<int>(c.clips.size() / c.tracks.size());
+  config.fps = c.clips.front().fps;
+  physics::Scorer scorer(bench_config());
+  if (!scorer.ok()) return 1;
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);  // make_corpus's
+  struct Pairs {
+    std::vector<double> twin, artifact;
+    int twin_failed = 0, artifact_failed = 0, twin_higher = 0;
+  };
+  std::map<std::string, Pairs> by_type;
+  Pairs all;
+  const double cpu0 = thread_cpu_s();
+  for (size_t i = 0; i < c.clips.size(); ++i) {
+    const corpus::ClipInfo& clip = c.clips[i];
+    if (clip.artifacts.empty()) continue;
+    auto plan = corpus::plan_clip(config, static_cast<int>(i));
+    if (!plan) {
+      std::fprintf(stderr, "twins: %s\n", plan.error().message.c_str());
+      return 1;
+    }
+    auto file = motion::read_motion(c.clip_path(clip));
+    if (!file) {
+      std::fprintf(stderr, "%s\n", file.error().message.c_str());
+      return 1;
+    }
+    const corpus::Dance with = corpus::synthesize_clip(*plan, skeleton, true);
+    const corpus::Dance without = corpus::synthesize_clip(*plan, skeleton, false);
+    const motion::Motion artifact = corpus::to_motion(with.poses, with.roots, config.fps);
+    const motion::Motion twin = corpus::to_motion(without.poses, without.roots, config.fps);
+    // The regenerated clip must be the file: otherwise the settings read back are not the
+    // ones the corpus was made with.
+    if (plan->id != clip.id || artifact.frames() != file->frames() ||
+        !artifact.root_position.isApprox(file->root_position, 1e-5) ||
+        !artifact.local_rotation.isApprox(file->local_rotation, 1e-5)) {
+      std::fprintf(stderr, "twins: clip %s does not regenerate from the manifest's settings\n",
+                   clip.id.c_str());
+      return 1;
+    }
+    const int n = std::min(artifact.frames(), twin.frames());
+    for (const auto& label : clip.artifacts) {
+      const int mid = (label.start_frame + label.end_frame) / 2;
+      const int start = std::clamp(mid - 75, 0, std::max(n - 150, 0));
+      const int frames = std::min(150, n - start);
+      auto a = scorer.score(motion::slice(artifact, start, frames));
+      auto t = scorer.score(motion::slice(twin, start, frames));
+      if (!a || !t) {
+        std::fprintf(stderr, "%s@%d: %s\n", clip.id.c_str(), start,
+                     (!a ? a.error() : t.error()).message.c_str());
+        return 1;
+      }
+      // How far the artifact moves the reference: the largest joint displacement (m).
+      const auto pa = motion::forward_kinematics(motion::slice(artifact, start, frames), skeleton).positions;
+      const auto pt = motion::forward_kinematics(motion::slice(twin, start, frames), skeleton).positions;
+      double moved = 0;
+      for (int f = 0; f < frames; ++f)
+        for (int j = 0; j < motion::kNumJoints; ++j)
+          moved = std::max(moved, (pa.block<1, 3>(f, 3 * j) - pt.block<1, 3>(f, 3 * j)).norm());
+      std::printf("  %-8s %-17s frames %4d..%4d  moved %.2f m  twin %.3f %-11s  artifact %.3f %s\n",
+                  clip.id.c_str(), label.type.c_str(), start, start + frames, moved, t->r_imit,
+                  t->failure.c_str(), a->r_imit, a->failure.c_str());
+      for (Pairs* p : {&all, &by_type[label.type]}) {
+        p->twin.push_back(t->r_imit);
+        p->artifact.push_back(a->r_imit);
+        p->twin_failed += t->failed ? 1 : 0;
+        p->artifact_failed += a->failed ? 1 : 0;
+        p->twin_higher += t->r_imit > a->r_imit ? 1 : 0;
+      }
+    }
+  }
+  std::printf("corpus %s: %zu artifact events, each against its clip's clean twin, %.1f s CPU\n",
+              c.dir.c_str(), all.twin.size(), thread_cpu_s() - cpu0);
+  std::printf("  %-22s %6s %12s %12s %14s %10s %8s\n", "type", "pairs", "twin r_imit",
+              "artif. r_imit", "failed t / a", "twin > a", "AUC");
+  auto row = [](const std::string& name, const Pairs& p) {
+    std::printf("  %-22s %6zu %12.4f %12.4f %8d / %-3d %6d (%3.0f %%) %8.3f\n", name.c_str(),
+                p.twin.size(), mean(p.twin), mean(p.artifact), p.twin_failed, p.artifact_failed,
+                p.twin_higher, 100.0 * p.twin_higher / std::max<size_t>(p.twin.size(), 1),
+                auc(p.twin, p.artifact));
+  };
+  row("all", all);
+  for (const auto& [type, p] : by_type) row("  " + type, p);
+  std::printf("  (AUC: the twins' windows against the artifact windows, unpaired, as in `corpus`)\n");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -433,9 +541,10 @@ int main(int argc, char** argv) {
   if (mode == "corpus") return run_corpus(*c, stride);
   if (mode == "diag") return run_diag(*c, repeats);
   if (mode == "speeds") return run_speeds(*c);
+  if (mode == "twins") return run_twins(*c);
   if (mode == "frames") return run_frames(*c, std::getenv("DANCERL_CLIP"), stride);
   std::fprintf(stderr,
-               "usage: physics_bench timing|corpus|diag|speeds|frames [--corpus DIR] [--repeats N] "
+               "usage: physics_bench timing|corpus|twins|diag|speeds|frames [--corpus DIR] [--repeats N] "
                "[--stride FRAMES]\n");
   return 2;
 }

@@ -35,7 +35,61 @@ std::vector<std::vector<std::string_view>> assign_artifacts(const CorpusConfig& 
   return events;
 }
 
+// The track's cast: dancers_per_track distinct dancers of the pool, in pool order.
+std::vector<int> track_cast(const CorpusConfig& config, int track) {
+  std::vector<int> cast(static_cast<size_t>(config.dancer_pool));
+  std::iota(cast.begin(), cast.end(), 0);
+  Rng cast_rng = Rng::derive(config.seed, "cast", static_cast<uint64_t>(track));
+  cast_rng.shuffle(std::span<int>(cast));
+  cast.resize(static_cast<size_t>(config.dancers_per_track));
+  std::sort(cast.begin(), cast.end());
+  return cast;
+}
+
+ClipPlan make_clip_plan(const CorpusConfig& config, const TrackSpec& spec,
+                        const DancerProfile& dancer, size_t clip_index,
+                        std::span<const std::string_view> events) {
+  ClipPlan plan;
+  plan.id = spec.id + "_" + dancer.id;
+  DanceRequest& request = plan.request;
+  request.track = spec;
+  request.dancer = dancer;
+  request.seed = Rng::derive(config.seed, "clip", clip_index).next();
+  request.fps = config.fps;
+  const int frames = static_cast<int>(std::floor(spec.duration_s * config.fps));
+  Rng artifact_rng = Rng::derive(config.seed, "artifact-place", clip_index);
+  plan.artifacts = plan_artifacts(events, frames, config.fps, artifact_rng);
+  request.no_flight = plan.artifacts.no_flight;
+  request.skate = plan.artifacts.skate;
+  return plan;
+}
+
 }  // namespace
+
+Result<ClipPlan> plan_clip(const CorpusConfig& config, int clip_index) {
+  if (auto ok = check_config(config); !ok) return std::unexpected(ok.error());
+  const int clips_total = config.tracks * config.dancers_per_track;
+  if (clip_index < 0 || clip_index >= clips_total)
+    return fail("clip index " + std::to_string(clip_index) + " out of range: the corpus has " +
+                std::to_string(clips_total) + " clips");
+  const int t = clip_index / config.dancers_per_track;
+  const int k = clip_index % config.dancers_per_track;
+  const TrackSpec spec =
+      make_track_spec(config.seed, t, kStyles[static_cast<size_t>(t % kNumStyles)]);
+  const int d = track_cast(config, t)[static_cast<size_t>(k)];
+  const auto events = assign_artifacts(config, clips_total);
+  return make_clip_plan(config, spec, make_dancer(config.seed, d),
+                        static_cast<size_t>(clip_index), events[static_cast<size_t>(clip_index)]);
+}
+
+Dance synthesize_clip(const ClipPlan& plan, const motion::Skeleton& skeleton,
+                      bool with_artifacts) {
+  DanceRequest request = plan.request;
+  if (!with_artifacts) request.skate.clear();
+  Dance dance = synthesize_dance(request, skeleton);
+  if (with_artifacts) apply_artifacts(dance, plan.artifacts, skeleton);
+  return dance;
+}
 
 Status check_config(const CorpusConfig& config) {
   if (config.tracks < 1 || config.tracks > 1000) return fail("--tracks must be in [1, 1000]");
@@ -109,12 +163,7 @@ Result<Corpus> make_corpus(const CorpusConfig& config, const std::string& dir,
     if (progress) progress(++files_done, files_total, info.file);
 
     // The track's cast: dancers_per_track distinct dancers of the pool.
-    std::vector<int> cast(pool.size());
-    std::iota(cast.begin(), cast.end(), 0);
-    Rng cast_rng = Rng::derive(config.seed, "cast", t);
-    cast_rng.shuffle(std::span<int>(cast));
-    cast.resize(static_cast<size_t>(config.dancers_per_track));
-    std::sort(cast.begin(), cast.end());
+    const std::vector<int> cast = track_cast(config, static_cast<int>(t));
     for (size_t k = 0; k < cast.size(); ++k) {
       const DancerProfile& dancer = pool[static_cast<size_t>(cast[k])];
       const size_t clip_index = t * cast.size() + k;
@@ -125,21 +174,10 @@ Result<Corpus> make_corpus(const CorpusConfig& config, const std::string& dir,
       clip.file = "motions/" + clip.id + ".motion";
       clip.fps = config.fps;
 
-      DanceRequest request;
-      request.track = spec;
-      request.dancer = dancer;
-      request.seed = Rng::derive(config.seed, "clip", clip_index).next();
-      request.fps = config.fps;
-      const int frames = static_cast<int>(std::floor(spec.duration_s * config.fps));
-      Rng artifact_rng = Rng::derive(config.seed, "artifact-place", clip_index);
-      const ArtifactPlan plan =
-          plan_artifacts(events[clip_index], frames, config.fps, artifact_rng);
-      request.no_flight = plan.no_flight;
-      request.skate = plan.skate;
-      Dance dance = synthesize_dance(request, skeleton);
-      apply_artifacts(dance, plan, skeleton);
+      const ClipPlan plan = make_clip_plan(config, spec, dancer, clip_index, events[clip_index]);
+      const Dance dance = synthesize_clip(plan, skeleton);
       clip.frames = dance.frames();
-      clip.artifacts = plan.labels;
+      clip.artifacts = plan.artifacts.labels;
       for (const MoveLabel& m : dance.moves)
         clip.moves.push_back({m.name, m.start_frame, m.end_frame, m.mirrored});
       const motion::Motion motion = to_motion(dance.poses, dance.roots, config.fps);

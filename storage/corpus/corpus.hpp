@@ -8,6 +8,9 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "core/motion/skeleton.hpp"
+#include "storage/corpus/artifacts.hpp"
+#include "storage/corpus/choreography.hpp"
 #include "storage/corpus/manifest.hpp"
 
 namespace dancerl::corpus {
@@ -25,6 +28,22 @@ struct CorpusConfig {
 
 // Checks the ranges (one-line error naming the setting).
 Status check_config(const CorpusConfig& config);
+
+// What decides one clip of the corpus `config` makes: clip `clip_index` is the track's
+// index times dancers_per_track plus the dancer's place in the track's cast (the order of
+// the manifest's clips).
+struct ClipPlan {
+  std::string id;  // track id + "_" + dancer id
+  DanceRequest request;
+  ArtifactPlan artifacts;  // no labels for a clean clip
+};
+Result<ClipPlan> plan_clip(const CorpusConfig& config, int clip_index);
+
+// The clip's dance, as make_corpus writes it, or (with_artifacts = false) its clean twin:
+// the same request without the skating windows and without the arm and floating events,
+// keeping the same no-jump ranges, so that the two differ only by the artifacts.
+Dance synthesize_clip(const ClipPlan& plan, const motion::Skeleton& skeleton,
+                      bool with_artifacts = true);
 
 // Called after every written file: (files done, files in all, the file's name).
 using CorpusProgress = std::function<void(int done, int total, const std::string& item)>;

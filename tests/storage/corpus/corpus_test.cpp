@@ -166,6 +166,64 @@ TEST(CorpusIntegration, SameSeedGivesTheSameBytes) {
   EXPECT_EQ(differ_from_other, files);
 }
 
+// plan_clip + synthesize_clip give the clip make_corpus wrote, and without artifacts its
+// clean twin: the arm and floating events change only their labels' frames, skating the
+// grounding from its label on; a clean clip's twin is the clip.
+TEST(CorpusIntegration, EveryClipRegeneratesFromItsPlanAndItsTwinLacksOnlyTheArtifacts) {
+  CorpusConfig config;
+  config.tracks = 5;
+  config.dancers_per_track = 2;
+  config.artifact_share = 0.5;
+  const testing::TempDir tmp("clip_plans");
+  ASSERT_TRUE(make_corpus(config, tmp.path()));
+  const auto corpus = load_corpus(tmp.path());
+  ASSERT_TRUE(corpus) << corpus.error().message;
+  ASSERT_EQ(corpus->clips.size(), 10u);
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  int with_events = 0;
+  for (size_t i = 0; i < corpus->clips.size(); ++i) {
+    const ClipInfo& clip = corpus->clips[i];
+    const auto plan = plan_clip(config, static_cast<int>(i));
+    ASSERT_TRUE(plan) << plan.error().message;
+    EXPECT_EQ(plan->id, clip.id);
+    ASSERT_EQ(plan->artifacts.labels.size(), clip.artifacts.size()) << clip.id;
+    const auto file = motion::read_motion(corpus->clip_path(clip));
+    ASSERT_TRUE(file) << file.error().message;
+    const Dance with = synthesize_clip(*plan, skeleton);
+    const Dance without = synthesize_clip(*plan, skeleton, false);
+    const motion::Motion a = to_motion(with.poses, with.roots, config.fps);
+    const motion::Motion t = to_motion(without.poses, without.roots, config.fps);
+    ASSERT_EQ(a.frames(), file->frames()) << clip.id;
+    EXPECT_LE((a.local_rotation - file->local_rotation).cwiseAbs().maxCoeff(), 1e-6) << clip.id;
+    EXPECT_LE((a.root_position - file->root_position).cwiseAbs().maxCoeff(), 1e-6) << clip.id;
+    ASSERT_EQ(t.frames(), a.frames()) << clip.id;
+    auto differs = [&](int f) {
+      return !a.local_rotation.row(f).isApprox(t.local_rotation.row(f), 1e-12) ||
+             !a.root_position.row(f).isApprox(t.root_position.row(f), 1e-12);
+    };
+    bool skates = false;
+    for (const ArtifactLabel& label : clip.artifacts) {
+      skates = skates || label.type == kFootSkate;
+      int changed = 0;
+      for (int f = label.start_frame; f < label.end_frame; ++f) changed += differs(f);
+      EXPECT_GT(changed, (label.end_frame - label.start_frame) / 2) << clip.id << " " << label.type;
+    }
+    with_events += !clip.artifacts.empty();
+    if (skates) continue;
+    for (int f = 0; f < a.frames(); ++f) {
+      bool in_label = false;
+      for (const ArtifactLabel& label : clip.artifacts)
+        in_label = in_label || (f >= label.start_frame && f < label.end_frame);
+      if (!in_label) {
+        EXPECT_FALSE(differs(f)) << clip.id << " frame " << f;
+      }
+    }
+  }
+  EXPECT_EQ(with_events, 5);
+  EXPECT_FALSE(plan_clip(config, 10));
+  EXPECT_FALSE(plan_clip(config, -1));
+}
+
 TEST(CorpusIntegration, CommandLineMakesAndDescribesACorpus) {
   const testing::TempDir dir_tmp("cli_corpus");
   const std::string& dir = dir_tmp.path();
