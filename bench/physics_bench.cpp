@@ -5,7 +5,8 @@
 //     against sampling the same clip with the `small` denoiser (50 guided DDIM steps,
 //     random-init weights, one worker): CPU seconds of this thread / process. Goals (issue
 //     3): scoring <= 50 ms and <= 0.2 x sampling. Also times the scoring with MuJoCo's PGS
-//     solver (10 iterations) instead of the default Newton, interleaved with its repeats.
+//     solver (10 iterations) instead of the default Newton, with the PD's damping as
+//     armature (HumanoidConfig::damping_as_armature), and with both, repeats interleaved.
 //
 //   physics_bench corpus [--corpus DIR] [--stride FRAMES]
 //     acceptance 6: every clip of the corpus cut into 5 s windows; windows overlapping an
@@ -38,6 +39,7 @@
 //   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
 //   DANCERL_TMAX (residual torque bound x weight x height),
 //   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m),
+//   DANCERL_ARMDAMP (0/1: HumanoidConfig::damping_as_armature),
 //   DANCERL_SOLVER (newton, the default, or pgs), DANCERL_ITER (solver iterations).
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
@@ -47,6 +49,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -108,24 +111,33 @@ int run_timing(const corpus::Corpus& c, int repeats) {
     std::fprintf(stderr, "%s\n", clip.error().message.c_str());
     return 1;
   }
-  // The default (Newton, 50 iterations) and PGS with 10 iterations (round 6 of
-  // core/physics/README.md), repeats interleaved so that both see the same machine.
+  // The default (Newton, 50 iterations), PGS with 10 iterations (round 6 of
+  // core/physics/README.md) and the PD's damping as armature (round 9), alone and with PGS;
+  // repeats interleaved so that all see the same machine.
   struct Timed {
-    explicit Timed(const physics::ScoreConfig& config) : scorer(config) {}
+    Timed(std::string n, const physics::ScoreConfig& config) : name(std::move(n)), scorer(config) {}
+    std::string name;
     physics::Scorer scorer;
     double cpu = 0, imitate_wall = 0, metrics_wall = 0;  // sums over the repeats
     physics::Score last;
   };
-  physics::ScoreConfig pgs_config;
-  pgs_config.humanoid.solver = physics::HumanoidConfig::Solver::kPgs;
-  pgs_config.humanoid.solver_iterations = 10;
-  Timed newton(physics::ScoreConfig{}), pgs(pgs_config);
-  for (Timed* t : {&newton, &pgs}) {
+  physics::ScoreConfig pgs, armature, armature_pgs;
+  for (physics::ScoreConfig* c : {&pgs, &armature_pgs}) {
+    c->humanoid.solver = physics::HumanoidConfig::Solver::kPgs;
+    c->humanoid.solver_iterations = 10;
+  }
+  for (physics::ScoreConfig* c : {&armature, &armature_pgs}) c->humanoid.damping_as_armature = true;
+  std::vector<std::unique_ptr<Timed>> timed;
+  timed.push_back(std::make_unique<Timed>("default", physics::ScoreConfig{}));
+  timed.push_back(std::make_unique<Timed>("MuJoCo's PGS solver, 10 iterations", pgs));
+  timed.push_back(std::make_unique<Timed>("the PD's damping as armature", armature));
+  timed.push_back(std::make_unique<Timed>("the PD's damping as armature, PGS 10", armature_pgs));
+  for (auto& t : timed) {
     if (!t->scorer.ok()) return 1;
     (void)t->scorer.score(*clip);  // warm-up: the mjData is made once
   }
   for (int i = 0; i < repeats; ++i) {
-    for (Timed* t : {&newton, &pgs}) {
+    for (auto& t : timed) {
       const double cpu0 = thread_cpu_s();
       auto s = t->scorer.score(*clip);
       t->cpu += thread_cpu_s() - cpu0;
@@ -138,7 +150,8 @@ int run_timing(const corpus::Corpus& c, int repeats) {
       t->last = std::move(*s);
     }
   }
-  const double score_cpu = newton.cpu / repeats, pgs_cpu = pgs.cpu / repeats;
+  const Timed& newton = *timed.front();
+  const double score_cpu = newton.cpu / repeats;
   const physics::Score& last = newton.last;
 
   const diffusion::DenoiserConfig config = diffusion::DenoiserConfig::small();
@@ -164,9 +177,10 @@ int run_timing(const corpus::Corpus& c, int repeats) {
       "  score one clip (imitation + rewards + metrics), 1 core: %7.1f ms CPU"
       "  (wall: imitation+rewards %.1f ms, metrics %.1f ms)   goal <= 50 ms\n",
       1e3 * score_cpu, 1e3 * newton.imitate_wall / repeats, 1e3 * newton.metrics_wall / repeats);
-  std::printf("  the same with MuJoCo's PGS solver, 10 iterations: %7.1f ms CPU"
-              "  (PGS / Newton %.2f; PGS r_imit %.4f)\n",
-              1e3 * pgs_cpu, pgs_cpu / score_cpu, pgs.last.r_imit);
+  for (size_t k = 1; k < timed.size(); ++k)
+    std::printf("  the same with %-38s %7.1f ms CPU  (%.2f of the default; r_imit %.4f)\n",
+                (timed[k]->name + ":").c_str(), 1e3 * timed[k]->cpu / repeats,
+                timed[k]->cpu / newton.cpu, timed[k]->last.r_imit);
   std::printf("  sample one clip, small denoiser, 50 guided DDIM steps, 1 worker: %7.1f ms CPU\n",
               1e3 * sample_cpu);
   std::printf("  ratio score / sample: %.3f   goal <= 0.2\n", score_cpu / sample_cpu);
@@ -188,6 +202,7 @@ physics::ScoreConfig bench_config() {
   physics::ScoreConfig config;
   config.features = false;
   if (std::getenv("DANCERL_NOSELF")) config.humanoid.self_collision = false;
+  if (const char* v = std::getenv("DANCERL_ARMDAMP")) config.humanoid.damping_as_armature = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_NET")) config.imitator.limit_net_torque = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_RESET")) config.imitator.reset_on_failure = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_STOP")) config.imitator.stop_at_failure = std::atoi(v);

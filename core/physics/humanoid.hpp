@@ -85,6 +85,14 @@ struct HumanoidConfig {
   // so at gimbal lock (middle hinge at +-90 deg) the mass matrix loses rank and MuJoCo
   // reports huge accelerations (with 0, 105 clean 5 s corpus windows went unstable).
   double armature = 0.01;
+  // The PD's damping made implicit through the inertia instead of MuJoCo's joint damping: no
+  // joint damping, armature + timestep x kd per hinge, the controller applying -kd qdot
+  // itself. Off contact it is the same Euler step ((M + h kd) qacc = f - kd qdot); MuJoCo's
+  // implicit damping factorizes M + h kd a second time every step, after solving the
+  // constraints for M alone. Measured (core/physics/README.md, round 9): 0.91 of the time,
+  // corpus clean r_imit 0.831 vs 0.808, 89 vs 125 falls of 637, AUC 0.616 vs 0.549. Off by
+  // default: it would change every reward the README's tables rest on.
+  bool damping_as_armature = false;
   // MuJoCo's constraint solver. Newton (50 iterations; it converges in a few) is the
   // default. PGS with 10 iterations scores a 5 s clip in 0.76 of the time and tracks the
   // corpus as well (physics_bench corpus, stride 75: clean r_imit 0.814 vs 0.808, 103 vs 125

@@ -415,7 +415,8 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
     // holds the subtree; a subtree on the floor is carried by the contacts instead.
     const bool hanging = (kSubtree[j] & touching) == 0;
     for (int i = 0; i < 3; ++i) {
-      const double kd = m->dof_damping[a.dof + i], qdot = d->qvel[a.dof + i];
+      const double kd = a.gains.kd, qdot = d->qvel[a.dof + i];
+      const bool model_damps = m->dof_damping[a.dof + i] > 0;
       double tau = p[i] + kd * rates[i];
       if (hanging) tau += d->qfrc_bias[a.dof + i];
       if (ff) tau += feed(ff->joint, a.dof + i);
@@ -423,12 +424,14 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
         // The motor limit bounds the PD's whole output, kp e + kd (qdot_ref - qdot) + ff:
         // MuJoCo's implicit damping -kd qdot is part of it, so the motor may add kd qdot on
         // top (through qfrc_applied). Otherwise the damping eats the torque budget and caps
-        // every joint's speed at limit / kd (3 rad/s for a shoulder).
+        // every joint's speed at limit / kd (3 rad/s for a shoulder). With the damping as
+        // armature (HumanoidConfig) the model does not damp and ctrl is the whole output.
         d->ctrl[a.actuator + i] =
             std::clamp(tau - kd * qdot, -a.torque_limit_nm, a.torque_limit_nm);
-        d->qfrc_applied[a.dof + i] = kd * qdot;
+        d->qfrc_applied[a.dof + i] = model_damps ? kd * qdot : 0.0;
       } else {
         d->ctrl[a.actuator + i] = std::clamp(tau, -a.torque_limit_nm, a.torque_limit_nm);
+        d->qfrc_applied[a.dof + i] = model_damps ? 0.0 : -kd * qdot;
       }
     }
   }

@@ -246,5 +246,49 @@ TEST(Humanoid, CarriesTheConfiguredSolver) {
   EXPECT_EQ((*pgs)->model()->opt.iterations, 10);
 }
 
+
+// The option moves the PD's damping from MuJoCo's joint damping into the inertia: no joint
+// damping, armature + timestep x kd per hinge. Off contact and limits one Euler step is the
+// same as MuJoCo's implicit damping once the model's owner applies -kd qdot itself.
+TEST(Humanoid, DampingAsArmatureStepsLikeImplicitDamping) {
+  HumanoidConfig config;
+  config.damping_as_armature = true;
+  const auto built = make_humanoid(make_skeleton(1.70), config);
+  ASSERT_TRUE(built.has_value()) << built.error().message;
+  const Humanoid& moved = **built;
+  const Humanoid& plain = humanoid();
+  const mjModel* a = moved.model();
+  const mjModel* b = plain.model();
+  ASSERT_EQ(a->nv, b->nv);
+  for (int j = 1; j < kNumJoints; ++j)
+    for (int i = 0; i < 3; ++i) {
+      const int dof = moved.joint(j).dof + i;
+      EXPECT_EQ(a->dof_damping[dof], 0.0);
+      EXPECT_NEAR(a->dof_armature[dof],
+                  config.armature + config.timestep_s * moved.joint(j).gains.kd, 1e-12);
+      EXPECT_NEAR(b->dof_armature[dof], config.armature, 1e-12);
+    }
+  // The rest pose 1 m above the floor (no contact, every hinge inside its limits), turning
+  // hinges, no motor torque: one step of each.
+  DataPtr da = moved.make_data(), db = plain.make_data();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> speed(-2.0, 2.0);
+  for (mjData* d : {da.get(), db.get()}) d->qpos[moved.joint(kPelvis).qpos + 2] += 1.0;
+  for (int v = 0; v < a->nv; ++v) da->qvel[v] = db->qvel[v] = speed(rng);
+  for (int v = 0; v < a->nv; ++v) da->qfrc_applied[v] = -b->dof_damping[v] * da->qvel[v];
+  mj_step(a, da.get());
+  mj_step(b, db.get());
+  EXPECT_EQ(da->ncon, 0);
+  EXPECT_EQ(db->ncon, 0);
+  EXPECT_EQ(da->nefc, 0);
+  double worst = 0, largest = 0;
+  for (int v = 0; v < a->nv; ++v) {
+    worst = std::max(worst, std::abs(da->qvel[v] - db->qvel[v]));
+    largest = std::max(largest, std::abs(db->qvel[v]));
+  }
+  EXPECT_GT(largest, 0.5);
+  EXPECT_LT(worst, 1e-9) << "largest velocity " << largest;
+}
+
 }  // namespace
 }  // namespace dancerl::physics

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <limits>
 #include <thread>
@@ -83,6 +84,33 @@ TEST_F(Imitate, PlausibleDanceIsTrackedWithASmallResidual) {
   EXPECT_LT(max_of(im.body_distance_m), 0.05);
   EXPECT_LT(im.mean_residual_force_bw(), 0.1);
   EXPECT_GT(r_imit(reference, im), 0.97);
+}
+
+// HumanoidConfig::damping_as_armature (the controller then applies -kd qdot itself): standing
+// still and the squat dance are tracked as closely as with MuJoCo's joint damping.
+TEST_F(Imitate, DampingAsArmatureTracksAsClosely) {
+  HumanoidConfig config;
+  config.damping_as_armature = true;
+  auto h = make_humanoid(make_skeleton(1.70), config);
+  ASSERT_TRUE(h.has_value()) << h.error().message;
+  const TrackingImitator imitator(*h, ImitatorConfig{});
+  const Motion standing = testing::standing(150, skeleton());
+  const auto still = imitator.imitate(standing);
+  ASSERT_TRUE(still.has_value()) << still.error().message;
+  EXPECT_FALSE(still->failed);
+  EXPECT_LT(max_of(still->body_distance_m), 0.005);
+  EXPECT_LT(still->max_residual_force_bw(), 0.05);
+  EXPECT_GT(r_imit(standing, *still), 0.99);
+  const Motion dance = testing::squat_dance(skeleton());
+  const auto danced = imitator.imitate(dance);
+  ASSERT_TRUE(danced.has_value()) << danced.error().message;
+  EXPECT_FALSE(danced->failed);
+  EXPECT_LT(max_of(danced->body_distance_m), 0.05);
+  EXPECT_LT(danced->mean_residual_force_bw(), 0.1);
+  EXPECT_GT(r_imit(dance, *danced), 0.97);
+  std::printf("damping as armature: standing %.2f mm, squat dance %.1f mm, r_imit %.4f\n",
+              1e3 * max_of(still->body_distance_m), 1e3 * max_of(danced->body_distance_m),
+              r_imit(dance, *danced));
 }
 
 // Acceptance 1 (floating): 0.3 m above the floor for 1 s. The body stays on the floor (the
