@@ -17,10 +17,11 @@
 namespace dancerl::physics {
 namespace {
 
-// Seed 2 passes for all three types. Not every seed does: over seeds 1..7, 17 of the 21
-// (seed, type) pairs score clean > artifact (arm_through_body fails with seeds 1 and 7,
-// floating with 3, foot_skate with 5, all where the controller loses the clean window too:
-// the corpus's dances have hits whose joints move 10-30 m/s for a frame, see the README).
+// Seed 2 passes for all three types. Not every seed does: over seeds 1..7, 19 of the 21
+// (seed, type) pairs score clean > artifact (arm_through_body fails with seed 1, 0.562
+// against 0.577, foot_skate with seed 3, 0.558 against 0.559, where the clean window falls
+// as well); over the corpus's own events, `bench/physics_bench twins`, 13 of 15
+// (core/physics/README.md, round 8).
 constexpr uint64_t kSeed = 2;
 
 struct Pair {
