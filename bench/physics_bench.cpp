@@ -48,6 +48,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -428,8 +429,9 @@ int run_corpus(const corpus::Corpus& c, int stride) {
 }
 
 // Acceptance 6 paired: every artifact event of the corpus against its clip's clean twin
-// (corpus::synthesize_clip without the artifacts: the same music, dancer, moves and no-jump
-// ranges, none of the clip's events), the 5 s window centred on the event scored in both.
+// (corpus::synthesize_clip without the artifacts: the same music, dancer and no-jump ranges,
+// none of the clip's events), the 5 s window centred on the event scored in both. Flags a
+// window whose twin dances other moves (possible after a skate) or that holds another event.
 int run_twins(const corpus::Corpus& c) {
   if (c.generator_version != corpus::kGeneratorVersion || c.tracks.empty() || c.clips.empty() ||
       c.clips.size() % c.tracks.size() != 0) {
@@ -452,7 +454,7 @@ int run_twins(const corpus::Corpus& c) {
     int twin_failed = 0, artifact_failed = 0, twin_higher = 0;
   };
   std::map<std::string, Pairs> by_type;
-  Pairs all;
+  Pairs all, single;  // single: one event in the window, the same moves in both
   const double cpu0 = thread_cpu_s();
   for (size_t i = 0; i < c.clips.size(); ++i) {
     const corpus::ClipInfo& clip = c.clips[i];
@@ -474,17 +476,37 @@ int run_twins(const corpus::Corpus& c) {
     // The regenerated clip must be the file: otherwise the settings read back are not the
     // ones the corpus was made with.
     if (plan->id != clip.id || artifact.frames() != file->frames() ||
-        !artifact.root_position.isApprox(file->root_position, 1e-5) ||
-        !artifact.local_rotation.isApprox(file->local_rotation, 1e-5)) {
+        (artifact.root_position - file->root_position).cwiseAbs().maxCoeff() > 1e-6 ||
+        (artifact.local_rotation - file->local_rotation).cwiseAbs().maxCoeff() > 1e-6) {
       std::fprintf(stderr, "twins: clip %s does not regenerate from the manifest's settings\n",
                    clip.id.c_str());
       return 1;
+    }
+    // Where the two dances stop being the same choreography: the choreographer picks moves
+    // from where the body stands, and a skate leaves the body elsewhere, so after a skate the
+    // twin may dance other moves.
+    int same_moves_until = std::numeric_limits<int>::max();
+    for (size_t k = 0; k < std::max(with.moves.size(), without.moves.size()); ++k) {
+      const bool both = k < with.moves.size() && k < without.moves.size();
+      if (both && with.moves[k].name == without.moves[k].name &&
+          with.moves[k].start_frame == without.moves[k].start_frame &&
+          with.moves[k].end_frame == without.moves[k].end_frame &&
+          with.moves[k].mirrored == without.moves[k].mirrored)
+        continue;
+      same_moves_until = k < with.moves.size() ? with.moves[k].start_frame
+                                               : without.moves[k].start_frame;
+      if (both) same_moves_until = std::min(same_moves_until, without.moves[k].start_frame);
+      break;
     }
     const int n = std::min(artifact.frames(), twin.frames());
     for (const auto& label : clip.artifacts) {
       const int mid = (label.start_frame + label.end_frame) / 2;
       const int start = std::clamp(mid - 75, 0, std::max(n - 150, 0));
       const int frames = std::min(150, n - start);
+      std::string other;  // another event of the clip inside this window
+      for (const auto& l : clip.artifacts)
+        if (&l != &label && l.start_frame < start + frames && l.end_frame > start) other = l.type;
+      const bool diverged = same_moves_until < start + frames;
       auto a = scorer.score(motion::slice(artifact, start, frames));
       auto t = scorer.score(motion::slice(twin, start, frames));
       if (!a || !t) {
@@ -492,17 +514,23 @@ int run_twins(const corpus::Corpus& c) {
                      (!a ? a.error() : t.error()).message.c_str());
         return 1;
       }
-      // How far the artifact moves the reference: the largest joint displacement (m).
+      // How far the artifact moves the reference: the largest joint displacement (m); after a
+      // skate mostly the distance it slid the body.
       const auto pa = motion::forward_kinematics(motion::slice(artifact, start, frames), skeleton).positions;
       const auto pt = motion::forward_kinematics(motion::slice(twin, start, frames), skeleton).positions;
       double moved = 0;
       for (int f = 0; f < frames; ++f)
         for (int j = 0; j < motion::kNumJoints; ++j)
           moved = std::max(moved, (pa.block<1, 3>(f, 3 * j) - pt.block<1, 3>(f, 3 * j)).norm());
-      std::printf("  %-8s %-17s frames %4d..%4d  moved %.2f m  twin %.3f %-11s  artifact %.3f %s\n",
+      std::printf("  %-8s %-17s frames %4d..%4d  moved %.2f m  twin %.3f %-11s  artifact %.3f %-11s",
                   clip.id.c_str(), label.type.c_str(), start, start + frames, moved, t->r_imit,
                   t->failure.c_str(), a->r_imit, a->failure.c_str());
-      for (Pairs* p : {&all, &by_type[label.type]}) {
+      if (diverged) std::printf("  moves differ from frame %d", same_moves_until);
+      if (!other.empty()) std::printf("  window also holds %s", other.c_str());
+      std::printf("\n");
+      Pairs* clean_pair = !diverged && other.empty() ? &single : nullptr;
+      for (Pairs* p : {&all, &by_type[label.type], clean_pair}) {
+        if (!p) continue;
         p->twin.push_back(t->r_imit);
         p->artifact.push_back(a->r_imit);
         p->twin_failed += t->failed ? 1 : 0;
@@ -523,7 +551,10 @@ int run_twins(const corpus::Corpus& c) {
   };
   row("all", all);
   for (const auto& [type, p] : by_type) row("  " + type, p);
-  std::printf("  (AUC: the twins' windows against the artifact windows, unpaired, as in `corpus`)\n");
+  row("one event, same moves", single);
+  std::printf("  (AUC: the twins' windows against the artifact windows, unpaired, as in `corpus`;\n"
+              "   one event, same moves: pairs whose window holds no other event and whose twin\n"
+              "   dances the same moves to the window's end)\n");
   return 0;
 }
 

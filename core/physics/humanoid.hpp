@@ -14,7 +14,8 @@
 // knee could bend sideways or backwards as far as forwards). The hinge order puts the axis
 // of narrowest range, or a limb's twist, in the middle, away from gimbal lock (hinges.hpp).
 // Each hinge has a motor with a torque limit per joint group, and kd as the joint's damping,
-// which MuJoCo's Euler integrator applies implicitly (SETUP.md: explicit damping chatters).
+// which MuJoCo's Euler integrator applies implicitly (SETUP.md: explicit damping chatters);
+// or, with HumanoidConfig::damping_as_armature, h kd in the hinge's armature instead.
 //
 // Contacts: every pair of body parts collides except parent-child (MuJoCo's parent filter,
 // on by default, removes those unless the parent is the world) and the <exclude> pairs of

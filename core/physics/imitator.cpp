@@ -415,8 +415,9 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
     // holds the subtree; a subtree on the floor is carried by the contacts instead.
     const bool hanging = (kSubtree[j] & touching) == 0;
     for (int i = 0; i < 3; ++i) {
-      const double kd = a.gains.kd, qdot = d->qvel[a.dof + i];
-      const bool model_damps = m->dof_damping[a.dof + i] > 0;
+      const bool model_damps = !h.config().damping_as_armature;
+      const double kd = model_damps ? m->dof_damping[a.dof + i] : a.gains.kd;
+      const double qdot = d->qvel[a.dof + i];
       double tau = p[i] + kd * rates[i];
       if (hanging) tau += d->qfrc_bias[a.dof + i];
       if (ff) tau += feed(ff->joint, a.dof + i);

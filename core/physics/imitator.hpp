@@ -8,7 +8,9 @@
 //   The error is the rotation vector e of R_sim^-1 R_ref in the body frame, mapped onto the
 //   three hinges by the hinge Jacobian J (hinges.hpp): tau = kp J^T e + kd qdot_ref, where
 //   qdot_ref solves J qdot = omega_ref (damped least squares) and the -kd qdot half of the
-//   PD is the joint's damping, integrated implicitly by MuJoCo (SETUP.md); clipped to the
+//   PD is the joint's damping, integrated implicitly by MuJoCo (SETUP.md; with
+//   HumanoidConfig::damping_as_armature the controller applies it and the hinge's armature
+//   carries h kd, core/physics/README.md round 9); clipped to the
 //   motor's torque limit (the net torque, damping included: limit_net_torque). Working on
 //   rotations rather than on three target Euler angles
 //   avoids jumps of the targets near gimbal lock and at +-pi.

@@ -41,7 +41,9 @@ Result<ClipPlan> plan_clip(const CorpusConfig& config, int clip_index);
 
 // The clip's dance, as make_corpus writes it, or (with_artifacts = false) its clean twin:
 // the same request without the skating windows and without the arm and floating events,
-// keeping the same no-jump ranges, so that the two differ only by the artifacts.
+// keeping the same no-jump ranges. The arm and floating events change only their labels'
+// frames; a skate leaves the body elsewhere, and since the choreographer picks moves from
+// where the body stands, the twin may dance other moves after it (compare Dance::moves).
 Dance synthesize_clip(const ClipPlan& plan, const motion::Skeleton& skeleton,
                       bool with_artifacts = true);
 

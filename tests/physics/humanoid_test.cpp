@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <vector>
 
 #include "core/motion/fk.hpp"
 
@@ -275,19 +276,22 @@ TEST(Humanoid, DampingAsArmatureStepsLikeImplicitDamping) {
   std::uniform_real_distribution<double> speed(-2.0, 2.0);
   for (mjData* d : {da.get(), db.get()}) d->qpos[moved.joint(kPelvis).qpos + 2] += 1.0;
   for (int v = 0; v < a->nv; ++v) da->qvel[v] = db->qvel[v] = speed(rng);
+  const std::vector<double> before(db->qvel, db->qvel + a->nv);
   for (int v = 0; v < a->nv; ++v) da->qfrc_applied[v] = -b->dof_damping[v] * da->qvel[v];
   mj_step(a, da.get());
   mj_step(b, db.get());
   EXPECT_EQ(da->ncon, 0);
   EXPECT_EQ(db->ncon, 0);
   EXPECT_EQ(da->nefc, 0);
+  // The change of velocity (MuJoCo's qacc of the damped model is the one before its implicit
+  // damping, so the velocities are what to compare).
   double worst = 0, largest = 0;
   for (int v = 0; v < a->nv; ++v) {
     worst = std::max(worst, std::abs(da->qvel[v] - db->qvel[v]));
-    largest = std::max(largest, std::abs(db->qvel[v]));
+    largest = std::max(largest, std::abs(db->qvel[v] - before[v]));
   }
-  EXPECT_GT(largest, 0.5);
-  EXPECT_LT(worst, 1e-9) << "largest velocity " << largest;
+  EXPECT_GT(largest, 0.05);  // rad/s in one step: the damping decelerates every hinge
+  EXPECT_LT(worst, 1e-9 * largest) << "largest change " << largest << ", worst difference " << worst;
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <ctime>
 #include <limits>
 #include <thread>
@@ -108,9 +107,18 @@ TEST_F(Imitate, DampingAsArmatureTracksAsClosely) {
   EXPECT_LT(max_of(danced->body_distance_m), 0.05);
   EXPECT_LT(danced->mean_residual_force_bw(), 0.1);
   EXPECT_GT(r_imit(dance, *danced), 0.97);
-  std::printf("damping as armature: standing %.2f mm, squat dance %.1f mm, r_imit %.4f\n",
-              1e3 * max_of(still->body_distance_m), 1e3 * max_of(danced->body_distance_m),
-              r_imit(dance, *danced));
+  RecordProperty("armature_standing_mm", std::to_string(1e3 * max_of(still->body_distance_m)));
+  RecordProperty("armature_squat_r_imit", std::to_string(r_imit(dance, *danced)));
+  // Without the net torque limit the controller applies -kd qdot outside the motor's budget.
+  ImitatorConfig gross;
+  gross.limit_net_torque = false;
+  const auto held = TrackingImitator(*h, gross).imitate(standing);
+  ASSERT_TRUE(held.has_value()) << held.error().message;
+  EXPECT_FALSE(held->failed);
+  EXPECT_LT(max_of(held->body_distance_m), 0.005);
+  const auto plain = TrackingImitator(humanoid_, gross).imitate(standing);
+  ASSERT_TRUE(plain.has_value()) << plain.error().message;
+  EXPECT_NEAR(max_of(held->body_distance_m), max_of(plain->body_distance_m), 0.002);
 }
 
 // Acceptance 1 (floating): 0.3 m above the floor for 1 s. The body stays on the floor (the

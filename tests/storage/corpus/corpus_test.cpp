@@ -210,6 +210,13 @@ TEST(CorpusIntegration, EveryClipRegeneratesFromItsPlanAndItsTwinLacksOnlyTheArt
     }
     with_events += !clip.artifacts.empty();
     if (skates) continue;
+    // The arm and floating events leave the choreography alone (after a skate the body
+    // stands elsewhere, and the choreographer picks moves from where it stands).
+    ASSERT_EQ(with.moves.size(), without.moves.size()) << clip.id;
+    for (size_t k = 0; k < with.moves.size(); ++k) {
+      EXPECT_EQ(with.moves[k].name, without.moves[k].name) << clip.id;
+      EXPECT_EQ(with.moves[k].start_frame, without.moves[k].start_frame) << clip.id;
+    }
     for (int f = 0; f < a.frames(); ++f) {
       bool in_label = false;
       for (const ArtifactLabel& label : clip.artifacts)
