@@ -485,19 +485,15 @@ int run_twins(const corpus::Corpus& c) {
     // Where the two dances stop being the same choreography: the choreographer picks moves
     // from where the body stands, and a skate leaves the body elsewhere, so after a skate the
     // twin may dance other moves.
-    int same_moves_until = std::numeric_limits<int>::max();
-    for (size_t k = 0; k < std::max(with.moves.size(), without.moves.size()); ++k) {
-      const bool both = k < with.moves.size() && k < without.moves.size();
-      if (both && with.moves[k].name == without.moves[k].name &&
-          with.moves[k].start_frame == without.moves[k].start_frame &&
-          with.moves[k].end_frame == without.moves[k].end_frame &&
-          with.moves[k].mirrored == without.moves[k].mirrored)
-        continue;
-      same_moves_until = k < with.moves.size() ? with.moves[k].start_frame
-                                               : without.moves[k].start_frame;
-      if (both) same_moves_until = std::min(same_moves_until, without.moves[k].start_frame);
-      break;
-    }
+    auto same = [](const corpus::MoveLabel& x, const corpus::MoveLabel& y) {
+      return x.name == y.name && x.start_frame == y.start_frame && x.end_frame == y.end_frame &&
+             x.mirrored == y.mirrored;
+    };
+    const auto [w, o] = std::mismatch(with.moves.begin(), with.moves.end(), without.moves.begin(),
+                                      without.moves.end(), same);
+    constexpr int kNever = std::numeric_limits<int>::max();
+    const int same_moves_until = std::min(w == with.moves.end() ? kNever : w->start_frame,
+                                          o == without.moves.end() ? kNever : o->start_frame);
     const int n = std::min(artifact.frames(), twin.frames());
     for (const auto& label : clip.artifacts) {
       const int mid = (label.start_frame + label.end_frame) / 2;

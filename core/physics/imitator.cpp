@@ -388,6 +388,7 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
   const mjModel* m = h.model();
   static const std::array<std::uint32_t, kNumJoints> kSubtree = subtree_masks();
   const std::uint32_t touching = c.gravity_compensation && !ff ? floor_contacts(h, d) : ~0u;
+  const bool model_damps = !h.config().damping_as_armature;  // MuJoCo applies -kd qdot
   auto feed = [&](const RowMatrixXd& table, int column) {
     return (1 - t.s) * table(t.frame, column) + t.s * table(t.next, column);
   };
@@ -415,7 +416,6 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
     // holds the subtree; a subtree on the floor is carried by the contacts instead.
     const bool hanging = (kSubtree[j] & touching) == 0;
     for (int i = 0; i < 3; ++i) {
-      const bool model_damps = !h.config().damping_as_armature;
       const double kd = model_damps ? m->dof_damping[a.dof + i] : a.gains.kd;
       const double qdot = d->qvel[a.dof + i];
       double tau = p[i] + kd * rates[i];

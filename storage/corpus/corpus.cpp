@@ -162,19 +162,17 @@ Result<Corpus> make_corpus(const CorpusConfig& config, const std::string& dir,
       return std::unexpected(ok.error());
     if (progress) progress(++files_done, files_total, info.file);
 
-    // The track's cast: dancers_per_track distinct dancers of the pool.
     const std::vector<int> cast = track_cast(config, static_cast<int>(t));
     for (size_t k = 0; k < cast.size(); ++k) {
       const DancerProfile& dancer = pool[static_cast<size_t>(cast[k])];
       const size_t clip_index = t * cast.size() + k;
+      const ClipPlan plan = make_clip_plan(config, spec, dancer, clip_index, events[clip_index]);
       ClipInfo clip;
-      clip.id = spec.id + "_" + dancer.id;
+      clip.id = plan.id;
       clip.track = spec.id;
       clip.dancer = dancer.id;
       clip.file = "motions/" + clip.id + ".motion";
       clip.fps = config.fps;
-
-      const ClipPlan plan = make_clip_plan(config, spec, dancer, clip_index, events[clip_index]);
       const Dance dance = synthesize_clip(plan, skeleton);
       clip.frames = dance.frames();
       clip.artifacts = plan.artifacts.labels;

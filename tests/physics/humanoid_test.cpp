@@ -247,7 +247,6 @@ TEST(Humanoid, CarriesTheConfiguredSolver) {
   EXPECT_EQ((*pgs)->model()->opt.iterations, 10);
 }
 
-
 // The option moves the PD's damping from MuJoCo's joint damping into the inertia: no joint
 // damping, armature + timestep x kd per hinge. Off contact and limits one Euler step is the
 // same as MuJoCo's implicit damping once the model's owner applies -kd qdot itself.
