@@ -23,8 +23,8 @@
 #    Div_k/Div_g, magnitude, mean r_imit. Two projection rows: with the scoring humanoid's
 #    residual bound (0.2 body weights: flight and balance on nothing stay untrackable) and
 #    with a bound of 1 body weight, which can carry the pelvis while the feet slide (README).
-# 3. bench/results/paper_tables.md (the table, the date, the machine, the wall time, the
-#    command), bench/results/paper_tables.png (held-out penetration rate and magnitude over
+# 3. experiments/paper-table/paper_tables.md (the table, the date, the machine, the wall time, the
+#    command), experiments/paper-table/paper_tables.png (held-out penetration rate and magnitude over
 #    the fine-tuning iterations of both runs) and runs/paper-<time>/side_by_side.mp4 (one test
 #    track, base on the left, fine-tuned on the right, penetrating parts red, with its music).
 #
@@ -65,7 +65,7 @@ done
 base=models/base-small.ckpt
 stamp=$(date +%Y%m%d-%H%M%S)
 dir="runs/paper-$stamp"
-mkdir -p "$dir" bench/results
+mkdir -p "$dir" experiments/paper-table
 db="$dir/metrics.db"
 start=$(date +%s)
 read -r -a extra <<< "${PAPER_LAUNCH_OPTIONS:-}"
@@ -91,7 +91,7 @@ end=$(date +%s)
 
 "$dancerl" plot --db "$db" --metric eval.penetration_rate --metric eval.magnitude \
   --run "paper-$stamp-imit-anti" --run "paper-$stamp-imit-only" \
-  --title "held-out evaluation over fine-tuning (dancerl, embedded corpus)" --out bench/results/paper_tables.png
+  --title "held-out evaluation over fine-tuning (dancerl, embedded corpus)" --out experiments/paper-table/paper_tables.png
 
 # One test track, seed 0: base (left) against fine-tuned (right). bench/paper_tables names
 # a row's files after its name with every other character than a letter or digit as '_'.
@@ -130,6 +130,6 @@ for r in rows:
 '
   echo
   echo "![penetration rate and magnitude over fine-tuning](paper_tables.png)"
-} > bench/results/paper_tables.md
+} > experiments/paper-table/paper_tables.md
 echo
-echo "wrote bench/results/paper_tables.md, bench/results/paper_tables.png, $dir/side_by_side.mp4"
+echo "wrote experiments/paper-table/paper_tables.md, experiments/paper-table/paper_tables.png, $dir/side_by_side.mp4"
