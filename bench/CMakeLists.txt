@@ -4,12 +4,12 @@
 dancerl_bench(nn_bench SOURCES nn_bench.cpp DEPS dancerl_nn)
 # core/diffusion: the whole denoiser and a guided DDIM dance (bench/diffusion_vs_torch.sh).
 dancerl_bench(diffusion_bench SOURCES diffusion_bench.cpp DEPS dancerl_diffusion)
-# Acceptance 4: foot height, joint speed, contact ratio and BAS of a checkpoint's samples.
+# Does the base model dance? Foot height, joint speed, contact ratio, BAS of its samples.
 dancerl_bench(base_model_stats SOURCES base_model_stats.cpp DEPS dancerl_diffusion dancerl_corpus dancerl_metrics)
 # core/physics: scoring one 5 s clip vs sampling it with the small denoiser; the corpus AUC.
 dancerl_bench(physics_bench SOURCES physics_bench.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
 # The learner's --skip-final-steps: the policy gradient's noise and signal per band of DDIM steps.
 dancerl_bench(gradient_noise SOURCES gradient_noise.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
-# Issue 6: the paper's table (bench/paper_tables.sh runs the fine-tuning, then this).
+# The paper's table (bench/paper_tables.sh runs the fine-tuning, then this).
 dancerl_bench(paper_tables SOURCES paper_tables.cpp
   DEPS dancerl_physics dancerl_diffusion dancerl_corpus dancerl_evaluator dancerl_learner CLI11::CLI11)

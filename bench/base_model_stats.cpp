@@ -1,4 +1,4 @@
-// Acceptance 4 of the diffusion issue: does the base model dance? On held-out test music
+// Does the base model dance? On held-out test music
 // (the corpus's test split), 5 s samples of a checkpoint against the corpus's own test clips:
 //   mean foot height   mean z (m) of the 4 foot joints (L/R ankle, L/R foot) over frames
 //   mean joint speed   mean |p_j[t+1] - p_j[t]| * 30 (m/s) over the 24 joints and frames

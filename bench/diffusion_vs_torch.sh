@@ -43,7 +43,7 @@ env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE LD_LIBRARY_PATH="$openblas_dir" \
   /usr/bin/python3 "$here/diffusion_torch.py" $quick | tee "$out/torch.txt" >&2
 echo "# load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 
-# Reference: the issue's PyTorch figures on this kind of machine (AMD EPYC, 1 thread).
+# Reference: PyTorch figures measured uncontended on this kind of machine (AMD EPYC, 1 thread).
 awk '
   FNR == 1 { file++ }
   file <= 2 { cpp[$2] = $3; next }
@@ -56,7 +56,7 @@ awk '
            "ratio = torch time / C++ time (> 1: C++ faster); %%GEMM from C++ CPU time\n",
            info["version"], info["blas"], info["corename"]
     printf "%-20s %9s %9s %7s | %9s %9s %7s | %6s %6s\n", "", "C++ wall", "torch", "ratio",
-           "C++ CPU", "torch", "ratio", "issue", "C++"
+           "C++ CPU", "torch", "ratio", "ref.", "C++"
     printf "%-20s %9s %9s %7s | %9s %9s %7s | %6s %6s\n", "(ms, dance: s)", "", "", "t/C++",
            "", "", "t/C++", "torch", "%GEMM"
     n = split("small_b1_fwd small_b1_fwdbwd small_b8_fwd small_b8_fwdbwd " \

@@ -1,4 +1,4 @@
-// Issue 6: the paper's table on the embedded corpus. For every held-out (test) track and
+// The paper's table on the embedded corpus. For every held-out (test) track and
 // fixed seeds, a long dance (default 20 s, overlapping 5 s windows) from each model, scored
 // in MuJoCo by the same Scorer the actors use, against the corpus's own clean test clips:
 //   Ground truth      the clean test clips (their first --seconds)

@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
-# Issue 6: the paper's table on the embedded corpus, with one command:
+# The paper's table on the embedded corpus, with one command:
 #
 #   bench/paper_tables.sh [BUILD_DIR] [ITERATIONS]     (default: build, and 20 iterations)
 #
 # 1. RL fine-tuning of the shipped base model twice with `dancerl launch local` (2 actors):
 #    with the imitation and anti-freezing rewards, and without the anti-freezing reward
 #    (beta = 0); both runs in one metrics database. Which rewards and gradient, PAPER_METHOD:
-#      self-contact  (default) the configuration that gives the paper's effect here (README,
-#                    "The paper's table"): the imitation advantage from the per-track ranks of
+#      self-contact  (default) the configuration that gives the paper's effect here
+#                    (experiments/paper-table/): the imitation advantage from the per-track ranks of
 #                    minus the simulation's self-contact force, ranked eq. 6 at beta 0.5, the
 #                    gradient without each chain's last 10 denoising steps, 128 samples per
 #                    step (8 per track): `--imitation self_contact --rank-advantages --beta 0.5
 #                    --skip-final-steps 10 --samples-per-iter 128 --samples-per-track 8`;
 #                    PAPER_SAMPLES sets the samples per step (64 with 15 iterations: ~37 min
-#                    against ~90, the goal on two draws of three, README)
-#      paper         the paper's method as REFERENCE.md gives it, the learner's defaults: eq. 5
+#                    against ~90, the goal on two draws of three, experiments/paper-table/)
+#      paper         the paper's method (docs/method.md), the learner's defaults: eq. 5
 #                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
 #                    16 samples per step
 # 2. bench/paper_tables: 20 s dances for every held-out test track and fixed seeds from the
@@ -22,7 +22,8 @@
 #    against the corpus's clean test clips: penetration rate, PFC (and its parts), BAS,
 #    Div_k/Div_g, magnitude, mean r_imit. Two projection rows: with the scoring humanoid's
 #    residual bound (0.2 body weights: flight and balance on nothing stay untrackable) and
-#    with a bound of 1 body weight, which can carry the pelvis while the feet slide (README).
+#    with a bound of 1 body weight, which can carry the pelvis while the feet slide
+#    (experiments/paper-table/).
 # 3. experiments/paper-table/paper_tables.md (the table, the date, the machine, the wall time, the
 #    command), experiments/paper-table/paper_tables.png (held-out penetration rate and magnitude over
 #    the fine-tuning iterations of both runs) and runs/paper-<time>/side_by_side.mp4 (one test

@@ -3,20 +3,20 @@
 //   physics_bench timing [--corpus DIR (default ./corpus)] [--repeats N]
 //     scoring one 5 s clip (imitation + rewards + metrics, physics::Scorer) on one core
 //     against sampling the same clip with the `small` denoiser (50 guided DDIM steps,
-//     random-init weights, one worker): CPU seconds of this thread / process. Goals (issue
-//     3): scoring <= 50 ms and <= 0.2 x sampling. Also times the scoring with MuJoCo's PGS
+//     random-init weights, one worker): CPU seconds of this thread / process. Goals: scoring
+//     <= 50 ms and <= 0.2 x sampling. Also times the scoring with MuJoCo's PGS
 //     solver (10 iterations) instead of the default Newton, with the PD's damping as
 //     armature (HumanoidConfig::damping_as_armature), and with both, repeats interleaved.
 //
 //   physics_bench corpus [--corpus DIR] [--stride FRAMES]
-//     acceptance 6: every clip of the corpus cut into 5 s windows; windows overlapping an
+//     the corpus AUC: every clip of the corpus cut into 5 s windows; windows overlapping an
 //     artifact label form the artifact group, windows of clean clips the clean group
 //     (windows of artifact clips away from their labels are left out). Prints each group's
 //     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
 //     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
 //
 //   physics_bench twins [--corpus DIR]
-//     acceptance 6 paired: every artifact event against its clip's clean twin (the same clip
+//     the corpus AUC paired: every artifact event against its clip's clean twin (the same clip
 //     regenerated without its artifacts, corpus::synthesize_clip), the 5 s window centred on
 //     the event in both: mean r_imit of each, the share of pairs where the twin scores
 //     higher, and the AUC of the twins' windows against the artifact windows.
@@ -112,8 +112,8 @@ int run_timing(const corpus::Corpus& c, int repeats) {
     std::fprintf(stderr, "%s\n", clip.error().message.c_str());
     return 1;
   }
-  // The default (Newton, 50 iterations), PGS with 10 iterations (round 6 of
-  // core/physics/README.md) and the PD's damping as armature (round 9), alone and with PGS;
+  // The default (Newton, 50 iterations), PGS with 10 iterations and the PD's
+  // damping as armature (experiments/imitation-physics/), alone and with PGS;
   // repeats interleaved so that all see the same machine.
   struct Timed {
     Timed(std::string n, const physics::ScoreConfig& config) : name(std::move(n)), scorer(config) {}
@@ -428,7 +428,7 @@ int run_corpus(const corpus::Corpus& c, int stride) {
   return 0;
 }
 
-// Acceptance 6 paired: every artifact event of the corpus against its clip's clean twin
+// The corpus AUC paired: every artifact event of the corpus against its clip's clean twin
 // (corpus::synthesize_clip without the artifacts: the same music, dancer and no-jump ranges,
 // none of the clip's events), the 5 s window centred on the event scored in both. Flags a
 // window whose twin dances other moves (possible after a skate) or that holds another event.

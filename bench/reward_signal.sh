@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 6: does the imitation reward (eq. 5) see penetration beyond speed, does a
+# Does the imitation reward (eq. 5) see penetration beyond speed, does a
 # self-contact margin in the simulation make it see more, and does the simulation's
 # self-contact force (the `self_contact_force` metric) see it?
 #

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4 benchmarks, side by side in one run: `dancerl launch local` with 1 actor and with
+# RL throughput, side by side in one run: `dancerl launch local` with 1 actor and with
 # 2 actors (same settings, ITERATIONS iterations each), then from the roles' logs:
 #   - actor samples per second of busy time (sampling + scoring + publishing),
 #   - the share of actor time spent serializing and publishing over DDS (goal <= 2%),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4, acceptance 5: RL fine-tuning of the shipped base model with the default settings
+# RL fine-tuning of the shipped base model with the default settings
 # (`dancerl launch local`: a learner, an evaluator and 2 actors on this machine) for at
 # least 20 iterations; prints the held-out evaluation at version 0 and at the last version
 # (mean r_imit must rise, penetration fall) and the wall time.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 5, soak: `dancerl launch local --actors 2` for MINUTES (default 10) on the shipped
+# Soak: `dancerl launch local --actors 2` for MINUTES (default 10) on the shipped
 # base model; every 30 s the resident memory (VmRSS) of each process of the run is sampled.
 # At the end, per process: the peak RSS of the first and of the last third after warm-up
 # (WARMUP seconds, default 120) and the growth between them; exit code 3 when a process grew

@@ -1,5 +1,5 @@
 #pragma once
-// The learner's TrainingState (DESIGN.md): everything that survives a restart, in one file
+// The learner's TrainingState (docs/architecture.md): all that survives a restart, in one file
 // written to a temporary and renamed. Layout, little-endian:
 //   magic "DNCRLST\0" | u32 format (3) | run id (u32 n, bytes) | u64 seed | u32 version
 //   | u32 n | diffusion checkpoint bytes (config, normalizers, params, Adam; step = version)

@@ -1,6 +1,6 @@
 #pragma once
 // One DDIM step with eta > 0, its exact log-probability and the gradient of that
-// log-probability with respect to the network's x0 prediction (DDPO, REFERENCE.md):
+// log-probability with respect to the network's x0 prediction (DDPO; docs/method.md):
 //   eps_hat = (x_t - sqrt(a_t) x0_hat) / sqrt(1 - a_t)
 //   sigma   = eta sqrt((1 - a_prev)/(1 - a_t) (1 - a_t/a_prev))
 //   mean    = sqrt(a_prev) x0_hat + sqrt(1 - a_prev - sigma^2) eps_hat

@@ -1,5 +1,5 @@
 #pragma once
-// The EDGE denoiser (REFERENCE.md "Denoiser and diffusion"; EDGE's model/model.py,
+// The EDGE denoiser (docs/method.md "Denoiser and diffusion"; EDGE's model/model.py,
 // DanceDecoder), templated on the scalar like core/nn (float in production, double in the
 // finite-difference tests). It predicts x0 from a noisy motion x_t, the timestep t and the
 // music; the sampler clamps the prediction to [-1, 1], the network does not.

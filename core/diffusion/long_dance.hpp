@@ -1,5 +1,5 @@
 #pragma once
-// Dances longer than one window (REFERENCE.md "Long dances"; EDGE's long_ddim_sample and
+// Dances longer than one window (docs/method.md "Long dances"; EDGE's long_ddim_sample and
 // its long-form render): the music is cut into 5 s windows with a 2.5 s hop and all windows
 // are denoised together as one batch; after every denoising step but the last, the
 // overlapping part of window i+1 is overwritten by window i's (so neighbours agree), and at

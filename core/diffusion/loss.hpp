@@ -1,5 +1,5 @@
 #pragma once
-// EDGE's pre-training loss (REFERENCE.md; EDGE's GaussianDiffusion.p_losses) and its
+// EDGE's pre-training loss (docs/method.md; EDGE's GaussianDiffusion.p_losses) and its
 // gradient with respect to the network's prediction x0_hat:
 //   L = 0.636 L_recon + 2.964 L_vel + 0.646 L_FK + 10.942 L_foot
 //   L_recon  mean over all S*F*151 values of (x0_hat - x0)^2               (normalized)
@@ -12,7 +12,7 @@
 // The mask of L_foot comes from the prediction itself and passes no gradient (EDGE's
 // static_idx is a boolean). p2 loss weights are 1 (EDGE's gamma = 0).
 //
-// Two deliberate differences from EDGE's code, both following REFERENCE.md's wording:
+// Two deliberate differences from EDGE's code, both following the EDGE paper's wording:
 // EDGE runs FK on the *normalized* prediction (its unnormalize calls are commented out) and
 // thresholds the normalized contact; here FK and the contact threshold act on the
 // prediction denormalized by the training set's min/max (positions in metres, contacts in

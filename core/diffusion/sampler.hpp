@@ -1,6 +1,6 @@
 #pragma once
 // DDIM sampling with eta > 0 and classifier-free guidance, recording the chain the RL
-// fine-tuning needs (REFERENCE.md "DDIM step log-probability"; DDPO), and the gradient of
+// fine-tuning needs (docs/method.md "DDIM step log-probability"; DDPO), and the gradient of
 // the chain's log-probability with respect to the denoiser's parameters.
 //
 // Step k goes from t = grid[k] to t_prev = grid[k+1] (ddim_timesteps: 999 -> ... -> 0):

@@ -3,7 +3,7 @@
 //
 // Cosine schedule (Nichol & Dhariwal 2021, as EDGE uses it): with f(t) =
 // cos^2(((t/T) + s)/(1 + s) * pi/2), beta_t = min(1 - f(t+1)/f(t), 0.999) for t = 0..T-1,
-// alpha_bar_t = prod_{i<=t} (1 - beta_i). s = 0.008, T = 1000 (REFERENCE.md).
+// alpha_bar_t = prod_{i<=t} (1 - beta_i). s = 0.008, T = 1000 (EDGE).
 
 #include <vector>
 

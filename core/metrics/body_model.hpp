@@ -69,7 +69,7 @@ struct BodyPart {
 };
 
 // Pairs of bodies whose volumes are not tested against each other, beyond parent-child:
-// PHC's extra exclusions (REFERENCE.md, "Humanoid in the simulator"): Spine1-Spine3 (chest),
+// PHC's extra exclusions (docs/method.md, "The humanoid"): Spine1-Spine3 (chest),
 // Head-chest, each knee with the other leg's ankle and foot, each knee with its own foot,
 // each shoulder with the chest.
 inline constexpr std::array<std::pair<int, int>, 10> kPhcExcludedPairs = {{

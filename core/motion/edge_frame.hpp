@@ -1,5 +1,5 @@
 #pragma once
-// The 151-d EDGE frame (REFERENCE.md, "Motion representation"):
+// The 151-d EDGE frame (docs/method.md, "Motion representation"):
 //   columns 0..3     foot contacts of joints 7, 8, 10, 11 (L_Ankle, R_Ankle, L_Foot, R_Foot)
 //   columns 4..6     root (pelvis) position, m, z up
 //   columns 7..150   24 local rotations as 6D, joint j at 7 + 6j .. 7 + 6j + 5,

@@ -1,5 +1,5 @@
 #pragma once
-// The SMPL-24 skeleton (REFERENCE.md) with bone lengths from an anthropometric table.
+// The SMPL-24 skeleton (docs/method.md) with bone lengths from an anthropometric table.
 //
 // Frame: z up, metres. In the rest pose (every local rotation the identity) the body
 // stands in a T-pose facing -y, with its left side towards +x: this is SMPL's own rest

@@ -4,7 +4,7 @@
 // log-Gaussian tempo prior), then Ellis's dynamic programming (D. P. W. Ellis, "Beat Tracking by
 // Dynamic Programming", J. New Music Research 36(1), 2007; as in librosa.beat.beat_track), then
 // each beat moved to the nearest envelope peak within a few frames, with a sub-frame
-// (parabolic) position. aubio's beat positions are not used (SETUP.md: they are wrong).
+// (parabolic) position. aubio's beat positions are not used (docs/method.md: they are wrong).
 
 #include <span>
 #include <vector>

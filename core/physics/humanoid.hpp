@@ -14,7 +14,7 @@
 // knee could bend sideways or backwards as far as forwards). The hinge order puts the axis
 // of narrowest range, or a limb's twist, in the middle, away from gimbal lock (hinges.hpp).
 // Each hinge has a motor with a torque limit per joint group, and kd as the joint's damping,
-// which MuJoCo's Euler integrator applies implicitly (SETUP.md: explicit damping chatters);
+// which MuJoCo's Euler integrator applies implicitly (docs/physics.md: explicit damping chatters);
 // or, with HumanoidConfig::damping_as_armature, h kd in the hinge's armature instead.
 //
 // Contacts: every pair of body parts collides except parent-child (MuJoCo's parent filter,
@@ -58,11 +58,11 @@ struct Gains {
 
 // Everything that shapes the model, with the defaults used for scoring.
 struct HumanoidConfig {
-  double timestep_s = 1.0 / 240.0;  // SETUP.md: 240 Hz clearly better than 120, 480 no better
+  double timestep_s = 1.0 / 240.0;  // 240 Hz clearly better than 120, 480 no better
   // Total body mass; 0 means 22.5 kg/m^2 (a mid-range adult BMI) times height^2, 65 kg at 1.70 m.
   double body_mass_kg = 0.0;
   double floor_friction = 1.0;  // sliding friction of floor and body (MuJoCo's default 1)
-  // PD gains per JointGroup, PHC's (REFERENCE.md): hips, knees, ankles 800/80; feet (toes)
+  // PD gains per JointGroup, PHC's: hips, knees, ankles 800/80; feet (toes)
   // 500/50; spine 1000/100; neck, head, collars, shoulders, elbows 500/50; wrists, hands 300/30.
   std::array<Gains, kNumJointGroups> gains = {{{800, 80},
                                                {800, 80},
@@ -78,7 +78,7 @@ struct HumanoidConfig {
                                                {300, 30}}};
   // Motor torque limits per JointGroup (N m) for a 65 kg, 1.70 m body; scaled by
   // mass x height for other bodies. Of the order of human peak joint torques (hip and knee
-  // ~300, ankle ~200, shoulder ~150, elbow ~100): generous, since SETUP.md found tight limits
+  // ~300, ankle ~200, shoulder ~150, elbow ~100): generous, since tight limits measurably
   // fail plausible dances, but bounded, so that a reference cannot be tracked by any force.
   std::array<double, kNumJointGroups> torque_limit_nm = {300, 300, 200, 80,  300, 120,
                                                          80,  120, 150, 100, 50,  30};
@@ -90,7 +90,7 @@ struct HumanoidConfig {
   // joint damping, armature + timestep x kd per hinge, the controller applying -kd qdot
   // itself. Off contact it is the same Euler step ((M + h kd) qacc = f - kd qdot); MuJoCo's
   // implicit damping factorizes M + h kd a second time every step, after solving the
-  // constraints for M alone. Measured (core/physics/README.md, round 9): 0.91 of the time,
+  // constraints for M alone. Measured (experiments/imitation-physics/): 0.91 of the time,
   // corpus clean r_imit 0.831 vs 0.808, 89 vs 125 falls of 637, AUC 0.616 vs 0.549. Off by
   // default: it would change every reward the README's tables rest on.
   bool damping_as_armature = false;
@@ -99,13 +99,13 @@ struct HumanoidConfig {
   // corpus as well (physics_bench corpus, stride 75: clean r_imit 0.814 vs 0.808, 103 vs 125
   // falls of 637, AUC 0.550 vs 0.549) but holds a standing body less exactly (largest body
   // distance 12.6 mm against 0.95 mm, residual 0.067 vs 0.022 body weights; 4-13 mm at
-  // 15-30 iterations): core/physics/README.md, round 6.
+  // 15-30 iterations): experiments/imitation-physics/.
   enum class Solver { kNewton, kPgs };
   Solver solver = Solver::kNewton;
   int solver_iterations = 50;
   // Collisions between body parts (off: only the floor; for experiments, never for scoring).
   bool self_collision = true;
-  // For experiments (issue 6): > 0 makes body parts meet at this distance (m) instead of at
+  // For experiments only: > 0 makes body parts meet at this distance (m) instead of at
   // their surfaces, as explicit contact pairs with this margin (the floor keeps none), so
   // the humanoid keeps a limb that far from a part it would touch and the imitation reward
   // sees near-penetration as well. 0 (the default): parts meet at their surfaces.
@@ -123,7 +123,7 @@ struct JointSpec {
 JointSpec joint_spec(int joint);
 
 // Body pairs (SMPL joint indices) excluded from collision beyond parent-child: PHC's
-// (REFERENCE.md) and ours, each explained in humanoid_spec.cpp.
+// (docs/physics.md) and ours, each explained in humanoid_spec.cpp.
 std::vector<std::pair<int, int>> excluded_body_pairs();
 
 // Segment mass fractions of total body mass per SMPL body (sum 1), de Leva (1996).

@@ -86,7 +86,7 @@ JointSpec joint_spec(int joint) {
 
 std::vector<std::pair<int, int>> excluded_body_pairs() {
   return {
-      // PHC's exclusions (REFERENCE.md): lumbar and chest, head and chest, each knee (the
+      // PHC's exclusions (docs/physics.md): lumbar and chest, head and chest, each knee (the
       // shank body) with the other leg's ankle and foot and with its own foot, each
       // shoulder (upper arm) with the chest, whose capsule reaches the shoulder joints.
       {kSpine1, kSpine3},

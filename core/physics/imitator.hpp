@@ -1,23 +1,23 @@
 #pragma once
 // Imitation: replay a reference motion on the simulated humanoid and return what physics let
-// the body do. Behind the Imitator interface (DESIGN.md), so a learned policy can replace
-// today's tracking controller; the rewards only see the Imitation it returns.
+// the body do. Behind the Imitator interface (docs/architecture.md), so a learned policy
+// can replace today's tracking controller; the rewards only see the Imitation it returns.
 //
 // The tracking controller (TrackingImitator), every physics step:
 // - joints: a PD towards the reference's local rotation, interpolated between frames (slerp).
 //   The error is the rotation vector e of R_sim^-1 R_ref in the body frame, mapped onto the
 //   three hinges by the hinge Jacobian J (hinges.hpp): tau = kp J^T e + kd qdot_ref, where
 //   qdot_ref solves J qdot = omega_ref (damped least squares) and the -kd qdot half of the
-//   PD is the joint's damping, integrated implicitly by MuJoCo (SETUP.md; with
+//   PD is the joint's damping, integrated implicitly by MuJoCo (docs/physics.md; with
 //   HumanoidConfig::damping_as_armature the controller applies it and the hinge's armature
-//   carries h kd, core/physics/README.md round 9); clipped to the
+//   carries h kd, experiments/imitation-physics/); clipped to the
 //   motor's torque limit (the net torque, damping included: limit_net_torque). Working on
 //   rotations rather than on three target Euler angles
 //   avoids jumps of the targets near gimbal lock and at +-pi.
 // - pelvis: a residual wrench (PD on the root: 5000 N/m, 500 N s/m; 1000 N m/rad,
-//   100 N m s/rad, SETUP.md), the force clipped at F_max and the torque at T_max. The bound
+//   100 N m s/rad), the force clipped at F_max and the torque at T_max. The bound
 //   is what makes imitation a plausibility test: at 2 x body weight a body hovers along any
-//   floating reference (SETUP.md). Default F_max = 0.2 x body weight: SETUP.md measured
+//   floating reference. Default F_max = 0.2 x body weight: docs/physics.md gives
 //   plausible dances needing 0.03-0.06 x weight and floating or skating ones 0.2-0.3 x, and
 //   tracking fine with bounds 0.1-0.3 x that were never reached.
 // The simulation starts in the reference's first pose with its velocity. A frame fails when
@@ -43,7 +43,7 @@ enum class Failure {
   // is more than 0.1 m below the reference's at the failed frame.
   kFell,
   // The body kept the reference's pose but not its place: the reference floats, flies or
-  // slides away faster than contact forces can carry the body (SETUP.md: the 0.25 m test
+  // slides away faster than contact forces can carry the body (docs/physics.md: the 0.25 m test
   // fires for these too, with the body upright).
   kLeftBehind,
   // The simulation went unstable (NaN or huge accelerations); the body holds its last pose.
@@ -60,7 +60,7 @@ struct ImitatorConfig {
   // what holding a body (centre of mass 0.9 m up) leaning 22 degrees on nothing takes: a
   // stumble is caught, falling over is not, and the force bound leaves flight untrackable).
   // 0.1 (a 10 degree lean) made 111 of 333 clean corpus windows fall or fall behind, 0.2
-  // 63, 0.3 44, with the same AUC of r_imit (physics README, round 3).
+  // 63, 0.3 44, with the same AUC of r_imit (experiments/imitation-physics/).
   double residual_force_max_bw = 0.2;
   double residual_torque_max_bw_h = 0.2;
   double root_kp_n_per_m = 5000;
@@ -80,7 +80,7 @@ struct ImitatorConfig {
   // horizontal ones clipped to support_friction x vertical), the joints get the torques that
   // carry those forces, and what the supports cannot carry (all of it for a floating body)
   // is added to the residual wrench *before* it is clipped to F_max / T_max. The PD then
-  // only corrects (SETUP.md: PD alone saturates and falls on the corpus's dances).
+  // only corrects (docs/physics.md: PD alone saturates and falls on the corpus's dances).
   bool inverse_dynamics = false;
   // Clip the net joint torque (PD including its damping half, plus feed-forward) to the
   // motor limit rather than the part without the damping (see control() in imitator.cpp).

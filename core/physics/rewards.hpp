@@ -1,11 +1,11 @@
 #pragma once
-// The rewards of the paper, pure functions of motions (DESIGN.md: the learner, the evaluator
+// The rewards of the paper, pure functions of motions (docs/method.md: the learner, the evaluator
 // and the tests compute the same thing).
 //
 // Imitation reward (eq. 5): r_imit = mean over frames t of r(t),
 //   r(t) = sum_s w_s exp(-alpha_s e_s(t)),  w = (0.6, 0.1, 0.2, 0.1), alpha = (60, 0.2, 100, 40)
 // for s = (local joint rotations, joint velocities, world joint positions, global joint
-// rotations) of the generated motion x against the imitated one x^ (REFERENCE.md), with the
+// rotations) of the generated motion x against the imitated one x^ (the paper's eq. 5), with the
 // per-frame errors, each a mean over the 24 joints j of a squared norm:
 //   e_rot(t)  = mean_j angle(R_j(t)^T R^_j(t))^2          local rotations (rad^2); joint 0 is
 //                                                          the pelvis's global orientation

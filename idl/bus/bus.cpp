@@ -62,7 +62,7 @@ Result<std::shared_ptr<Participant>> Participant::create(const BusOptions& optio
   p->domain_ = options.domain;
   p->identity_ = options.security.enabled() ? options.security.identity : std::string();
   // StatusMask::none(): a participant listener would otherwise swallow the readers'
-  // on_data_available (SETUP.md).
+  // on_data_available (docs/operations.md, "Troubleshooting").
   p->participant_ = factory->create_participant(options.domain, qos, nullptr,
                                                 dds::StatusMask::none());
   if (p->participant_ == nullptr && options.security.enabled())

@@ -21,7 +21,7 @@ namespace dancerl::wire {
 using nn::Index;
 using nn::Matrix;
 
-// The topics (DESIGN.md; README "Topics"). QoS profiles are named <kind>_writer/_reader.
+// The topics (docs/architecture.md). QoS profiles are named <kind>_writer/_reader.
 inline constexpr const char* kCatalogTopic = "dancerl/catalog";
 inline constexpr const char* kWeightsTopic = "dancerl/weights";
 inline constexpr const char* kProgressTopic = "dancerl/progress";

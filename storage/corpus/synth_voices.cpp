@@ -145,7 +145,7 @@ void add_snare(AudioBuffer& out, double t0, double gain, double tone_hz, double 
 }
 
 void add_clap(AudioBuffer& out, double t0, double gain, Rng& noise) {
-  // Three quick bursts then a tail: the hands of a few people, band-passed around 1.2 kHz.
+  // Three quick bursts then a tail: the hands of a few people, band-passed at about 1.2 kHz.
   const Span s = span_of(out, t0, 0.4);
   StateVariableFilter bp;
   bp.set(1200.0, 1.5, out.sample_rate);

@@ -1,4 +1,4 @@
-// Deploying (issue 5), no root needed: the Fast DDS profiles of deploy/fastdds/ load in
+// Deploying, no root needed: the Fast DDS profiles of deploy/fastdds/ load in
 // Fast DDS and carry the same QoS as the built-in file; `dancerl launch cluster --dry-run`
 // prints every command, and bad hosts files are refused with the line and the reason; the
 // systemd units of deploy/systemd/ only use options the binary has and variables the

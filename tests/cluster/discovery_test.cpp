@@ -1,4 +1,4 @@
-// Test 1 of issue 5: three hosts (network namespaces on one switch): the learner and the
+// Discovery across machines: three hosts (network namespaces on one switch): the learner and the
 // evaluator on h0, one actor on each of h1 and h2. A 3-iteration run completes first with
 // multicast discovery (deploy/fastdds/lan-multicast.xml), then with all multicast dropped by
 // nftables on every host and a Fast DDS discovery server on h0: the learner and evaluator

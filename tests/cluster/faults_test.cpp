@@ -1,4 +1,5 @@
-// Tests 2-5 of issue 5: what real machines and networks do to a run, on three hosts
+// Faults 2-5 of the cluster tests (1 is discovery_test.cpp): what real machines and networks
+// do to a run, on three hosts
 // (network namespaces): learner and evaluator on h0, one actor on each of h1 and h2.
 //  2. kill -9 of an actor in the middle of an iteration: the iteration completes with the
 //     other; no sample is counted twice.

@@ -1,4 +1,4 @@
-// `dancerl launch cluster` over real ssh (issue 5): an OpenSSH server of this test in one
+// `dancerl launch cluster` over real ssh: an OpenSSH server of this test in one
 // network namespace stands in for an actor machine. From another namespace, where the
 // learner and the evaluator run, `launch cluster --hosts FILE` copies the binary there with
 // scp, installs it and starts two actors with ssh; the run completes two iterations with

@@ -5,7 +5,7 @@ dancerl_test(diffusion_tests
     ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_diffusion)
 
-# Acceptance 2: the whole denoiser against PyTorch 1.13 (runs Debian's /usr/bin/python3).
+# The whole denoiser against PyTorch 1.13 (runs Debian's /usr/bin/python3).
 dancerl_test(diffusion_torch_tests
   SOURCES torch_reference_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_diffusion)

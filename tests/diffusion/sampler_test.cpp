@@ -147,7 +147,7 @@ TEST(Sampler, GradientsOfStepRangesAddUpToTheWholeChain) {
 
 TEST(Sampler, LogProbIsTheGaussianDensityOfTheGuidedStep) {
   // Everything recomputed by hand for step k from plain single-workspace Denoiser calls and
-  // REFERENCE.md's eps formulation.
+  // the eps formulation of docs/method.md.
   const DenoiserConfig config = tiny_config(kFrames);
   const Denoiser<double> model(config);
   const Buffer<double> params = jittered_params<double>(model.layout(), 5);

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The EDGE denoiser of core/diffusion written again in PyTorch 1.13, from its description
-(REFERENCE.md "Denoiser and diffusion", core/diffusion/denoiser.hpp, core/nn/*.hpp), for
+(docs/method.md "Denoiser and diffusion", core/diffusion/denoiser.hpp, core/nn/*.hpp), for
 torch_reference_test.cpp: the C++ test writes weights and inputs, this script computes the
 output x0_hat and the gradient of every parameter for L = sum(x0_hat * weights), in double.
 

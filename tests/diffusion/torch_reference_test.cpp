@@ -1,10 +1,10 @@
-// Acceptance 2 of the diffusion issue: the whole denoiser — its output and the gradient of
+// The whole denoiser — its output and the gradient of
 // every parameter for L = sum(x0_hat o W) — against the same architecture written in
 // PyTorch 1.13 (tests/diffusion/torch_reference.py, run by Debian's /usr/bin/python3, in
 // double), on the same weights and inputs. Dropout is off; one sequence has its music
 // dropped, so the null embeddings and both branches of the music condition are reached.
 // The C++ double model must agree to rounding (1e-10), the float model to 1e-4 (the
-// acceptance bound).
+// bound the test holds).
 
 #include <gtest/gtest.h>
 #include <unistd.h>

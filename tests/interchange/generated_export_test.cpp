@@ -1,4 +1,4 @@
-// Issue 8, acceptance 3: a 20 s generated dance (`dancerl generate` with a freshly trained
+// A 20 s generated dance (`dancerl generate` with a freshly trained
 // tiny model) exports to a BVH of exactly 600 frames at 30 fps, and to a glb.
 
 #include <gtest/gtest.h>
@@ -50,7 +50,7 @@ TEST(GeneratedExport, TwentySecondsBecomeSixHundredBvhFrames) {
   const auto glb = run_dancerl("export " + motion + " --out " + (dir / "dance.glb").string());
   EXPECT_EQ(glb.exit_code, 0) << glb.output;
 
-  // Acceptance 1 on a real corpus clip: export -> import keeps every joint within 1 mm,
+  // On a real corpus clip: export -> import keeps every joint within 1 mm,
   // the frame count and the frame rate.
   std::string clip;  // the first clip of the corpus (its dancers are drawn from a pool)
   for (const auto& entry : fs::directory_iterator(corpus + "/motions"))

@@ -18,7 +18,7 @@ TEST(ShippedModel, BaseSmallLoadsAndIsTheSmallPreset) {
   EXPECT_EQ(ck->music_normalizer.channels(), 35);
   EXPECT_TRUE(ck->state.adam.m.empty());
   EXPECT_TRUE(ck->state.ema.empty());
-  EXPECT_GE(ck->state.step, 16000);  // session 4: 16000 steps on corpus generator 2
+  EXPECT_GE(ck->state.step, 16000);  // 16000 steps on corpus generator 2
 }
 
 }  // namespace

@@ -4,7 +4,7 @@ dancerl_test(music_tests
 # cli_test runs the dancerl binary.
 add_dependencies(music_tests dancerl)
 
-# Acceptance 4 (beats on every default corpus track) needs the corpus generator of storage/.
+# Beats on every default corpus track needs the corpus generator of storage/.
 if(TARGET dancerl_corpus)
   dancerl_test(music_corpus_tests SOURCES synth.cpp corpus_beats_test.cpp
     DEPS dancerl_music dancerl_corpus)

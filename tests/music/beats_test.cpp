@@ -16,9 +16,9 @@ namespace {
 using testing::BeatScore;
 using testing::DrumPattern;
 
-constexpr double kTolerance = 2.0 / kFps;  // ±2 frames = 67 ms, the acceptance tolerance
+constexpr double kTolerance = 2.0 / kFps;  // ±2 frames = 67 ms, the tracker's required tolerance
 
-// Tracks `samples` and checks the acceptance figures: ≥ 95% of the true beats found within
+// Tracks `samples` and checks the required figures: ≥ 95% of the true beats found within
 // ±2 frames, ≤ 5% spurious, tempo within 1%. Prints the figures.
 void check(const std::string& name, const testing::Track& track, double true_bpm) {
   const auto f = compute_features(track.samples);

@@ -1,4 +1,4 @@
-// Acceptance 4 of issue 2: on every track of the default corpus (seed 1, 20 tracks, the
+// On every track of the default corpus (seed 1, 20 tracks, the
 // styles in turn), the beat tracker finds ≥ 95% of the true beats within ±2 frames (67 ms)
 // with ≤ 5% spurious beats. Tracks go the way the corpus stores them: 16-bit WAV at the
 // corpus rate, read back through load_music_features. Built only when storage/ provides

@@ -1,4 +1,4 @@
-// Issue 3, acceptance 6 in small: a window of a corpus-generator dance scores a higher r_imit
+// The corpus's artifact AUC in small: a window of a corpus-generator dance scores a higher r_imit
 // than the same window with each artifact type of the corpus (storage/corpus/artifacts.hpp).
 // The dances come from the corpus generator itself (a short house track, one dancer, fixed
 // seeds), clean and with the artifact, synthesized with the same no-jump ranges so that
@@ -21,7 +21,7 @@ namespace {
 // (seed, type) pairs score clean > artifact (arm_through_body fails with seed 1, 0.562
 // against 0.577, foot_skate with seed 3, 0.558 against 0.559, where the clean window falls
 // as well); over the corpus's own events, `bench/physics_bench twins`, 13 of 15
-// (core/physics/README.md, round 8).
+// (experiments/imitation-physics/README.md, "Each artifact against its clean twin").
 constexpr uint64_t kSeed = 2;
 
 struct Pair {

@@ -121,7 +121,7 @@ TEST_F(Imitate, DampingAsArmatureTracksAsClosely) {
   EXPECT_NEAR(max_of(held->body_distance_m), max_of(plain->body_distance_m), 0.002);
 }
 
-// Acceptance 1 (floating): 0.3 m above the floor for 1 s. The body stays on the floor (the
+// Floating: 0.3 m above the floor for 1 s. The body stays on the floor (the
 // residual cannot lift it), is left behind upright, and the rewards drop: a little for eq. 5
 // (its position term alone), a lot for eq. 1 (residual at its bound, failed frames at 0).
 TEST_F(Imitate, FloatingReferenceIsLeftBehindAndScoresLower) {
@@ -147,7 +147,7 @@ TEST_F(Imitate, FloatingReferenceIsLeftBehindAndScoresLower) {
   EXPECT_LT(float_policy, clean_policy - 0.3);
 }
 
-// Acceptance 1 (arm through the torso for 1 s): contacts and limits stop the arm, so the
+// Arm through the torso for 1 s: contacts and limits stop the arm, so the
 // rotation terms drop.
 TEST_F(Imitate, ArmThroughTorsoIsStoppedAndScoresLower) {
   const Motion clean = testing::squat_dance(skeleton());

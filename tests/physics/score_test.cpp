@@ -77,7 +77,7 @@ TEST_F(ScoreTest, StandingStillScoresTheMaximumWithTheStableMetricNames) {
   expect_all_finite(*score);
 }
 
-// Acceptance 1 through the Scorer: the clean dance beats it floating 0.3 m for 1 s and with
+// Through the Scorer: the clean dance beats it floating 0.3 m for 1 s and with
 // the arm through the torso for 1 s; the artifacts also show in the metrics.
 TEST_F(ScoreTest, CleanDanceBeatsFloatingAndArmThroughTorso) {
   Scorer s = scorer();
@@ -138,7 +138,7 @@ TEST_F(ScoreTest, BeatAlignmentOnlyWithBeatsInTheClip) {
   EXPECT_FALSE(s.score(clean, nan).has_value());
 }
 
-// Acceptance 7: bad input is a clear error.
+// Bad input is a clear error.
 TEST_F(ScoreTest, BadMotionsAreClearErrors) {
   Scorer s = scorer();
   Motion m = testing::standing(30, skeleton());
@@ -163,7 +163,7 @@ TEST_F(ScoreTest, BadMotionsAreClearErrors) {
   EXPECT_NE(r.error().message.find("at least 3"), std::string::npos) << r.error().message;
 }
 
-// Acceptance 7: an unstable simulation is a failed imitation with finite rewards.
+// An unstable simulation is a failed imitation with finite rewards.
 TEST_F(ScoreTest, UnstableSimulationIsAFailedScoreWithFiniteRewards) {
   ScoreConfig config;
   config.humanoid.timestep_s = 1.0 / 60.0;

@@ -23,7 +23,7 @@ Dance short_dance(Style style, int d, uint64_t seed = 3) {
   return synthesize_dance(r, motion::make_skeleton(1.70));
 }
 
-// Bailando's beat alignment score (REFERENCE.md): kinematic beats are the local minima of
+// Bailando's beat alignment score (docs/method.md): kinematic beats are the local minima of
 // the mean joint speed smoothed by a Gaussian (sigma 5 frames).
 double beat_alignment(const motion::Motion& m, const std::vector<double>& beat_frames) {
   const motion::Kinematics k = motion::forward_kinematics(m, motion::make_skeleton(1.70));

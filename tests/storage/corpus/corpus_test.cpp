@@ -1,5 +1,5 @@
 // Whole corpora: the default one (timed, every clip checked), determinism, the CLI, and the
-// beat tracker of core/music on every corpus track (issue 2, acceptance 4 and 5).
+// beat tracker of core/music on every corpus track.
 
 #include "storage/corpus/corpus.hpp"
 
@@ -256,7 +256,7 @@ TEST(CorpusIntegration, CommandLineMakesAndDescribesACorpus) {
   EXPECT_NE(r.output.find("--artifact-share"), std::string::npos) << r.output;
 }
 
-// Acceptance 4: on every track of the default corpus, core/music's beat tracker finds
+// On every track of the default corpus, core/music's beat tracker finds
 // >= 95% of the true beats within +-2 frames (67 ms) with <= 5% spurious beats.
 TEST(CorpusIntegration, BeatTrackerFindsTheBeatsOfEveryCorpusTrack) {
   const CorpusConfig config;
@@ -300,7 +300,7 @@ TEST(CorpusIntegration, BeatTrackerFindsTheBeatsOfEveryCorpusTrack) {
         << spec.id << " (" << style_name(spec.style) << ", " << spec.bpm << " BPM)";
     failing += hit_rate < 0.95 || spurious_rate > 0.05;
   }
-  std::printf("%d of %d tracks below the acceptance figures\n", failing, config.tracks);
+  std::printf("%d of %d tracks below the required figures\n", failing, config.tracks);
 }
 
 }  // namespace
