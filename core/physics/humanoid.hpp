@@ -92,7 +92,7 @@ struct HumanoidConfig {
   // implicit damping factorizes M + h kd a second time every step, after solving the
   // constraints for M alone. Measured (experiments/imitation-physics/): 0.91 of the time,
   // corpus clean r_imit 0.831 vs 0.808, 89 vs 125 falls of 637, AUC 0.616 vs 0.549. Off by
-  // default: it would change every reward the README's tables rest on.
+  // default: it would change every reward the fine-tuning tables rest on.
   bool damping_as_armature = false;
   // MuJoCo's constraint solver. Newton (50 iterations; it converges in a few) is the
   // default. PGS with 10 iterations scores a 5 s clip in 0.76 of the time and tracks the

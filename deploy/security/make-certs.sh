@@ -12,7 +12,7 @@
 #   ROLE/permissions.xml/.p7s  what ROLE may publish and subscribe to (everything else denied)
 #   ca/                    the two CA private keys: keep them off the hosts
 #
-# `dancerl <role> --secure DIR` reads the three shared files and DIR/ROLE/ (see README,
+# `dancerl <role> --secure DIR` reads the three shared files and DIR/ROLE/ (see docs/operations.md,
 # "Security"). A role name is a kind (learner, actor, evaluator, monitor, launch) with an
 # optional suffix: `--roles actor-host2` makes a second actor identity with the actor's
 # permissions (run it as `dancerl actor --secure DIR --identity actor-host2`). Running the

@@ -201,7 +201,7 @@ TEST_F(Security, MakeCertsSignsEachRoleWithTheTopicsItNeeds) {
   const std::string governance = read_text(d / "governance.xml");
   EXPECT_NE(governance.find("<allow_unauthenticated_participants>false<"), std::string::npos);
   EXPECT_NE(governance.find("<data_protection_kind>ENCRYPT<"), std::string::npos);
-  // What each role may publish and subscribe to (README "Security").
+  // What each role may publish and subscribe to (docs/operations.md, "Security").
   const std::map<std::string, std::pair<std::string, std::string>> expected = {
       {"actor", {"trajectories status", "catalog weights progress status"}},
       {"learner", {"catalog weights progress iterations status", "trajectories status"}},
