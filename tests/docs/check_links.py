@@ -30,8 +30,8 @@ def markdown_files(root):
                 yield os.path.join(folder, name)
 
 
-def prose_lines(path):
-    """(line number, text) of the lines outside fenced code, code spans blanked."""
+def prose_lines(path, blank_code_spans=True):
+    """(line number, text) of the lines outside fenced code, code spans blanked unless not."""
     in_fence = None
     with open(path, encoding="utf-8") as f:
         for number, line in enumerate(f, start=1):
@@ -43,7 +43,8 @@ def prose_lines(path):
                     in_fence = None
                 continue
             if in_fence is None:
-                yield number, CODE_SPAN.sub(lambda m: " " * len(m.group(0)), line)
+                yield number, (CODE_SPAN.sub(lambda m: " " * len(m.group(0)), line)
+                               if blank_code_spans else line)
 
 
 def slug(text):
@@ -56,7 +57,7 @@ def slug(text):
 def anchors(path, cache={}):
     if path not in cache:
         seen = {}
-        for _, line in prose_lines(path):
+        for _, line in prose_lines(path, blank_code_spans=False):
             heading = HEADING.match(line)
             if heading:
                 base = slug(heading.group(1))
