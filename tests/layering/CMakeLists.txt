@@ -6,3 +6,4 @@ add_test(NAME layering_includes
     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/allowed.txt)
 add_test(NAME layering_selftest
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_layering_test.py)
+set_tests_properties(layering_includes layering_selftest PROPERTIES ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
