@@ -166,7 +166,8 @@ void add_interchange_commands(CLI::App& app) {
       "with its music and video beside it");
   export_cmd->add_option("MOTION", ex->motion_path, "a .motion file")->required();
   export_cmd->add_option("--out", ex->out, "FILE.bvh or FILE.glb")->required();
-  export_cmd->add_option("--music", ex->music, "a WAV copied beside the output as FILE.wav");
+  export_cmd->add_option("--music", ex->music,
+                         "music (WAV, FLAC, OGG, MP3) beside the output as FILE.wav");
   export_cmd->add_flag("--with-video", ex->with_video,
                        "also render FILE.mp4 beside it (with the music)");
   export_cmd->add_option("--body-height", ex->body_height_m, "height of the exported skeleton (m)")

@@ -15,6 +15,7 @@
 #include "cli/command.hpp"
 #include "core/metrics/penetration.hpp"
 #include "core/motion/motion_file.hpp"
+#include "core/music/audio.hpp"
 #include "core/physics/score.hpp"
 #include "core/render/video.hpp"
 
@@ -23,7 +24,7 @@ namespace {
 
 struct RenderArgs {
   std::string motion_path, out, music;
-  std::string beside;          // a second clip drawn on the right
+  std::string beside;               // a second clip drawn on the right
   std::vector<std::string> labels;  // captions of the clips, left (or only) first
   int width = 640, height = 480;
   double seconds = 0;  // 0: the whole clip
@@ -105,6 +106,8 @@ int run_render(const RenderArgs& args) {
   const auto clip = motion::read_motion(args.motion_path);
   if (!clip) return report(clip.error());
   if (clip->frames() == 0) return report(Error{args.motion_path + ": the clip has no frames"});
+  if (!args.music.empty())  // ffmpeg muxes it; the check gives the line every command gives
+    if (auto ok = music::check_audio(args.music); !ok) return report(ok.error());
   const auto made = make_tracks(args, *clip, options);
   if (!made) return report(made.error());
   const std::span<const render::BodyTrack> tracks(*made);
@@ -147,7 +150,8 @@ void add_render_commands(CLI::App& app) {
   cmd->add_option("MOTION", args->motion_path, "a .motion file")->required();
   cmd->add_option("--out", args->out, "the video (.mp4 mp4v, .avi MJPG) or still (.png, .jpg)")
       ->required();
-  cmd->add_option("--music", args->music, "a WAV muxed into the video with ffmpeg");
+  cmd->add_option("--music", args->music,
+                  "music muxed into the video with ffmpeg (WAV, FLAC, OGG, MP3)");
   cmd->add_option("--width", args->width, "image width in pixels (even, 16..4096)")
       ->capture_default_str();
   cmd->add_option("--height", args->height, "image height in pixels (even, 16..4096)")

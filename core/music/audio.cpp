@@ -1,15 +1,20 @@
 #include "core/music/audio.hpp"
 
+#include <fcntl.h>
 #include <samplerate.h>
 #include <sndfile.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
+#include <string_view>
 
 #include "core/common/binary_io.hpp"
 
@@ -56,19 +61,77 @@ struct SndfileCloser {
   void operator()(SNDFILE* f) const { sf_close(f); }
 };
 
-}  // namespace
+// libsndfile 1.2.0 leaves mpg123's messages on (it never sets MPG123_QUIET): a file that is
+// no WAV, FLAC, OGG or AIFF by its first bytes goes on to mpg123 (MP3 has no magic number),
+// which writes "Note: ..." / "Warning: ..." lines to stderr, so an error would not be one
+// line. While such a file is opened, read and closed, stderr points to /dev/null. This is
+// process-wide (a mutex keeps two decodes from interleaving); the known formats skip it so
+// that other threads' messages are lost only while an MP3 or an unknown file is decoded.
+class QuietStderr {
+ public:
+  explicit QuietStderr(const std::string& path) {
+    if (has_known_magic(path)) return;
+    lock_ = std::unique_lock(mutex());
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
 
-Result<Audio> decode_audio(const std::string& path) {
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static bool has_known_magic(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    char magic[4] = {};
+    if (!in.read(magic, sizeof magic)) return false;
+    const std::string_view m(magic, 4);
+    return m == "RIFF" || m == "RF64" || m == "fLaC" || m == "OggS" || m == "FORM";
+  }
+  std::unique_lock<std::mutex> lock_;
+  int saved_ = -1;
+};
+
+// An open file: stderr stays quiet (see above) until the file is closed (members are
+// destroyed in reverse order).
+struct OpenAudio {
+  std::unique_ptr<QuietStderr> quiet;
+  std::unique_ptr<SNDFILE, SndfileCloser> file;
+  SNDFILE* get() const { return file.get(); }
+};
+
+// Opens `path` with libsndfile and checks what its header says (the checks
+// decode_audio documents). Every command that takes music reaches the file through here.
+Result<OpenAudio> open_audio(const std::string& path, SF_INFO& info) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return fail_file(path, "no such file");
   if (std::filesystem::is_directory(path, ec)) return fail_file(path, "is a directory");
   if (std::filesystem::file_size(path, ec) == 0) return fail_file(path, "empty file (zero length)");
 
-  SF_INFO info{};
-  std::unique_ptr<SNDFILE, SndfileCloser> file(sf_open(path.c_str(), SFM_READ, &info));
-  if (!file) {
-    return fail_file(
-        path, std::string("not a readable audio file (libsndfile: ") + sf_strerror(nullptr) + ")");
+  info = SF_INFO{};
+  OpenAudio audio;
+  audio.quiet = std::make_unique<QuietStderr>(path);
+  audio.file.reset(sf_open(path.c_str(), SFM_READ, &info));
+  if (!audio.file) {
+    // The public codes name the problem; any other one (libsndfile's internal "not a
+    // regular file" when mpg123 gives up on text, say) means the same for a regular file.
+    const int code = sf_error(nullptr);
+    const std::string why = code == SF_ERR_MALFORMED_FILE || code == SF_ERR_UNSUPPORTED_ENCODING
+                                ? sf_strerror(nullptr)
+                                : "Format not recognised.";
+    return fail_file(path, "not a readable audio file (" + std::string(kAudioFormats) +
+                               " are read; libsndfile: " + why + ")");
   }
   if (info.samplerate < kMinSampleRate || info.samplerate > kMaxSampleRate) {
     return fail_file(path, "absurd sample rate " + std::to_string(info.samplerate) +
@@ -80,28 +143,55 @@ Result<Audio> decode_audio(const std::string& path) {
   }
   if (info.frames <= 0) return fail_file(path, "no audio samples (zero length)");
   if (const auto why = wav_truncation(path); !why.empty()) return fail_file(path, why);
+  return audio;
+}
 
-  const auto frames = static_cast<size_t>(info.frames);
-  const auto channels = static_cast<size_t>(info.channels);
-  std::vector<float> interleaved(frames * channels);
-  const sf_count_t read = sf_readf_float(file.get(), interleaved.data(), info.frames);
+// Every frame of an opened file, channels interleaved: (frames x channels).
+Result<std::vector<float>> read_interleaved(const std::string& path, SNDFILE* file,
+                                            const SF_INFO& info) {
+  std::vector<float> interleaved(static_cast<size_t>(info.frames) *
+                                 static_cast<size_t>(info.channels));
+  const sf_count_t read = sf_readf_float(file, interleaved.data(), info.frames);
   if (read != info.frames) {
     return fail_file(path, "truncated: read " + std::to_string(read) + " of " +
                                std::to_string(info.frames) + " frames the header declares");
   }
+  return interleaved;
+}
 
+}  // namespace
+
+Status check_audio(const std::string& path) {
+  SF_INFO info;
+  auto file = open_audio(path, info);
+  if (!file) return std::unexpected(file.error());
+  return {};
+}
+
+Result<Audio> decode_audio(const std::string& path) {
+  SF_INFO info;
   Audio audio;
+  {
+    auto file = open_audio(path, info);
+    if (!file) return std::unexpected(file.error());
+    auto all = read_interleaved(path, file->get(), info);
+    if (!all) return std::unexpected(all.error());
+    audio.samples = std::move(*all);
+  }  // closed: stderr is back
   audio.sample_rate = info.samplerate;
-  audio.samples.resize(frames);
+  const auto frames = static_cast<size_t>(info.frames);
+  const auto channels = static_cast<size_t>(info.channels);
   const float scale = 1.0f / static_cast<float>(channels);
+  // The channels' mean, in place: frame i reads from index i * channels >= i.
   for (size_t i = 0; i < frames; ++i) {
     float sum = 0.0f;
-    for (size_t c = 0; c < channels; ++c) sum += interleaved[i * channels + c];
+    for (size_t c = 0; c < channels; ++c) sum += audio.samples[i * channels + c];
     if (!std::isfinite(sum)) {
       return fail_file(path, "non-finite sample at frame " + std::to_string(i));
     }
     audio.samples[i] = sum * scale;
   }
+  audio.samples.resize(frames);
   return audio;
 }
 
@@ -174,6 +264,22 @@ Status write_wav(const std::string& path, std::span<const float> samples, int sa
     w.put<int16_t>(static_cast<int16_t>(std::lround(clipped * 32767.0f)));
   }
   return write_file_atomic(path, w.bytes());
+}
+
+Status write_as_wav(const std::string& from, const std::string& to) {
+  SF_INFO info;
+  std::vector<float> interleaved;
+  {
+    auto file = open_audio(from, info);
+    if (!file) return std::unexpected(file.error());
+    auto all = read_interleaved(from, file->get(), info);
+    if (!all) return std::unexpected(all.error());
+    interleaved = std::move(*all);
+  }
+  if (info.channels <= 2) return write_wav(to, interleaved, info.samplerate, info.channels);
+  auto mono = decode_audio(from);  // more than two channels: their mean
+  if (!mono) return std::unexpected(mono.error());
+  return write_wav(to, mono->samples, mono->sample_rate, 1);
 }
 
 }  // namespace dancerl::music

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/common/binary_io.hpp"
+#include "core/music/audio.hpp"
 #include "core/render/video.hpp"
 #include "storage/interchange/gltf_export.hpp"
 
@@ -39,15 +40,12 @@ std::string beside(const std::string& path, const std::string& extension) {
   return fs::path(path).replace_extension(extension).string();
 }
 
-Status check_wav(const std::string& path) {
+bool is_riff_wav(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return fail_file(path, "cannot open the music file");
   char header[12] = {};
   in.read(header, sizeof header);
-  if (in.gcount() < 12 || std::string_view(header, 4) != "RIFF" ||
-      std::string_view(header + 8, 4) != "WAVE")
-    return fail_file(path, "not a WAV file (no RIFF/WAVE header)");
-  return {};
+  return in.gcount() == 12 && std::string_view(header, 4) == "RIFF" &&
+         std::string_view(header + 8, 4) == "WAVE";
 }
 
 Result<ExportReport> export_motion(const motion::Motion& motion, const std::string& out,
@@ -66,7 +64,7 @@ Result<ExportReport> export_motion(const motion::Motion& motion, const std::stri
   report.fps = motion.fps;
   const std::string music_copy = options.music_wav.empty() ? "" : beside(out, ".wav");
   if (!options.music_wav.empty()) {
-    if (auto ok = check_wav(options.music_wav); !ok) return std::unexpected(ok.error());
+    if (auto ok = music::check_audio(options.music_wav); !ok) return std::unexpected(ok.error());
   }
   const motion::Skeleton skeleton = motion::make_skeleton(options.body_height_m);
 
@@ -82,11 +80,15 @@ Result<ExportReport> export_motion(const motion::Motion& motion, const std::stri
 
   if (!music_copy.empty()) {
     if (same_file(options.music_wav, music_copy)) {
-      report.music_copy = music_copy;  // already there
-    } else {
+      report.music_copy = music_copy;             // already there
+    } else if (is_riff_wav(options.music_wav)) {  // a WAV is copied byte for byte
       auto bytes = read_file_bytes(options.music_wav);
       if (!bytes) return std::unexpected(bytes.error());
       if (auto ok = write_file_atomic(music_copy, *bytes); !ok) return std::unexpected(ok.error());
+      report.music_copy = music_copy;
+    } else {  // FLAC, OGG, MP3: decoded to 16-bit PCM, since DCCs' importers read WAV
+      if (auto ok = music::write_as_wav(options.music_wav, music_copy); !ok)
+        return std::unexpected(ok.error());
       report.music_copy = music_copy;
     }
   }

@@ -1,7 +1,7 @@
 #pragma once
 // `dancerl export`: a motion to FILE.bvh or FILE.glb (chosen by the extension), with the
-// music copied beside it as FILE.wav (neither format carries standard audio) and, on
-// request, the rendered video beside it as FILE.mp4 (drawn by core/render, with the music
+// music (any format core/music reads) beside it as FILE.wav (neither format carries standard audio)
+// and, on request, the rendered video beside it as FILE.mp4 (drawn by core/render, with the music
 // muxed in). Everything is checked before the first file is written.
 
 #include <string>
@@ -19,7 +19,7 @@ enum class ExportFormat { kBvh, kGlb };
 Result<ExportFormat> export_format(const std::string& path);
 
 struct ExportOptions {
-  std::string music_wav;        // copied to <stem>.wav beside the output; empty: none
+  std::string music_wav;        // <stem>.wav beside the output (a WAV copied, FLAC/OGG/MP3 decoded)
   bool with_video = false;      // also <stem>.mp4, rendered by core/render
   double body_height_m = 1.70;  // the skeleton the clip is exported on
   BvhUnits bvh_units = BvhUnits::kMetres;
@@ -38,9 +38,6 @@ struct ExportReport {
 
 // The same path with another extension: "a/dance.glb" -> "a/dance.wav".
 std::string beside(const std::string& path, const std::string& extension);
-
-// Checks that `path` is a RIFF/WAVE file (one line naming it otherwise).
-Status check_wav(const std::string& path);
 
 Result<ExportReport> export_motion(const motion::Motion& motion, const std::string& out,
                                    const ExportOptions& options = {});

@@ -96,7 +96,9 @@ TEST(InterchangeCli, OneLineErrors) {
                            "/x.bvh --music " + dir + "/dance.motion");
   EXPECT_EQ(not_wav.exit_code, 1);
   EXPECT_EQ(not_wav.output,
-            "dancerl: error: " + dir + "/dance.motion: not a WAV file (no RIFF/WAVE header)\n");
+            "dancerl: error: " + dir +
+                "/dance.motion: not a readable audio file (WAV, FLAC, OGG, MP3 are read; "
+                "libsndfile: Format not recognised.)\n");
   EXPECT_FALSE(fs::exists(dir + "/x.bvh"));
 
   std::string text = bvh_text(testing::varied_motion(4), motion::make_skeleton());
@@ -110,7 +112,8 @@ TEST(InterchangeCli, OneLineErrors) {
   EXPECT_FALSE(fs::exists(dir + "/bad.motion"));
   const auto glb = run(dancerl_exe() + " import " + dir + "/dance.glb --out " + dir + "/x.motion");
   EXPECT_EQ(glb.exit_code, 1);
-  EXPECT_EQ(glb.output, "dancerl: error: " + dir + "/dance.glb: import reads BVH files (.bvh) only\n");
+  EXPECT_EQ(glb.output,
+            "dancerl: error: " + dir + "/dance.glb: import reads BVH files (.bvh) only\n");
 }
 
 TEST(InterchangeCli, CorpusAddFromBvh) {

@@ -9,3 +9,8 @@ if(TARGET dancerl_corpus)
   dancerl_test(music_corpus_tests SOURCES synth.cpp corpus_beats_test.cpp
     DEPS dancerl_music dancerl_corpus)
 endif()
+
+# One corpus track as WAV, MP3, OGG and FLAC (encoded with ffmpeg): same beats and features.
+if(TARGET dancerl_corpus)
+  dancerl_test(music_formats_tests SOURCES formats_test.cpp DEPS dancerl_music dancerl_corpus)
+endif()
