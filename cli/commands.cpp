@@ -18,6 +18,7 @@ void add_evaluator_commands(CLI::App& app);  // evaluator/evaluator_command.cpp
 void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
 void add_model_commands(CLI::App& app);  // cli/model_commands.cpp
 void add_monitor_commands(CLI::App& app);  // cli/monitor_commands.cpp (monitor, topics)
+void add_dance_commands(CLI::App& app);  // cli/dance_commands.cpp
 
 void add_all_commands(CLI::App& app) {
   add_motion_commands(app);
@@ -36,6 +37,7 @@ void add_all_commands(CLI::App& app) {
   add_diffusion_commands(app);
   add_model_commands(app);
   add_metrics_commands(app);
+  add_dance_commands(app);
 }
 
 }  // namespace dancerl::cli

@@ -10,12 +10,9 @@
 #include <string>
 
 #include "cli/command.hpp"
-#include "core/diffusion/checkpoint.hpp"
-#include "core/diffusion/long_dance.hpp"
-#include "core/motion/edge_frame.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/features.hpp"
-#include "core/nn/thread_pool.hpp"
+#include "dance/sample.hpp"
 #include "learner/rl_state.hpp"
 
 namespace dancerl::cli {
@@ -33,54 +30,33 @@ struct GenerateOptions {
   double eta = 1.0;
 };
 
-// "34.10 s" for messages.
-std::string seconds_text(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f s", s);
-  return text;
-}
-
 int run_generate(const GenerateOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.threads < 1 || o.steps < 1 || o.guidance < 0 || o.eta < 0 || o.seconds < 0)
-    return report(Error{"generate: --threads and --steps must be positive, --guidance, --eta "
-                        "and --seconds non-negative"});
-  const diffusion::SamplerConfig sampler_config{.steps = o.steps, .eta = o.eta, .guidance = o.guidance};
-  if (auto ok = diffusion::check_sampler_config(sampler_config); !ok)
+    return report(
+        Error{"generate: --threads and --steps must be positive, --guidance, --eta "
+              "and --seconds non-negative"});
+  const dance::SampleOptions sampling{
+      .sampler = {.steps = o.steps, .eta = o.eta, .guidance = o.guidance},
+      .threads = o.threads,
+      .seed = o.seed};
+  if (auto ok = diffusion::check_sampler_config(sampling.sampler); !ok)
     return report(Error{"generate: " + ok.error().message});
   const auto ck = learner::load_model(o.checkpoint);
   if (!ck) return report(ck.error());
   const auto features = music::load_music_features(o.music);
   if (!features) return report(features.error());
-  const double music_s = features->frames / static_cast<double>(music::kFps);
-  const double window_s = static_cast<double>(ck->config.frames) / music::kFps;
-  const double seconds = o.seconds > 0 ? o.seconds : music_s;
-  if (seconds > music_s + 1e-9)
-    return report(Error{o.music + ": the music is " + seconds_text(music_s) +
-                        " long, shorter than --seconds " + seconds_text(seconds)});
-  const auto frames = static_cast<Eigen::Index>(std::floor(seconds * music::kFps + 1e-9));
-  if (frames < ck->config.frames)
-    return report(Error{o.music + ": " + seconds_text(seconds) +
-                        " of music is shorter than the model's " + seconds_text(window_s) +
-                        " window"});
-  const nn::Matrix<float> raw = features->values.topRows(frames);
-  if (!raw.allFinite()) return report(Error{o.music + ": the music features are not finite"});
-
-  const diffusion::Denoiser<float> model(ck->config);
-  nn::ThreadPool pool(o.threads);
-  diffusion::Sampler<float> sampler(model, pool, sampler_config);
-  const auto dance = diffusion::generate_long_dance(
-      sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, raw), o.seed);
+  const auto frames = dance::dance_frames(o.music, *features, o.seconds, *ck);
+  if (!frames) return report(frames.error());
+  const auto dance = dance::sample_dance(*ck, *features, *frames, sampling);
   if (!dance) return report(dance.error());
-  const motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
-  if (auto written = motion::write_motion(o.out, decoded.motion); !written)
-    return report(written.error());
-  std::printf("%s: %.2f s dance (%lld frames) for %s, seed %llu, %d DDIM steps, guidance %.2g, "
-              "%.1f s\n",
-              o.out.c_str(), static_cast<double>(frames) / music::kFps,
-              static_cast<long long>(frames), o.music.c_str(),
-              static_cast<unsigned long long>(o.seed), o.steps, o.guidance,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  if (auto written = motion::write_motion(o.out, *dance); !written) return report(written.error());
+  std::printf(
+      "%s: %.2f s dance (%lld frames) for %s, seed %llu, %d DDIM steps, guidance %.2g, "
+      "%.1f s\n",
+      o.out.c_str(), static_cast<double>(*frames) / music::kFps, static_cast<long long>(*frames),
+      o.music.c_str(), static_cast<unsigned long long>(o.seed), o.steps, o.guidance,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return 0;
 }
 
@@ -90,16 +66,18 @@ void add_diffusion_commands(CLI::App& app) {
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* cmd = app.add_subcommand(
       "generate", "Generate a dance for a piece of music with a trained diffusion model");
-  cmd->add_option("--ckpt", o->checkpoint, "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
+  cmd->add_option(
+         "--ckpt", o->checkpoint,
+         "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--music", o->music, "Music file (WAV, FLAC, ...)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  cmd->add_option("--music", o->music, "Music file (WAV, FLAC, OGG, MP3)")->required();
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads")
+      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->capture_default_str();
   cmd->add_option("--steps", o->steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance weight w")
       ->capture_default_str();

@@ -76,7 +76,7 @@ Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
                                                 nn::ParamsView<float> params,
                                                 const motion::MinMaxNormalizer& normalizer,
                                                 const Matrix<float>& music, uint64_t seed,
-                                                Index hop) {
+                                                Index hop, const StepCallback& on_step) {
   const DenoiserConfig& config = sampler.denoiser().config();
   if (music.cols() != config.music_channels)
     return fail("music features have " + std::to_string(music.cols()) + " channels, the model " +
@@ -97,6 +97,7 @@ Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
   const int steps = sampler.config().steps;
   options.after_step = [&](int step, Matrix<float>& x_prev) {
     if (step + 1 < steps) copy_overlaps(x_prev, *layout);
+    if (on_step) on_step(step + 1, steps);
   };
   const Chain<float> chain = sampler.sample(params, windows, seed, options);
   const motion::RowMatrixXd denormalized =

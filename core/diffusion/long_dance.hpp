@@ -9,6 +9,7 @@
 // back to the music's length.
 
 #include <cstdint>
+#include <functional>
 
 #include "core/common/error.hpp"
 #include "core/diffusion/sampler.hpp"
@@ -45,11 +46,14 @@ motion::RowMatrixXd stitch_windows(const motion::RowMatrixXd& windows, const Win
 
 // The whole long-form sampling: music (frames x 35) of any length >= one window ->
 // denormalized EDGE frames (frames x 151), the windows' final clamped predictions stitched.
-// Music with a non-finite value or of the wrong width is an error, not a crash.
+// Music with a non-finite value or of the wrong width is an error, not a crash. `on_step`,
+// when set, hears (steps done, steps in all) after each denoising step (a progress bar).
+using StepCallback = std::function<void(int done, int total)>;
 Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
                                                 nn::ParamsView<float> params,
                                                 const motion::MinMaxNormalizer& normalizer,
                                                 const Matrix<float>& music, uint64_t seed,
-                                                Index hop = kWindowFrames / 2);
+                                                Index hop = kWindowFrames / 2,
+                                                const StepCallback& on_step = {});
 
 }  // namespace dancerl::diffusion
