@@ -19,6 +19,7 @@ void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
 void add_model_commands(CLI::App& app);  // cli/model_commands.cpp
 void add_monitor_commands(CLI::App& app);  // cli/monitor_commands.cpp (monitor, topics)
 void add_dance_commands(CLI::App& app);  // cli/dance_commands.cpp
+void add_dashboard_commands(CLI::App& app);  // cli/dashboard_commands.cpp (dashboard, report)
 
 void add_all_commands(CLI::App& app) {
   add_motion_commands(app);
@@ -38,6 +39,7 @@ void add_all_commands(CLI::App& app) {
   add_model_commands(app);
   add_metrics_commands(app);
   add_dance_commands(app);
+  add_dashboard_commands(app);
 }
 
 }  // namespace dancerl::cli

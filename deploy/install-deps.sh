@@ -13,8 +13,12 @@ packages=(
   # maths, video, storage, audio
   libeigen3-dev libopencv-dev libsqlite3-dev sqlite3 libaubio-dev libsndfile1-dev
   libzip-dev zlib1g-dev libsamplerate0-dev nlohmann-json3-dev libcli11-dev ffmpeg
+  # dancerl dashboard: HTTP server (header + shared library)
+  libcpp-httplib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3-numpy python3-torch assimp-utils
+  # the dashboard's browser test (headless)
+  chromium
   # PyTorch's BLAS for bench/diffusion_vs_torch.sh (the reference BLAS is ~25x slower; the
   # script selects it for the torch process through LD_LIBRARY_PATH)
   libopenblas0-pthread
