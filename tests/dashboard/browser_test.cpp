@@ -17,19 +17,14 @@
 
 #include <gtest/gtest.h>
 #include <httplib.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <regex>
-#include <sstream>
-#include <thread>
 
 #include "core/common/binary_io.hpp"
 #include "tests/dashboard/fill.hpp"
+#include "tests/dashboard/harness.hpp"
 #include "tests/support/run_command.hpp"
 
 namespace dancerl::dashboard {
@@ -41,56 +36,10 @@ using dancerl::testing::run_shell;
 
 constexpr int kCharts = 9 + 7;  // training and evaluation curves fill_run gives
 
-std::string read_all(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-bool have_chromium() {
-  return run_shell("command -v chromium > /dev/null 2>&1").exit_code == 0;
-}
-
-struct Browser {
-  int exit_code = -1;
-  std::string dom;
-  std::string console;  // the log lines of the page's console (CONSOLE(...) lines)
-};
-
-// Chromium on `url`: the DOM after `wait_ms` of virtual time, and a screenshot.
-Browser browse(const std::string& url, const fs::path& dir, const fs::path& screenshot,
-               int wait_ms) {
-  const std::string common =
-      "chromium --headless --no-sandbox --disable-gpu "
-      "--disable-dev-shm-usage --no-first-run --user-data-dir='" +
-      (dir / "profile").string() +
-      "' --enable-logging=stderr --v=0 "
-      "--virtual-time-budget=" +
-      std::to_string(wait_ms) + " ";
-  Browser b;
-  const fs::path err = dir / "chromium.err";
-  const auto dom = run_shell(common + "--dump-dom '" + url + "' 2>'" + err.string() + "'");
-  b.exit_code = dom.exit_code;
-  b.dom = dom.output;
-  const std::string log = read_all(err);
-  run_shell(common + "--window-size=1280,2400 --screenshot='" + screenshot.string() + "' '" + url +
-            "' 2>>'" + err.string() + "'");
-  std::istringstream lines(log + read_all(err));
-  for (std::string line; std::getline(lines, line);)
-    if (line.find("CONSOLE") != std::string::npos) b.console += line + "\n";
-  return b;
-}
-
-// The curves the DOM shows: data-metric of every chart with at least one point.
-std::vector<std::string> curves(const std::string& dom) {
-  std::vector<std::string> out;
-  const std::regex chart("<svg class=\"chart\" data-metric=\"([^\"]+)\" data-points=\"([0-9]+)\"");
-  for (auto it = std::sregex_iterator(dom.begin(), dom.end(), chart); it != std::sregex_iterator();
-       ++it)
-    if (std::stoi((*it)[2]) > 0) out.push_back((*it)[1]);
-  return out;
-}
+using testing::browse;
+using testing::curves;
+using testing::have_chromium;
+using testing::read_all;
 
 class DashboardBrowser : public ::testing::Test {
  protected:
@@ -109,36 +58,17 @@ class DashboardBrowser : public ::testing::Test {
 
   // Starts `dancerl dashboard ARGS` and waits for its URL line; returns the port.
   int start_dashboard(const std::vector<std::string>& args) {
-    const fs::path log = dir_ / "dashboard.out";
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::FILE* f = std::freopen(log.c_str(), "w", stdout);
-      if (f == nullptr || dup2(fileno(stdout), STDERR_FILENO) < 0) _exit(127);
-      std::vector<std::string> all{dancerl_exe(), "dashboard"};
-      all.insert(all.end(), args.begin(), args.end());
-      std::vector<char*> argv;
-      for (auto& a : all) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    const std::regex url("http://127\\.0\\.0\\.1:([0-9]+)/");
-    for (int i = 0; i < 200; ++i) {
-      std::smatch m;
-      const std::string text = read_all(log);
-      if (std::regex_search(text, m, url)) return std::stoi(m[1]);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ADD_FAILURE() << "no URL from the dashboard: " << read_all(log);
-    return -1;
+    std::vector<std::string> all{"dashboard"};
+    all.insert(all.end(), args.begin(), args.end());
+    pid_ = testing::spawn_dancerl(all, dir_ / "dashboard.out");
+    const int port = testing::wait_for_port(dir_ / "dashboard.out", 10);
+    if (port < 0) ADD_FAILURE() << "no URL: " << testing::read_all(dir_ / "dashboard.out");
+    return port;
   }
   int stop_dashboard() {
-    if (pid_ <= 0) return -1;
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
+    const int code = testing::stop(pid_);
     pid_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return code;
   }
 
   fs::path dir_, out_;
@@ -153,7 +83,7 @@ TEST_F(DashboardBrowser, ServedPageShowsACurvePerMetric) {
   ASSERT_GT(port, 0);
   const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/?run=tiny-run";
   // 2.5 s of the page's time: its script has replaced the content twice by then.
-  const Browser b = browse(url, dir_, out_ / "dashboard.png", 2500);
+  const testing::Browser b = browse(url, dir_, out_ / "dashboard.png", 2500);
   ASSERT_EQ(b.exit_code, 0);
   EXPECT_EQ(b.console, "") << "the page logged to the console";
   const auto shown = curves(b.dom);
@@ -212,7 +142,7 @@ TEST_F(DashboardBrowser, ReportIsOneFileWithTheSameCurves) {
   const std::string html = read_all(report);
   EXPECT_NE(html.find("<a href=\"side_by_side.mp4\">"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
-  const Browser b = browse("file://" + report.string(), dir_, out_ / "report.png", 500);
+  const testing::Browser b = browse("file://" + report.string(), dir_, out_ / "report.png", 500);
   ASSERT_EQ(b.exit_code, 0);
   EXPECT_EQ(b.console, "");
   EXPECT_EQ(curves(b.dom).size(), static_cast<size_t>(kCharts));
