@@ -120,12 +120,19 @@ TEST_F(DanceCommand, Mp3ToVideoGlbBvhAndSummary) {
   EXPECT_GT(fs::file_size(frame), 10000u);
 }
 
-TEST_F(DanceCommand, SecondsCutsTheDance) {
+// --model RUN takes runs/RUN/learner.state (here the shipped model's file under that name:
+// load_model tells the kinds apart by their magic), --seconds cuts the dance, OGG is read.
+TEST_F(DanceCommand, RunModelAndSeconds) {
+  fs::create_directories(dir_ + "/runs/myrun");
+  fs::copy_file(std::string(DANCERL_SOURCE_DIR) + "/models/base-small.ckpt",
+                dir_ + "/runs/myrun/learner.state");
   const std::string out = dir_ + "/short";
-  const auto r = testing::shell(dancerl_exe() + " dance " + song_.ogg + " --seconds 5 --out " +
-                                out + " --threads 2 --steps 5");
+  const auto r =
+      testing::shell("cd " + dir_ + " && " + dancerl_exe() + " dance " + song_.ogg +
+                     " --model myrun --seconds 5 --out " + out + " --threads 2 --steps 5");
   ASSERT_EQ(r.exit_code, 0) << r.text;
   const auto summary = nlohmann::json::parse(read_all(out + "/summary.json"));
+  EXPECT_EQ(summary["model"].get<std::string>(), "run myrun (runs/myrun/learner.state)");
   EXPECT_EQ(summary["frames"].get<int>(), 150);
   EXPECT_NEAR(summary["song_s"].get<double>(), kSongS, kFrameS);
 }
