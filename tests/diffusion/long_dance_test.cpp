@@ -140,5 +140,22 @@ TEST(LongDance, GeneratesAnyLengthAndRejectsBadMusic) {
   EXPECT_FALSE(narrow.has_value());
 }
 
+TEST(LongDance, ReportsEveryStepAndSamplesTheSameWithAListener) {
+  const Denoiser<float> model(testing::tiny_config(8));
+  const nn::Buffer<float> params = testing::jittered_params<float>(model.layout(), 5);
+  const motion::MinMaxNormalizer normalizer = testing::synthetic_normalizer();
+  nn::ThreadPool pool(2);
+  Sampler<float> sampler(model, pool, SamplerConfig{.steps = 5});
+  const Mf music = random_matrix(21, kMusicChannels, 6).cast<float>();
+  std::vector<std::pair<int, int>> heard;
+  const auto listened =
+      generate_long_dance(sampler, params, normalizer, music, 1, 4,
+                          [&](int done, int total) { heard.emplace_back(done, total); });
+  const auto quiet = generate_long_dance(sampler, params, normalizer, music, 1, 4);
+  ASSERT_TRUE(listened && quiet);
+  EXPECT_EQ(heard, (std::vector<std::pair<int, int>>{{1, 5}, {2, 5}, {3, 5}, {4, 5}, {5, 5}}));
+  EXPECT_EQ(*listened, *quiet);
+}
+
 }  // namespace
 }  // namespace dancerl::diffusion
