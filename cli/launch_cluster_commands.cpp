@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/shell.hpp"
 
 extern char** environ;
 
@@ -192,18 +193,6 @@ Result<Cluster> parse_hosts_file(const std::string& path) {
   }
   if (c.hosts.empty()) return fail_file(path, "no hosts (lines 'HOST ACTORS [ssh options]')");
   return c;
-}
-
-// Single-quoted for a POSIX shell, unless it needs no quoting.
-std::string shell_quote(const std::string& s) {
-  if (!s.empty() &&
-      s.find_first_not_of(
-          "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789@%+=:,./_-") ==
-          std::string::npos)
-    return s;
-  std::string out = "'";
-  for (char ch : s) out += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return out + "'";
 }
 
 struct Command {

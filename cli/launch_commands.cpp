@@ -317,6 +317,7 @@ int run_local(LaunchOptions o) {
 }  // namespace
 
 void add_launch_cluster_command(CLI::App* launch);  // cli/launch_cluster_commands.cpp
+void add_launch_slurm_command(CLI::App* launch);    // cli/launch_slurm_commands.cpp
 
 void add_launch_commands(CLI::App& app) {
   CLI::App* launch = app.add_subcommand("launch", "Start the whole system");
@@ -375,6 +376,7 @@ void add_launch_commands(CLI::App& app) {
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
   on_run(local, [o] { return run_local(*o); });
   add_launch_cluster_command(launch);
+  add_launch_slurm_command(launch);
 }
 
 }  // namespace dancerl::cli

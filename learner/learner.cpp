@@ -420,6 +420,11 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     return save_rl_state(state_path, rl);
   };
 
+  // The new versions to publish: --until-version counts the saved ones, --iterations does not.
+  const int wanted = o.until_version > 0
+                         ? std::max(0, o.until_version - static_cast<int>(rl.version))
+                         : o.iterations;
+  const bool bounded = o.until_version > 0 || o.iterations > 0;
   int iterations = 0;
   while (true) {
     // Publish the current version and its work.
@@ -436,7 +441,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     shown_version.store(rl.version);
     const double publish_s = seconds_since(t_publish);
     report.version = rl.version;
-    if (o.iterations > 0 && iterations >= o.iterations) break;
+    if (bounded && iterations >= wanted) break;
 
     // Collect one valid trajectory per task.
     state_code.store(0);

@@ -78,6 +78,10 @@ struct LearnerOptions {
   double eta = 1.0;
   double guidance = 2.0;
   int iterations = 0;      // stop after publishing this many new versions (0: until stopped)
+  // Instead of `iterations`: stop once this version is published, counting the versions a
+  // resumed state holds already (0: `iterations` decides). A job that is restarted (a Slurm
+  // requeue) passes the same figure every time.
+  int until_version = 0;
   int checkpoint_every = 5;
   // Hold the first version this process publishes (version 0, or the saved one on --resume)
   // after its update, before the next version's weights replace it on the keep-last-1 weights

@@ -82,6 +82,10 @@ void add_learner_commands(CLI::App& app) {
   cmd->add_option("--eta", o->eta, "DDIM eta (> 0)")->capture_default_str();
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance w")->capture_default_str();
   cmd->add_option("--iterations", o->iterations, "Stop after this many updates (0: until stopped)")->capture_default_str();
+  cmd->add_option("--until-version", o->until_version,
+                  "Stop once this version is published, the saved versions of --resume "
+                  "counted (instead of --iterations)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Iterations between state saves")->capture_default_str();
   cmd->add_option("--wait-for-evaluator", o->wait_for_evaluator_s,
                   "Seconds to hold the first version published until an evaluator of the run reports it has taken it (0: do not wait)")

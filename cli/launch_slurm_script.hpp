@@ -1,0 +1,100 @@
+#pragma once
+// The body of the Slurm batch script `dancerl launch slurm` writes: everything below the
+// #SBATCH lines and the settings (cli/launch_slurm_commands.cpp writes those). A bash
+// script; deploy/slurm/dancerl-finetune.sbatch is one whole script (a test keeps its body
+// equal to this), deploy/slurm/README.md explains it.
+
+namespace dancerl::cli {
+
+inline constexpr const char* kSlurmJobBody = R"sh(# ---- the job (the same for every run; `dancerl launch slurm` writes only what is above) ----
+# On the first node of the allocation: a Fast DDS discovery server, the evaluator and the
+# learner; on every node, through one `srun` step, the actors (one per task: --ntasks-per-node
+# of them, --cpus-per-task CPUs each). Every role is a client of the discovery server
+# (ROS_DISCOVERY_SERVER), so nothing needs multicast. State, logs and the database are in
+# RUN_DIR, on the shared file system, where a requeued job (on any node) finds them.
+#
+# Preemption and the time limit: Slurm sends SIGTERM (to every process on preemption or
+# `scontrol requeue`; to this shell alone, --signal=B:TERM@WARN s before the time limit).
+# The learner saves its state and exits; this script stops the other roles and requeues the
+# job (--requeue), whose next start resumes the run from that state (`learner --resume`) at
+# the version it was collecting. A run that has reached ITERATIONS is not requeued.
+set -u
+restart=${SLURM_RESTART_COUNT:-0}
+say() { echo "dancerl slurm: $(date -u +%H:%M:%S) job ${SLURM_JOB_ID:-?} start $((restart + 1)): $*"; }
+mkdir -p "$RUN_DIR" || exit 1
+cd "$RUN_DIR" || exit 1
+secure=()
+[ -n "$SECURE" ] && secure=(--secure "$SECURE")
+
+# The discovery server, on this node; its address goes to RUN_DIR/discovery-server for
+# `dancerl monitor` on the login node: ROS_DISCOVERY_SERVER=$(cat RUN_DIR/discovery-server).
+# fast-discovery-server is the program `fastdds discovery` runs; started directly, so that
+# $! is the server itself (the Python wrapper's child would outlive a SIGTERM to it).
+address=${DISCOVERY_ADDRESS:-$(hostname -I | awk '{print $1}')}
+port=$DISCOVERY_PORT
+[ "$port" -gt 0 ] || port=$((20000 + ${SLURM_JOB_ID:-0} % 10000))
+fast-discovery-server -i 0 -l "$address" -p "$port" >> discovery-server.log 2>&1 &
+server=$!
+export ROS_DISCOVERY_SERVER="$address:$port"
+echo "$ROS_DISCOVERY_SERVER" > discovery-server
+say "run $RUN on ${SLURM_JOB_NODELIST:-this node}, domain $DOMAIN, discovery server $ROS_DISCOVERY_SERVER, ${SLURM_NTASKS:-1} actors"
+
+# The actors first: they wait for the learner's catalog and weights, however long it takes
+# to start. %t in the log name is the task's number (0 .. ntasks-1).
+srun --ntasks="${SLURM_NTASKS:-1}" --cpus-per-task="$ACTOR_THREADS" --kill-on-bad-exit=0 \
+  --open-mode=append --output="actor-%t.log" \
+  "$DANCERL" actor --run "$RUN" --domain "$DOMAIN" --threads "$ACTOR_THREADS" "${secure[@]}" &
+actors=$!
+
+"$DANCERL" evaluator --db "$DB" --run "$RUN" --corpus "$CORPUS" --domain "$DOMAIN" \
+  --exit-after-version "$ITERATIONS" "${EVALUATOR_OPTIONS[@]}" "${secure[@]}" >> evaluator.log 2>&1 &
+evaluator=$!
+
+# A requeued job finds the state file and resumes; the first start begins from the base model.
+if [ -f learner.state ]; then from=(--resume); else from=(--base "$BASE"); fi
+"$DANCERL" learner --run "$RUN" --state learner.state --corpus "$CORPUS" --domain "$DOMAIN" \
+  --until-version "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
+learner=$!
+
+stopping=0
+on_term() {
+  stopping=1
+  say "SIGTERM: the learner saves its state"
+  kill -TERM "$learner" 2>/dev/null
+}
+trap on_term TERM INT
+
+# `wait` returns early when a trapped signal arrives: wait again while the process lives.
+wait_for() {
+  while kill -0 "$1" 2>/dev/null; do wait "$1"; done
+  wait "$1"
+}
+wait_for "$learner"
+learner_code=$?
+evaluator_done=0
+if [ "$learner_code" -eq 0 ] && [ "$stopping" -eq 0 ]; then
+  # The run is complete: the evaluator archives and evaluates the last version, then exits.
+  say "the learner reached version $ITERATIONS; waiting for the evaluator"
+  wait_for "$evaluator"
+  [ "$stopping" -eq 0 ] && evaluator_done=1
+fi
+kill -TERM "$actors" "$evaluator" 2>/dev/null
+wait_for "$actors"
+wait_for "$evaluator"
+kill -TERM "$server" 2>/dev/null
+wait_for "$server"
+if [ "$learner_code" -ne 0 ]; then
+  say "the learner failed (exit code $learner_code; see $RUN_DIR/learner.log): not requeued"
+  exit "$learner_code"
+fi
+if [ "$evaluator_done" -eq 0 ]; then
+  say "stopped before the run's end: requeueing the job; its next start resumes from learner.state"
+  # On preemption Slurm requeues the job itself, and this call is refused: either way it is
+  # requeued.
+  scontrol requeue "$SLURM_JOB_ID" || true
+  exit 0
+fi
+say "run $RUN done: $ITERATIONS versions"
+)sh";
+
+}  // namespace dancerl::cli

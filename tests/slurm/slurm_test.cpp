@@ -1,0 +1,345 @@
+// `dancerl launch slurm` against a real Slurm (slurm_cluster.hpp: munged, slurmctld and
+// slurmd of this test, one node of 2 CPUs): a tiny-preset run of 3 iterations with 2 actors
+// completes as one batch job; the same run requeued mid-iteration (`scontrol requeue`, what
+// a preemption does) finishes after its restart with every iteration once, in order; and
+// `--dry-run` prints the script while bad options are refused before anything is submitted.
+// Needs root and Debian's slurm-wlm and munge; skips with the reason otherwise.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <thread>
+
+#include "storage/metrics/store.hpp"
+#include "tests/slurm/slurm_cluster.hpp"
+#include "tests/support/run_command.hpp"
+#include "tests/support/text_file.hpp"
+
+namespace dancerl {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using testing::read_text;
+using testing::run_dancerl;
+using testing::run_shell;
+using testing::SlurmCluster;
+
+constexpr int kIterations = 3;
+constexpr int kSamplesPerIter = 4;
+const int kDomain = 100 + static_cast<int>(getpid() % 100);  // as the other DDS tests
+
+#define SKIP_OR_GET_CLUSTER(cluster)                                                          \
+  if (const std::string why = SlurmCluster::skip_reason(); !why.empty()) GTEST_SKIP() << why; \
+  SlurmCluster& cluster = SlurmCluster::get();                                                \
+  ASSERT_TRUE(cluster.ok()) << cluster.error()
+
+// The corpus (8 tracks) and the tiny base model of every test here, made once, in the
+// cluster's folder (a shared file system, as far as the job is concerned).
+struct Assets {
+  fs::path corpus, model;
+  std::string error;
+};
+const Assets& assets(const SlurmCluster& cluster) {
+  static const Assets a = [&] {
+    Assets made{cluster.dir() / "corpus", cluster.dir() / "tiny.ckpt", ""};
+    const auto corpus =
+        run_dancerl("corpus make --out " + made.corpus.string() + " --tracks 8 --dancers 2");
+    if (corpus.exit_code != 0) made.error = "corpus make: " + corpus.output;
+    const auto base =
+        run_dancerl("pretrain --corpus " + made.corpus.string() + " --out " + made.model.string() +
+                    " --preset tiny --steps 2 --warmup 1 --validation-windows 0 --threads 1");
+    if (made.error.empty() && base.exit_code != 0) made.error = "pretrain: " + base.output;
+    return made;
+  }();
+  return a;
+}
+
+// `dancerl launch slurm` for run `run` of this cluster with the tests' small settings;
+// `change` replaces some ("" drops the option).
+std::string launch_args(const SlurmCluster& cluster, const std::string& run,
+                        const std::map<std::string, std::string>& change = {}) {
+  const Assets& a = assets(cluster);
+  std::map<std::string, std::string> o = {{"--partition", cluster.partition()},
+                                          {"--nodes", "1"},
+                                          {"--actors-per-node", "2"},
+                                          {"--time", "10"},
+                                          {"--run", run},
+                                          {"--workdir", cluster.dir().string()},
+                                          {"--base", a.model.string()},
+                                          {"--corpus", a.corpus.string()},
+                                          {"--iterations", std::to_string(kIterations)},
+                                          {"--samples-per-iter", std::to_string(kSamplesPerIter)},
+                                          {"--samples-per-track", "2"},
+                                          {"--ddim-steps", "4"},
+                                          {"--learner-threads", "1"},
+                                          {"--eval-every", "0"},
+                                          {"--eval-windows", "1"},
+                                          {"--domain", std::to_string(kDomain)},
+                                          {"--iteration-seconds", "20"},
+                                          {"--warning", "30"}};
+  for (const auto& [key, value] : change) o[key] = value;
+  std::string args = "launch slurm";
+  for (const auto& [key, value] : o)
+    if (!value.empty()) args += " " + key + " " + value;
+  return args;
+}
+
+// The job id from launch slurm's "submitted job N: ..." line ("" when there is none).
+std::string job_id(const std::string& output) {
+  const std::string tag = "submitted job ";
+  const size_t at = output.find(tag);
+  if (at == std::string::npos) return "";
+  const size_t end = output.find(':', at);
+  return output.substr(at + tag.size(), end - at - tag.size());
+}
+
+std::string sqlite(const fs::path& db, const std::string& sql) {
+  const auto r = run_shell("sqlite3 -readonly '" + db.string() + "' \"" + sql + "\" 2>&1");
+  std::string out = r.output;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  return out;
+}
+
+// A finished run's database: every version 0..kIterations-1 once, in order, each update
+// made of kSamplesPerIter samples, each of its tasks archived, no row twice, a sound file.
+void expect_complete_run(const fs::path& db, const std::string& run) {
+  auto store = metrics_store::MetricsStore::open(db.string(), {.read_only = true});
+  ASSERT_TRUE(store) << store.error().message;
+  const auto iterations = store->iterations(run);
+  ASSERT_TRUE(iterations);
+  ASSERT_EQ(iterations->size(), static_cast<size_t>(kIterations));
+  for (int v = 0; v < kIterations; ++v) {
+    const auto& it = (*iterations)[static_cast<size_t>(v)];
+    EXPECT_EQ(it.version, v);
+    EXPECT_EQ(it.samples, kSamplesPerIter) << "version " << v << ": the learner's count";
+    if (v > 0)
+      EXPECT_GT(it.finished_unix_s, (*iterations)[static_cast<size_t>(v - 1)].finished_unix_s);
+  }
+  const auto samples = store->samples(run);
+  ASSERT_TRUE(samples);
+  std::map<int64_t, std::set<int64_t>> tasks;
+  std::set<std::string> actors;
+  for (const auto& s : *samples) {
+    tasks[s.version].insert(s.task_id);
+    actors.insert(s.actor_id);
+  }
+  for (int v = 0; v < kIterations; ++v)
+    EXPECT_EQ(tasks[v].size(), static_cast<size_t>(kSamplesPerIter))
+        << "distinct tasks of version " << v;
+  EXPECT_GE(actors.size(), 2u) << "actors that delivered samples";
+  EXPECT_EQ(sqlite(db, "PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(sqlite(db,
+                   "SELECT count(*) FROM (SELECT 1 FROM iterations GROUP BY run_id, version HAVING "
+                   "count(*) > 1)"),
+            "0");
+  EXPECT_EQ(
+      sqlite(
+          db,
+          "SELECT count(*) FROM (SELECT 1 FROM samples GROUP BY run_id, version, task_id, actor_id "
+          "HAVING count(*) > 1)"),
+      "0");
+}
+
+// What `dancerl monitor --once --json` sees of run `run` with `env` before it: role -> count.
+std::map<std::string, int> monitor_roles(const std::string& env, int domain,
+                                         const std::string& run) {
+  const auto r = run_shell(env + " '" + testing::dancerl_exe() +
+                           "' monitor --once --json --listen 4 --domain " + std::to_string(domain) +
+                           " 2>/dev/null");
+  std::map<std::string, int> roles;
+  const auto j = nlohmann::json::parse(r.output, nullptr, false);
+  if (j.is_discarded() || !j.contains("participants")) return roles;
+  for (const auto& p : j["participants"])
+    if (p.value("run", "") == run || p.value("role", "") == "evaluator")
+      ++roles[p.value("role", "?")];
+  return roles;
+}
+
+TEST(Slurm, LaunchSlurmRunsThreeIterationsAsOneJob) {
+  SKIP_OR_GET_CLUSTER(cluster);
+  ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
+  const std::string run = "slurm1";
+  const fs::path dir = cluster.dir() / "runs" / run;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto launched = run_dancerl(launch_args(cluster, run));
+  ASSERT_EQ(launched.exit_code, 0) << launched.output;
+  const std::string id = job_id(launched.output);
+  ASSERT_FALSE(id.empty()) << launched.output;
+
+  // From the "login node" (this process), through the job's discovery server.
+  ASSERT_TRUE(cluster.wait_state(id, "RUNNING", 30s)) << cluster.logs();
+  std::map<std::string, int> seen;
+  for (int i = 0; i < 5 && (seen["learner"] < 1 || seen["actor"] < 2); ++i) {
+    const std::string server = read_text(dir / "discovery-server");
+    if (server.empty()) {
+      std::this_thread::sleep_for(1s);
+      continue;
+    }
+    seen =
+        monitor_roles("ROS_DISCOVERY_SERVER=" + server.substr(0, server.find('\n')), kDomain, run);
+  }
+  EXPECT_EQ(seen["learner"], 1) << "the monitor through the discovery server";
+  EXPECT_EQ(seen["actor"], 2) << "the monitor through the discovery server";
+
+  ASSERT_TRUE(cluster.wait_state(id, "COMPLETED", 120s))
+      << "job " << id << " is " << cluster.job(id)["JobState"] << "; slurm-" << id << ".out:\n"
+      << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
+      << read_text(dir / "learner.log") << "\nevaluator.log:\n"
+      << read_text(dir / "evaluator.log");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto job = cluster.job(id);
+  EXPECT_EQ(job.at("ExitCode"), "0:0");
+  EXPECT_EQ(job.at("Restarts"), "0");
+  expect_complete_run(dir / "metrics.db", run);
+  std::printf(
+      "[slurm] job %s: %d iterations, 2 actors, COMPLETED (scontrol show job) in %.1f s; monitor "
+      "through the "
+      "discovery server saw %d learner, %d actors\n",
+      id.c_str(), kIterations, wall, seen["learner"], seen["actor"]);
+}
+
+// The update lines ("v1 -> v2: ...") of a learner log, by version.
+std::map<int, int> updates(const std::string& log) {
+  std::map<int, int> out;
+  for (size_t at = 0; (at = log.find(" -> v", at)) != std::string::npos; ++at) {
+    const size_t v = log.rfind('v', at - 1);
+    if (v != std::string::npos) ++out[std::atoi(log.c_str() + v + 1)];
+  }
+  return out;
+}
+
+TEST(Slurm, JobRequeuedMidIterationResumesAndFinishesEveryIterationOnce) {
+  SKIP_OR_GET_CLUSTER(cluster);
+  ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
+  const std::string run = "slurm2";
+  const fs::path dir = cluster.dir() / "runs" / run;
+  const fs::path db = dir / "metrics.db";
+  const auto launched = run_dancerl(launch_args(cluster, run));
+  ASSERT_EQ(launched.exit_code, 0) << launched.output;
+  const std::string id = job_id(launched.output);
+  ASSERT_FALSE(id.empty()) << launched.output;
+
+  // Mid-iteration: v0's update archived and a first sample of v1 with it.
+  auto archived = [&](const std::string& sql) { return fs::exists(db) && sqlite(db, sql) != "0"; };
+  const bool mid = [&] {
+    for (int i = 0; i < 450; ++i) {
+      if (archived("SELECT count(*) FROM iterations WHERE version = 0") &&
+          archived("SELECT count(*) FROM samples WHERE version = 1"))
+        return true;
+      std::this_thread::sleep_for(200ms);
+    }
+    return false;
+  }();
+  ASSERT_TRUE(mid) << "no sample of v1 in 90 s; learner.log:\n" << read_text(dir / "learner.log");
+  const double requeued_unix =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto t_requeue = std::chrono::steady_clock::now();
+  const auto requeue = run_shell("scontrol requeue " + id + " 2>&1");
+  ASSERT_EQ(requeue.exit_code, 0) << requeue.output;
+
+  ASSERT_TRUE(cluster.wait_state(id, "COMPLETED", 150s))
+      << "job " << id << " is " << cluster.job(id)["JobState"] << "; slurm-" << id << ".out:\n"
+      << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
+      << read_text(dir / "learner.log");
+  const double after_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_requeue).count();
+  const auto job = cluster.job(id);
+  EXPECT_EQ(job.at("Restarts"), "1");
+  EXPECT_EQ(job.at("ExitCode"), "0:0");
+
+  // The first start saved its state on SIGTERM, the second resumed it and did each version
+  // the first had not: every update once, in all.
+  const std::string out = read_text(dir / ("slurm-" + id + ".out"));
+  EXPECT_NE(out.find("start 1: SIGTERM: the learner saves its state"), std::string::npos) << out;
+  EXPECT_NE(out.find("start 2: run " + run + " done"), std::string::npos) << out;
+  const std::string log = read_text(dir / "learner.log");
+  const size_t stopped = log.find("(stopped; --resume continues)");
+  ASSERT_NE(stopped, std::string::npos) << log;
+  const std::map<int, int> first = updates(log.substr(0, stopped)),
+                           second = updates(log.substr(stopped));
+  EXPECT_EQ(first.count(0), 1u) << log;
+  for (int v = 0; v < kIterations; ++v)
+    EXPECT_EQ((first.count(v) ? first.at(v) : 0) + (second.count(v) ? second.at(v) : 0), 1)
+        << "updates of v" << v << ":\n"
+        << log;
+  expect_complete_run(db, run);
+  // The version collected at the requeue was made by the resumed learner.
+  auto store = metrics_store::MetricsStore::open(db.string(), {.read_only = true});
+  ASSERT_TRUE(store);
+  const auto iterations = store->iterations(run);
+  ASSERT_TRUE(iterations && !iterations->empty());
+  const int resumed_at = second.empty() ? -1 : second.begin()->first;
+  ASSERT_GE(resumed_at, 1) << log;
+  EXPECT_GT((*iterations)[static_cast<size_t>(resumed_at)].finished_unix_s, requeued_unix);
+  std::printf(
+      "[slurm] job %s requeued (scontrol requeue) while v1 was collected: the resumed start made "
+      "v%d..v%d, "
+      "COMPLETED %.1f s after the requeue, 1 restart; iterations once each, integrity ok\n",
+      id.c_str(), resumed_at, kIterations - 1, after_s);
+}
+
+TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
+  SKIP_OR_GET_CLUSTER(cluster);
+  ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
+  const int queued = cluster.queued_jobs();
+  const fs::path dir = cluster.dir() / "runs" / "dry";
+  const auto dry = testing::run_dancerl_split(
+      launch_args(cluster, "dry", {{"--actors-per-node", ""}}) + " --dry-run", cluster.dir());
+  ASSERT_EQ(dry.exit_code, 0) << dry.err;
+  EXPECT_EQ(dry.out.rfind("#!/bin/bash\n", 0), 0u) << dry.out;
+  for (const std::string line :
+       {"#SBATCH --partition=dltest", "#SBATCH --nodes=1",
+        "#SBATCH --ntasks-per-node=2",  // the node's 2 CPUs, one actor each
+        "#SBATCH --time=10", "#SBATCH --signal=B:TERM@30", "#SBATCH --requeue", "RUN=dry",
+        "ITERATIONS=3"})
+    EXPECT_NE(dry.out.find("\n" + line + "\n"), std::string::npos) << line << " in\n" << dry.out;
+  const fs::path printed = cluster.dir() / "dry.sbatch";
+  std::ofstream(printed) << dry.out;
+  const auto syntax = run_shell("bash -n '" + printed.string() + "' 2>&1");
+  EXPECT_EQ(syntax.exit_code, 0) << syntax.output;
+  // deploy/slurm's script is one such script: its job part is the one printed.
+  const std::string marker = "# ---- the job";
+  const std::string shipped =
+      read_text(std::string(DANCERL_SOURCE_DIR) + "/deploy/slurm/dancerl-finetune.sbatch");
+  ASSERT_NE(shipped.find(marker), std::string::npos);
+  ASSERT_NE(dry.out.find(marker), std::string::npos);
+  EXPECT_EQ(shipped.substr(shipped.find(marker)), dry.out.substr(dry.out.find(marker)))
+      << "deploy/slurm/dancerl-finetune.sbatch differs from what launch slurm writes: make it "
+         "again with --dry-run";
+
+  struct Bad {
+    std::map<std::string, std::string> change;
+    std::string says;
+  };
+  for (const Bad& bad :
+       {Bad{{{"--partition", "nosuch"}},
+            "no partition 'nosuch' on this cluster (partitions: dltest)"},
+        Bad{{{"--actors-per-node", "0"}}, "--actors-per-node must be at least 1"},
+        Bad{{{"--time", "0:40"}}, "--time 0:40 (40 s) is shorter than one iteration"},
+        Bad{{{"--nodes", "2"}}, "partition 'dltest' has 1 nodes"},
+        Bad{{{"--actors-per-node", "3"}}, "need more than the 2 CPUs"}}) {
+    const auto r =
+        testing::run_dancerl_split(launch_args(cluster, "bad", bad.change), cluster.dir());
+    EXPECT_EQ(r.exit_code, 1) << bad.says;
+    EXPECT_EQ(r.out, "") << bad.says;
+    EXPECT_EQ(r.err.rfind("dancerl: error: launch slurm: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(bad.says), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line:\n" << r.err;
+  }
+  EXPECT_EQ(cluster.queued_jobs(), queued) << "a job was submitted";
+  EXPECT_FALSE(fs::exists(dir));
+  EXPECT_FALSE(fs::exists(cluster.dir() / "runs" / "bad"));
+}
+
+}  // namespace
+}  // namespace dancerl
