@@ -163,15 +163,22 @@ struct Partition {
   int cpus_per_node = 0;  // the fewest of its nodes
 };
 
-// The partition `name` ("": the default one) as scontrol and sinfo describe it, or why not.
-Result<Partition> query_partition(const std::string& name) {
+// The partition `name` ("": the default one) as scontrol and sinfo describe it; nullopt with
+// `unreachable` set when there is no Slurm to ask (no scontrol, or no controller answers).
+Result<std::optional<Partition>> query_partition(const std::string& name,
+                                                 std::string& unreachable) {
   std::vector<std::string> argv = {"scontrol", "-o", "show", "partition"};
   if (!name.empty()) argv.push_back(name);
   const ProgramOutput shown = run_program(argv);
-  if (shown.exit_code < 0)
-    return fail("launch slurm: cannot run scontrol (is this a Slurm login node?)");
+  if (shown.exit_code < 0) {
+    unreachable = "cannot run scontrol (is this a Slurm login node?)";
+    return std::nullopt;
+  }
+  if (shown.exit_code != 0 && shown.out.find(" not found") == std::string::npos) {
+    unreachable = first_line(shown.out);
+    return std::nullopt;
+  }
   if (shown.exit_code != 0 || shown.out.find("PartitionName=") == std::string::npos) {
-    if (name.empty()) return fail("launch slurm: scontrol: " + first_line(shown.out));
     const ProgramOutput all = run_program({"sinfo", "-h", "-o", "%R"});
     std::string known;
     std::istringstream lines(all.out);
@@ -200,7 +207,7 @@ Result<Partition> query_partition(const std::string& name) {
   // %c: CPUs per node, "2" or "2+" when the nodes differ (then the fewest).
   const ProgramOutput cpus = run_program({"sinfo", "-h", "-p", p.name, "-o", "%c"});
   p.cpus_per_node = cpus.exit_code == 0 ? std::atoi(cpus.out.c_str()) : 0;
-  return p;
+  return std::optional<Partition>(p);
 }
 
 // The mean seconds of the run's archived iterations (waiting for samples, the gradient step,
@@ -312,15 +319,14 @@ Result<Job> plan_job(SlurmOptions o) {
   if (o.domain < 0) o.domain = domain_of(o.run);
 
   // The partition: asked of Slurm, which a dry run may do without.
-  std::optional<Partition> partition;
-  if (auto p = query_partition(o.partition); p) {
-    partition = *p;
-  } else if (!o.dry_run || !o.partition.empty()) {
-    return std::unexpected(p.error());
-  } else {
+  std::string unreachable;
+  auto queried = query_partition(o.partition, unreachable);
+  if (!queried) return std::unexpected(queried.error());
+  const std::optional<Partition> partition = *queried;
+  if (!partition && !o.dry_run) return fail("launch slurm: " + unreachable);
+  if (!partition)
     std::fprintf(stderr, "dancerl launch slurm: %s; the partition is not checked\n",
-                 p.error().message.c_str());
-  }
+                 unreachable.c_str());
   if (partition) {
     if (o.nodes > partition->nodes)
       return fail("launch slurm: --nodes " + std::to_string(o.nodes) + ": partition '" +
@@ -464,10 +470,14 @@ int run_slurm(const SlurmOptions& options) {
               job->resume ? ", resuming its saved state" : "");
   std::printf("  script %s; logs in %s (slurm-%s.out, learner.log, evaluator.log, actor-N.log)\n",
               path.c_str(), job->run_dir.c_str(), id.c_str());
-  std::printf(
-      "  watch it: ROS_DISCOVERY_SERVER=$(cat %s/discovery-server) %s monitor --domain %d%s\n",
-      job->run_dir.c_str(), o.binary.c_str(), o.domain,
-      o.secure.empty() ? "" : (" --secure " + o.secure).c_str());
+  if (o.secure.empty())
+    std::printf(
+        "  watch it: ROS_DISCOVERY_SERVER=$(cat %s/discovery-server) %s monitor --domain %d\n",
+        job->run_dir.c_str(), o.binary.c_str(), o.domain);
+  else  // secured roles discover by multicast (no secure discovery server in Fast DDS 2.9)
+    std::printf(
+        "  watch it where multicast reaches the nodes: %s monitor --domain %d --secure %s\n",
+        o.binary.c_str(), o.domain, o.secure.c_str());
   return 0;
 }
 

@@ -6,12 +6,14 @@
 
 namespace dancerl::cli {
 
-inline constexpr const char* kSlurmJobBody = R"sh(# ---- the job (the same for every run; `dancerl launch slurm` writes only what is above) ----
+inline constexpr const char* kSlurmJobBody =
+    R"sh(# ---- the job (the same for every run; `dancerl launch slurm` writes only what is above) ----
 # On the first node of the allocation: a Fast DDS discovery server, the evaluator and the
 # learner; on every node, through one `srun` step, the actors (one per task: --ntasks-per-node
 # of them, --cpus-per-task CPUs each). Every role is a client of the discovery server
-# (ROS_DISCOVERY_SERVER), so nothing needs multicast. State, logs and the database are in
-# RUN_DIR, on the shared file system, where a requeued job (on any node) finds them.
+# (ROS_DISCOVERY_SERVER), so nothing needs multicast (but with SECURE, see below). State,
+# logs and the database are in RUN_DIR, on the shared file system, where a requeued job (on
+# any node) finds them.
 #
 # Preemption and the time limit: Slurm sends SIGTERM (to every process on preemption or
 # `scontrol requeue`; to this shell alone, --signal=B:TERM@WARN s before the time limit).
@@ -30,14 +32,20 @@ secure=()
 # `dancerl monitor` on the login node: ROS_DISCOVERY_SERVER=$(cat RUN_DIR/discovery-server).
 # fast-discovery-server is the program `fastdds discovery` runs; started directly, so that
 # $! is the server itself (the Python wrapper's child would outlive a SIGTERM to it).
-address=${DISCOVERY_ADDRESS:-$(hostname -I | awk '{print $1}')}
-port=$DISCOVERY_PORT
-[ "$port" -gt 0 ] || port=$((20000 + ${SLURM_JOB_ID:-0} % 10000))
-fast-discovery-server -i 0 -l "$address" -p "$port" >> discovery-server.log 2>&1 &
-server=$!
-export ROS_DISCOVERY_SERVER="$address:$port"
-echo "$ROS_DISCOVERY_SERVER" > discovery-server
-say "run $RUN on ${SLURM_JOB_NODELIST:-this node}, domain $DOMAIN, discovery server $ROS_DISCOVERY_SERVER, ${SLURM_NTASKS:-1} actors"
+# With SECURE there is none: Fast DDS 2.9 (Debian 12) cannot secure a discovery server
+# (2.10 can), so secured roles find each other by SIMPLE discovery, over multicast.
+server=
+rm -f discovery-server
+if [ -z "$SECURE" ]; then
+  address=${DISCOVERY_ADDRESS:-$(hostname -I | awk '{print $1}')}
+  port=$DISCOVERY_PORT
+  [ "$port" -gt 0 ] || port=$((20000 + ${SLURM_JOB_ID:-0} % 10000))
+  fast-discovery-server -i 0 -l "$address" -p "$port" >> discovery-server.log 2>&1 &
+  server=$!
+  export ROS_DISCOVERY_SERVER="$address:$port"
+  echo "$ROS_DISCOVERY_SERVER" > discovery-server
+fi
+say "run $RUN on ${SLURM_JOB_NODELIST:-this node}, domain $DOMAIN, discovery ${ROS_DISCOVERY_SERVER:-by multicast (secured)}, ${SLURM_NTASKS:-1} actors"
 
 # The actors first: they wait for the learner's catalog and weights, however long it takes
 # to start. %t in the log name is the task's number (0 .. ntasks-1).
@@ -78,11 +86,18 @@ if [ "$learner_code" -eq 0 ] && [ "$stopping" -eq 0 ]; then
   wait_for "$evaluator"
   [ "$stopping" -eq 0 ] && evaluator_done=1
 fi
-kill -TERM "$actors" "$evaluator" 2>/dev/null
+# SIGTERM to the actors through Slurm (the srun step is the job's first, step 0): a SIGTERM
+# to srun itself kills its tasks (SIGKILL). After 15 s srun ends what is left.
+scancel --signal=TERM "${SLURM_JOB_ID:-0}.0" 2>/dev/null
+kill -TERM "$evaluator" 2>/dev/null
+for _ in $(seq 30); do kill -0 "$actors" 2>/dev/null || break; sleep 0.5; done
+kill -TERM "$actors" 2>/dev/null
 wait_for "$actors"
 wait_for "$evaluator"
-kill -TERM "$server" 2>/dev/null
-wait_for "$server"
+if [ -n "$server" ]; then
+  kill -TERM "$server" 2>/dev/null
+  wait_for "$server"
+fi
 if [ "$learner_code" -ne 0 ]; then
   say "the learner failed (exit code $learner_code; see $RUN_DIR/learner.log): not requeued"
   exit "$learner_code"

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -43,7 +44,7 @@ const int kDomain = 100 + static_cast<int>(getpid() % 100);  // as the other DDS
   SlurmCluster& cluster = SlurmCluster::get();                                                \
   ASSERT_TRUE(cluster.ok()) << cluster.error()
 
-// The corpus (8 tracks) and the tiny base model of every test here, made once, in the
+// The corpus (6 tracks) and the tiny base model of every test here, made once, in the
 // cluster's folder (a shared file system, as far as the job is concerned).
 struct Assets {
   fs::path corpus, model;
@@ -53,7 +54,7 @@ const Assets& assets(const SlurmCluster& cluster) {
   static const Assets a = [&] {
     Assets made{cluster.dir() / "corpus", cluster.dir() / "tiny.ckpt", ""};
     const auto corpus =
-        run_dancerl("corpus make --out " + made.corpus.string() + " --tracks 8 --dancers 2");
+        run_dancerl("corpus make --out " + made.corpus.string() + " --tracks 6 --dancers 2");
     if (corpus.exit_code != 0) made.error = "corpus make: " + corpus.output;
     const auto base =
         run_dancerl("pretrain --corpus " + made.corpus.string() + " --out " + made.model.string() +
@@ -63,12 +64,22 @@ const Assets& assets(const SlurmCluster& cluster) {
   }();
   return a;
 }
+// What a dry run and the refusals need: a base model file and a corpus folder, empty (they
+// are checked to exist, never read).
+const Assets& placeholder_assets(const SlurmCluster& cluster) {
+  static const Assets a = [&] {
+    Assets made{cluster.dir() / "empty_corpus", cluster.dir() / "empty.ckpt", ""};
+    fs::create_directories(made.corpus);
+    std::ofstream(made.model).put('\0');
+    return made;
+  }();
+  return a;
+}
 
 // `dancerl launch slurm` for run `run` of this cluster with the tests' small settings;
 // `change` replaces some ("" drops the option).
-std::string launch_args(const SlurmCluster& cluster, const std::string& run,
+std::string launch_args(const SlurmCluster& cluster, const Assets& a, const std::string& run,
                         const std::map<std::string, std::string>& change = {}) {
-  const Assets& a = assets(cluster);
   std::map<std::string, std::string> o = {{"--partition", cluster.partition()},
                                           {"--nodes", "1"},
                                           {"--actors-per-node", "2"},
@@ -122,8 +133,9 @@ void expect_complete_run(const fs::path& db, const std::string& run) {
     const auto& it = (*iterations)[static_cast<size_t>(v)];
     EXPECT_EQ(it.version, v);
     EXPECT_EQ(it.samples, kSamplesPerIter) << "version " << v << ": the learner's count";
-    if (v > 0)
+    if (v > 0) {
       EXPECT_GT(it.finished_unix_s, (*iterations)[static_cast<size_t>(v - 1)].finished_unix_s);
+    }
   }
   const auto samples = store->samples(run);
   ASSERT_TRUE(samples);
@@ -150,19 +162,55 @@ void expect_complete_run(const fs::path& db, const std::string& run) {
       "0");
 }
 
-// What `dancerl monitor --once --json` sees of run `run` with `env` before it: role -> count.
-std::map<std::string, int> monitor_roles(const std::string& env, int domain,
-                                         const std::string& run) {
+// What `dancerl monitor --once --json [extra]` sees of run `run` with `env` before it:
+// role -> count.
+std::map<std::string, int> monitor_roles(const std::string& env, const std::string& run,
+                                         const std::string& extra = "") {
   const auto r = run_shell(env + " '" + testing::dancerl_exe() +
-                           "' monitor --once --json --listen 4 --domain " + std::to_string(domain) +
-                           " 2>/dev/null");
+                           "' monitor --once --json --listen 4 --domain " +
+                           std::to_string(kDomain) + " " + extra + " 2>/dev/null");
   std::map<std::string, int> roles;
   const auto j = nlohmann::json::parse(r.output, nullptr, false);
   if (j.is_discarded() || !j.contains("participants")) return roles;
   for (const auto& p : j["participants"])
-    if (p.value("run", "") == run || p.value("role", "") == "evaluator")
-      ++roles[p.value("role", "?")];
+    if (p.value("run_id", "") == run) ++roles[p.value("role", "?")];
   return roles;
+}
+
+// Waits for the job to run, then asks the monitor (up to 5 times) until it sees the learner
+// and both actors.
+std::map<std::string, int> monitor_until_all_seen(const SlurmCluster& cluster,
+                                                  const std::string& id,
+                                                  const std::function<std::string()>& env,
+                                                  const std::string& run,
+                                                  const std::string& extra = "") {
+  std::map<std::string, int> seen;
+  if (!cluster.wait_state(id, "RUNNING", 30s)) return seen;
+  for (int i = 0; i < 8 && (seen["learner"] < 1 || seen["actor"] < 2); ++i) {
+    const std::string e = env();
+    if (e == "-") {  // not known yet
+      std::this_thread::sleep_for(1s);
+      continue;
+    }
+    seen = monitor_roles(e, run, extra);
+  }
+  return seen;
+}
+
+// Waits up to `timeout` for COMPLETED; a failure with the job's logs otherwise.
+::testing::AssertionResult completed(const SlurmCluster& cluster, const std::string& id,
+                                     const fs::path& dir, std::chrono::seconds timeout) {
+  if (cluster.wait_state(id, "COMPLETED", timeout)) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure()
+         << "job " << id << " is " << cluster.job(id)["JobState"] << "; slurm-" << id << ".out:\n"
+         << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
+         << read_text(dir / "learner.log") << "\nevaluator.log:\n"
+         << read_text(dir / "evaluator.log") << "\nactor-0.log:\n"
+         << read_text(dir / "actor-0.log");
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 TEST(Slurm, LaunchSlurmRunsThreeIterationsAsOneJob) {
@@ -171,41 +219,67 @@ TEST(Slurm, LaunchSlurmRunsThreeIterationsAsOneJob) {
   const std::string run = "slurm1";
   const fs::path dir = cluster.dir() / "runs" / run;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto launched = run_dancerl(launch_args(cluster, run));
+  const auto launched = run_dancerl(launch_args(cluster, assets(cluster), run));
   ASSERT_EQ(launched.exit_code, 0) << launched.output;
   const std::string id = job_id(launched.output);
   ASSERT_FALSE(id.empty()) << launched.output;
 
-  // From the "login node" (this process), through the job's discovery server.
-  ASSERT_TRUE(cluster.wait_state(id, "RUNNING", 30s)) << cluster.logs();
-  std::map<std::string, int> seen;
-  for (int i = 0; i < 5 && (seen["learner"] < 1 || seen["actor"] < 2); ++i) {
-    const std::string server = read_text(dir / "discovery-server");
-    if (server.empty()) {
-      std::this_thread::sleep_for(1s);
-      continue;
-    }
-    seen =
-        monitor_roles("ROS_DISCOVERY_SERVER=" + server.substr(0, server.find('\n')), kDomain, run);
-  }
-  EXPECT_EQ(seen["learner"], 1) << "the monitor through the discovery server";
-  EXPECT_EQ(seen["actor"], 2) << "the monitor through the discovery server";
+  // From the "login node" (this process): through the job's discovery server the monitor sees
+  // every role; by SIMPLE (multicast) discovery it sees none, as they announce themselves to
+  // the server alone.
+  const auto server = [&] {
+    const std::string text = read_text(dir / "discovery-server");
+    return text.empty() ? std::string("-")
+                        : "ROS_DISCOVERY_SERVER=" + text.substr(0, text.find('\n'));
+  };
+  const std::map<std::string, int> seen = monitor_until_all_seen(cluster, id, server, run);
+  EXPECT_EQ(seen.count("learner") ? seen.at("learner") : 0, 1)
+      << "the monitor through the discovery server";
+  EXPECT_EQ(seen.count("actor") ? seen.at("actor") : 0, 2)
+      << "the monitor through the discovery server";
+  const std::map<std::string, int> by_multicast = monitor_roles("", run);
+  EXPECT_TRUE(by_multicast.empty()) << "a monitor without the discovery server saw the job's roles";
 
-  ASSERT_TRUE(cluster.wait_state(id, "COMPLETED", 120s))
-      << "job " << id << " is " << cluster.job(id)["JobState"] << "; slurm-" << id << ".out:\n"
-      << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
-      << read_text(dir / "learner.log") << "\nevaluator.log:\n"
-      << read_text(dir / "evaluator.log");
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(completed(cluster, id, dir, 120s));
+  const double wall = seconds_since(t0);
   const auto job = cluster.job(id);
   EXPECT_EQ(job.at("ExitCode"), "0:0");
   EXPECT_EQ(job.at("Restarts"), "0");
   expect_complete_run(dir / "metrics.db", run);
   std::printf(
-      "[slurm] job %s: %d iterations, 2 actors, COMPLETED (scontrol show job) in %.1f s; monitor "
-      "through the "
-      "discovery server saw %d learner, %d actors\n",
-      id.c_str(), kIterations, wall, seen["learner"], seen["actor"]);
+      "[slurm] job %s: %d iterations, 2 actors, COMPLETED (scontrol show job: no "
+      "accounting here) %.1f s after the submission; the monitor through the discovery "
+      "server saw the learner and 2 actors, without it none\n",
+      id.c_str(), kIterations, wall);
+}
+
+TEST(Slurm, SecuredJobGivesEveryRoleTheCertificates) {
+  SKIP_OR_GET_CLUSTER(cluster);
+  ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
+  const fs::path certs = cluster.dir() / "certs";
+  const auto made = run_shell("sh " + std::string(DANCERL_SOURCE_DIR) +
+                              "/deploy/security/make-certs.sh --out " + certs.string() + " 2>&1");
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const std::string run = "slurmsec";
+  const fs::path dir = cluster.dir() / "runs" / run;
+  const auto launched =
+      run_dancerl(launch_args(cluster, assets(cluster), run, {{"--secure", certs.string()}}));
+  ASSERT_EQ(launched.exit_code, 0) << launched.output;
+  const std::string id = job_id(launched.output);
+  ASSERT_FALSE(id.empty()) << launched.output;
+  // A monitor with the monitor identity sees every role; one without DDS-Security none.
+  const std::map<std::string, int> seen = monitor_until_all_seen(
+      cluster, id, [] { return std::string(); }, run, "--secure " + certs.string());
+  EXPECT_EQ(seen.count("learner") ? seen.at("learner") : 0, 1) << "the monitor with --secure";
+  EXPECT_EQ(seen.count("actor") ? seen.at("actor") : 0, 2) << "the monitor with --secure";
+  EXPECT_TRUE(monitor_roles("", run).empty()) << "a monitor without --secure saw the job's roles";
+  ASSERT_TRUE(completed(cluster, id, dir, 120s));
+  EXPECT_EQ(cluster.job(id).at("ExitCode"), "0:0");
+  expect_complete_run(dir / "metrics.db", run);
+  std::printf(
+      "[slurm] secured job %s: %d iterations COMPLETED; a monitor with --secure saw the "
+      "learner and 2 actors, one without none\n",
+      id.c_str(), kIterations);
 }
 
 // The update lines ("v1 -> v2: ...") of a learner log, by version.
@@ -224,7 +298,7 @@ TEST(Slurm, JobRequeuedMidIterationResumesAndFinishesEveryIterationOnce) {
   const std::string run = "slurm2";
   const fs::path dir = cluster.dir() / "runs" / run;
   const fs::path db = dir / "metrics.db";
-  const auto launched = run_dancerl(launch_args(cluster, run));
+  const auto launched = run_dancerl(launch_args(cluster, assets(cluster), run));
   ASSERT_EQ(launched.exit_code, 0) << launched.output;
   const std::string id = job_id(launched.output);
   ASSERT_FALSE(id.empty()) << launched.output;
@@ -247,12 +321,8 @@ TEST(Slurm, JobRequeuedMidIterationResumesAndFinishesEveryIterationOnce) {
   const auto requeue = run_shell("scontrol requeue " + id + " 2>&1");
   ASSERT_EQ(requeue.exit_code, 0) << requeue.output;
 
-  ASSERT_TRUE(cluster.wait_state(id, "COMPLETED", 150s))
-      << "job " << id << " is " << cluster.job(id)["JobState"] << "; slurm-" << id << ".out:\n"
-      << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
-      << read_text(dir / "learner.log");
-  const double after_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_requeue).count();
+  ASSERT_TRUE(completed(cluster, id, dir, 150s));
+  const double after_s = seconds_since(t_requeue);
   const auto job = cluster.job(id);
   EXPECT_EQ(job.at("Restarts"), "1");
   EXPECT_EQ(job.at("ExitCode"), "0:0");
@@ -290,18 +360,18 @@ TEST(Slurm, JobRequeuedMidIterationResumesAndFinishesEveryIterationOnce) {
 
 TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
   SKIP_OR_GET_CLUSTER(cluster);
-  ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
+  const Assets& a = placeholder_assets(cluster);
   const int queued = cluster.queued_jobs();
   const fs::path dir = cluster.dir() / "runs" / "dry";
   const auto dry = testing::run_dancerl_split(
-      launch_args(cluster, "dry", {{"--actors-per-node", ""}}) + " --dry-run", cluster.dir());
+      launch_args(cluster, a, "dry", {{"--actors-per-node", ""}}) + " --dry-run", cluster.dir());
   ASSERT_EQ(dry.exit_code, 0) << dry.err;
   EXPECT_EQ(dry.out.rfind("#!/bin/bash\n", 0), 0u) << dry.out;
   for (const std::string line :
        {"#SBATCH --partition=dltest", "#SBATCH --nodes=1",
         "#SBATCH --ntasks-per-node=2",  // the node's 2 CPUs, one actor each
         "#SBATCH --time=10", "#SBATCH --signal=B:TERM@30", "#SBATCH --requeue", "RUN=dry",
-        "ITERATIONS=3"})
+        "ITERATIONS=3  # versions in all; a requeued start goes on to the same"})
     EXPECT_NE(dry.out.find("\n" + line + "\n"), std::string::npos) << line << " in\n" << dry.out;
   const fs::path printed = cluster.dir() / "dry.sbatch";
   std::ofstream(printed) << dry.out;
@@ -329,7 +399,7 @@ TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
         Bad{{{"--nodes", "2"}}, "partition 'dltest' has 1 nodes"},
         Bad{{{"--actors-per-node", "3"}}, "need more than the 2 CPUs"}}) {
     const auto r =
-        testing::run_dancerl_split(launch_args(cluster, "bad", bad.change), cluster.dir());
+        testing::run_dancerl_split(launch_args(cluster, a, "bad", bad.change), cluster.dir());
     EXPECT_EQ(r.exit_code, 1) << bad.says;
     EXPECT_EQ(r.out, "") << bad.says;
     EXPECT_EQ(r.err.rfind("dancerl: error: launch slurm: ", 0), 0u) << r.err;
