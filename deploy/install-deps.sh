@@ -22,6 +22,9 @@ packages=(
   iproute2 nftables procps openssl
   # dancerl launch cluster (ssh, scp); its test runs an sshd of its own
   openssh-client openssh-server
+  # dancerl launch slurm (sbatch, scontrol, sinfo, srun); its test runs a Slurm of its own
+  # (slurmctld, slurmd, munged)
+  slurm-wlm munge
 )
 
 export DEBIAN_FRONTEND=noninteractive

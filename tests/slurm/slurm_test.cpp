@@ -19,6 +19,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "storage/metrics/store.hpp"
 #include "tests/slurm/slurm_cluster.hpp"
@@ -122,8 +123,9 @@ std::string sqlite(const fs::path& db, const std::string& sql) {
 }
 
 // A finished run's database: every version 0..kIterations-1 once, in order, each update
-// made of kSamplesPerIter samples, each of its tasks archived, no row twice, a sound file.
-void expect_complete_run(const fs::path& db, const std::string& run) {
+// made of `per_iter` samples, each of its tasks archived, no row twice, a sound file.
+void expect_complete_run(const fs::path& db, const std::string& run,
+                         int per_iter = kSamplesPerIter) {
   auto store = metrics_store::MetricsStore::open(db.string(), {.read_only = true});
   ASSERT_TRUE(store) << store.error().message;
   const auto iterations = store->iterations(run);
@@ -132,7 +134,7 @@ void expect_complete_run(const fs::path& db, const std::string& run) {
   for (int v = 0; v < kIterations; ++v) {
     const auto& it = (*iterations)[static_cast<size_t>(v)];
     EXPECT_EQ(it.version, v);
-    EXPECT_EQ(it.samples, kSamplesPerIter) << "version " << v << ": the learner's count";
+    EXPECT_EQ(it.samples, per_iter) << "version " << v << ": the learner's count";
     if (v > 0) {
       EXPECT_GT(it.finished_unix_s, (*iterations)[static_cast<size_t>(v - 1)].finished_unix_s);
     }
@@ -146,8 +148,7 @@ void expect_complete_run(const fs::path& db, const std::string& run) {
     actors.insert(s.actor_id);
   }
   for (int v = 0; v < kIterations; ++v)
-    EXPECT_EQ(tasks[v].size(), static_cast<size_t>(kSamplesPerIter))
-        << "distinct tasks of version " << v;
+    EXPECT_EQ(tasks[v].size(), static_cast<size_t>(per_iter)) << "distinct tasks of version " << v;
   EXPECT_GE(actors.size(), 2u) << "actors that delivered samples";
   EXPECT_EQ(sqlite(db, "PRAGMA integrity_check"), "ok");
   EXPECT_EQ(sqlite(db,
@@ -292,70 +293,116 @@ std::map<int, int> updates(const std::string& log) {
   return out;
 }
 
-TEST(Slurm, JobRequeuedMidIterationResumesAndFinishesEveryIterationOnce) {
+bool poll_until(const std::function<bool()>& done, std::chrono::seconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(200ms);
+  }
+  return true;
+}
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// Preempted twice in the middle of an iteration, the two ways Slurm warns a job: SIGTERM to
+// the batch shell alone (`scancel --batch --signal=TERM`, what --signal=B:TERM does before the
+// time limit), after which the job requeues itself; then `scontrol requeue` (what a
+// preemption does: SIGTERM to every process, the job requeued by Slurm).
+TEST(Slurm, JobPreemptedMidIterationResumesAndFinishesEveryIterationOnce) {
   SKIP_OR_GET_CLUSTER(cluster);
   ASSERT_TRUE(assets(cluster).error.empty()) << assets(cluster).error;
   const std::string run = "slurm2";
   const fs::path dir = cluster.dir() / "runs" / run;
   const fs::path db = dir / "metrics.db";
-  const auto launched = run_dancerl(launch_args(cluster, assets(cluster), run));
+  // 8 samples an iteration (4 an actor), so that an iteration lasts long enough to be
+  // interrupted in its middle.
+  constexpr int kPerIter = 8;
+  const auto launched = run_dancerl(launch_args(
+      cluster, assets(cluster), run, {{"--samples-per-iter", std::to_string(kPerIter)}}));
   ASSERT_EQ(launched.exit_code, 0) << launched.output;
   const std::string id = job_id(launched.output);
   ASSERT_FALSE(id.empty()) << launched.output;
 
-  // Mid-iteration: v0's update archived and a first sample of v1 with it.
-  auto archived = [&](const std::string& sql) { return fs::exists(db) && sqlite(db, sql) != "0"; };
-  const bool mid = [&] {
-    for (int i = 0; i < 450; ++i) {
-      if (archived("SELECT count(*) FROM iterations WHERE version = 0") &&
-          archived("SELECT count(*) FROM samples WHERE version = 1"))
-        return true;
-      std::this_thread::sleep_for(200ms);
-    }
-    return false;
-  }();
-  ASSERT_TRUE(mid) << "no sample of v1 in 90 s; learner.log:\n" << read_text(dir / "learner.log");
-  const double requeued_unix =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  const auto t_requeue = std::chrono::steady_clock::now();
+  // Mid-iteration v: start `start` runs, v-1's update is archived and a first sample of v.
+  auto mid_iteration = [&](int v, int start) {
+    const std::string started = "start " + std::to_string(start) + ": run ";
+    const std::string sql =
+        "SELECT (SELECT count(*) FROM iterations WHERE version = " + std::to_string(v - 1) +
+        ") > 0 AND (SELECT count(*) FROM samples WHERE version = " + std::to_string(v) + ") > 0";
+    return poll_until(
+        [&] {
+          return read_text(dir / ("slurm-" + id + ".out")).find(started) != std::string::npos &&
+                 fs::exists(db) && sqlite(db, sql) == "1";
+        },
+        90s);
+  };
+  ASSERT_TRUE(mid_iteration(1, 1)) << "no sample of v1 in 90 s; learner.log:\n"
+                                   << read_text(dir / "learner.log");
+  const double first_unix = unix_now();
+  const auto t_first = std::chrono::steady_clock::now();
+  const auto warned = run_shell("scancel --batch --signal=TERM " + id + " 2>&1");
+  ASSERT_EQ(warned.exit_code, 0) << warned.output;
+  ASSERT_TRUE(mid_iteration(2, 2))
+      << "no sample of v2 after the first requeue; slurm-" << id << ".out:\n"
+      << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
+      << read_text(dir / "learner.log");
+  const double restart_s = seconds_since(t_first);
+  const double second_unix = unix_now();
   const auto requeue = run_shell("scontrol requeue " + id + " 2>&1");
   ASSERT_EQ(requeue.exit_code, 0) << requeue.output;
 
   ASSERT_TRUE(completed(cluster, id, dir, 150s));
-  const double after_s = seconds_since(t_requeue);
+  const double wall = seconds_since(t_first);
   const auto job = cluster.job(id);
-  EXPECT_EQ(job.at("Restarts"), "1");
+  EXPECT_EQ(job.at("Restarts"), "2");
   EXPECT_EQ(job.at("ExitCode"), "0:0");
 
-  // The first start saved its state on SIGTERM, the second resumed it and did each version
-  // the first had not: every update once, in all.
+  // Each start but the last saved its state on SIGTERM; the first requeued the job itself.
   const std::string out = read_text(dir / ("slurm-" + id + ".out"));
-  EXPECT_NE(out.find("start 1: SIGTERM: the learner saves its state"), std::string::npos) << out;
-  EXPECT_NE(out.find("start 2: run " + run + " done"), std::string::npos) << out;
+  for (const std::string& line : {std::string("start 1: SIGTERM: the learner saves its state"),
+                                  std::string("start 1: stopped before the run's end"),
+                                  std::string("start 2: SIGTERM: the learner saves its state"),
+                                  "start 3: run " + run + " done"})
+    EXPECT_NE(out.find(line), std::string::npos) << line << " in\n" << out;
+  // The learner's log, start by start: every update made once, in all.
   const std::string log = read_text(dir / "learner.log");
-  const size_t stopped = log.find("(stopped; --resume continues)");
-  ASSERT_NE(stopped, std::string::npos) << log;
-  const std::map<int, int> first = updates(log.substr(0, stopped)),
-                           second = updates(log.substr(stopped));
-  EXPECT_EQ(first.count(0), 1u) << log;
-  for (int v = 0; v < kIterations; ++v)
-    EXPECT_EQ((first.count(v) ? first.at(v) : 0) + (second.count(v) ? second.at(v) : 0), 1)
-        << "updates of v" << v << ":\n"
-        << log;
-  expect_complete_run(db, run);
-  // The version collected at the requeue was made by the resumed learner.
+  const std::string stop = "(stopped; --resume continues)";
+  std::vector<std::map<int, int>> starts;
+  for (size_t from = 0;;) {
+    const size_t at = log.find(stop, from);
+    starts.push_back(
+        updates(log.substr(from, at == std::string::npos ? std::string::npos : at - from)));
+    if (at == std::string::npos) break;
+    from = at + stop.size();
+  }
+  ASSERT_EQ(starts.size(), 3u) << log;
+  for (int v = 0; v < kIterations; ++v) {
+    int made = 0;
+    for (const auto& s : starts) made += s.count(v) ? s.at(v) : 0;
+    EXPECT_EQ(made, 1) << "updates of v" << v << ":\n" << log;
+  }
+  EXPECT_EQ(starts[0].count(0), 1u) << log;
+  expect_complete_run(db, run, kPerIter);
+  // v1 and v2, collected when SIGTERM came, were made after it by the next start.
   auto store = metrics_store::MetricsStore::open(db.string(), {.read_only = true});
   ASSERT_TRUE(store);
   const auto iterations = store->iterations(run);
-  ASSERT_TRUE(iterations && !iterations->empty());
-  const int resumed_at = second.empty() ? -1 : second.begin()->first;
-  ASSERT_GE(resumed_at, 1) << log;
-  EXPECT_GT((*iterations)[static_cast<size_t>(resumed_at)].finished_unix_s, requeued_unix);
+  ASSERT_TRUE(iterations && iterations->size() == static_cast<size_t>(kIterations));
+  EXPECT_GT((*iterations)[1].finished_unix_s, first_unix);
+  EXPECT_GT((*iterations)[2].finished_unix_s, second_unix);
   std::printf(
-      "[slurm] job %s requeued (scontrol requeue) while v1 was collected: the resumed start made "
-      "v%d..v%d, "
-      "COMPLETED %.1f s after the requeue, 1 restart; iterations once each, integrity ok\n",
-      id.c_str(), resumed_at, kIterations - 1, after_s);
+      "[slurm] job %s: SIGTERM to the batch shell while v1 was collected: requeued itself, "
+      "running v2 %.1f s later; then scontrol requeue while v2 was collected; COMPLETED %.1f s "
+      "after the first SIGTERM, 2 restarts; updates per start v0..v2:",
+      id.c_str(), restart_s, wall);
+  for (const auto& s : starts) {
+    std::printf(" [");
+    for (const auto& [v, n] : s) std::printf(" v%d", v);
+    std::printf(" ]");
+  }
+  std::printf("; every iteration once, integrity ok\n");
 }
 
 TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
