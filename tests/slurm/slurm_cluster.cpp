@@ -81,7 +81,9 @@ void stop(int& pid) {
   pid = -1;
 }
 
-bool poll(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+}  // namespace
+
+bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (!done()) {
     if (std::chrono::steady_clock::now() > end) return false;
@@ -89,8 +91,6 @@ bool poll(const std::function<bool()>& done, std::chrono::milliseconds timeout) 
   }
   return true;
 }
-
-}  // namespace
 
 std::string SlurmCluster::skip_reason() {
   if (geteuid() != 0) return "needs root (slurmd and slurmctld run as root here)";
@@ -129,7 +129,7 @@ std::string SlurmCluster::start() {
              "--seed-file=" + (dir_ / "munge" / "munged.seed").string(),
              "--log-file=" + (dir_ / "log" / "munged.log").string()},
             dir_ / "log" / "munged.out");
-  if (!poll([&] { return fs::exists(socket); }, 10s)) return "munged did not start";
+  if (!poll_until([&] { return fs::exists(socket); }, 10s)) return "munged did not start";
 
   char host[256] = {};
   gethostname(host, sizeof host - 1);
@@ -171,7 +171,7 @@ std::string SlurmCluster::start() {
   slurmd_ = spawn({"/usr/sbin/slurmd", "-D", "-f", conf.string(), "-N", node},
                   dir_ / "log" / "slurmd.out");
   if (slurmctld_ < 0 || slurmd_ < 0) return "cannot start slurmctld or slurmd";
-  const bool idle = poll(
+  const bool idle = poll_until(
       [&] {
         const CommandResult r = run_shell("sinfo -h -o %T -p " + partition_ + " 2>/dev/null");
         return r.exit_code == 0 && r.output.rfind("idle", 0) == 0;
@@ -184,7 +184,7 @@ std::string SlurmCluster::start() {
 SlurmCluster::~SlurmCluster() {
   if (slurmctld_ > 0) {
     run_shell("scancel -p " + partition_ + " >/dev/null 2>&1");
-    poll([&] { return queued_jobs() == 0; }, 40s);
+    poll_until([&] { return queued_jobs() == 0; }, 40s);
   }
   stop(slurmd_);
   stop(slurmctld_);
@@ -209,7 +209,7 @@ std::map<std::string, std::string> SlurmCluster::job(const std::string& id) cons
 
 bool SlurmCluster::wait_state(const std::string& id, const std::string& state,
                               std::chrono::seconds timeout) const {
-  return poll([&] { return job(id)["JobState"] == state; }, timeout);
+  return poll_until([&] { return job(id)["JobState"] == state; }, timeout);
 }
 
 int SlurmCluster::queued_jobs() const {

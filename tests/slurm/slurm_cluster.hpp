@@ -8,10 +8,14 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 
 namespace dancerl::testing {
+
+// Polls `done` every 200 ms; false after `timeout`.
+bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 
 class SlurmCluster {
  public:

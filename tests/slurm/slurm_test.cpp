@@ -31,6 +31,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using testing::poll_until;
 using testing::read_text;
 using testing::run_dancerl;
 using testing::run_shell;
@@ -291,15 +292,6 @@ std::map<int, int> updates(const std::string& log) {
     if (v != std::string::npos) ++out[std::atoi(log.c_str() + v + 1)];
   }
   return out;
-}
-
-bool poll_until(const std::function<bool()>& done, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(200ms);
-  }
-  return true;
 }
 
 double unix_now() {
