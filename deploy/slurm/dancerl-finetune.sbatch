@@ -65,6 +65,18 @@ cd "$RUN_DIR" || exit 1
 secure=()
 [ -n "$SECURE" ] && secure=(--secure "$SECURE")
 
+# SIGTERM (or Ctrl-C in an interactive test): the learner and the evaluator stop (the
+# learner saving its state); set before anything starts, so that none is missed.
+stopping=0
+learner=
+evaluator=
+on_term() {
+  stopping=1
+  say "SIGTERM: the learner saves its state"
+  kill -TERM ${learner:+"$learner"} ${evaluator:+"$evaluator"} 2>/dev/null
+}
+trap on_term TERM INT
+
 # The discovery server, on this node; its address goes to RUN_DIR/discovery-server for
 # `dancerl monitor` on the login node: ROS_DISCOVERY_SERVER=$(cat RUN_DIR/discovery-server).
 # fast-discovery-server is the program `fastdds discovery` runs; started directly, so that
@@ -100,14 +112,7 @@ if [ -f learner.state ]; then from=(--resume); else from=(--base "$BASE"); fi
 "$DANCERL" learner --run "$RUN" --state learner.state --corpus "$CORPUS" --domain "$DOMAIN" \
   --until-version "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
 learner=$!
-
-stopping=0
-on_term() {
-  stopping=1
-  say "SIGTERM: the learner saves its state"
-  kill -TERM "$learner" 2>/dev/null
-}
-trap on_term TERM INT
+[ "$stopping" -eq 1 ] && kill -TERM "$learner" "$evaluator" 2>/dev/null
 
 # `wait` returns early when a trapped signal arrives: wait again while the process lives.
 wait_for() {
