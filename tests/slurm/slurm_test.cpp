@@ -17,6 +17,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -384,6 +385,24 @@ TEST(Slurm, JobPreemptedMidIterationResumesAndFinishesEveryIterationOnce) {
   ASSERT_TRUE(iterations && iterations->size() == static_cast<size_t>(kIterations));
   EXPECT_GT((*iterations)[1].finished_unix_s, first_unix);
   EXPECT_GT((*iterations)[2].finished_unix_s, second_unix);
+  // Each start's actors (started before its learner, waiting for its weights) delivered: the
+  // last start's samples come from 2 actors none of the earlier starts had.
+  const auto samples = store->samples(run);
+  ASSERT_TRUE(samples);
+  std::set<std::string> before, after;
+  for (const auto& sample : *samples)
+    (sample.received_unix_s > second_unix + 1 ? after : before).insert(sample.actor_id);
+  EXPECT_EQ(after.size(), 2u);
+  for (const std::string& actor : after) EXPECT_EQ(before.count(actor), 0u) << actor;
+  // Every start stopped its actors with SIGTERM: each printed its summary at the end.
+  for (const char* name : {"actor-0.log", "actor-1.log"}) {
+    std::istringstream lines(read_text(dir / name));
+    int summaries = 0;
+    for (std::string line; std::getline(lines, line);)
+      summaries +=
+          line.rfind("dancerl actor: ", 0) == 0 && line.find(" published, ") != std::string::npos;
+    EXPECT_EQ(summaries, 3) << name << ":\n" << read_text(dir / name);
+  }
   std::printf(
       "[slurm] job %s: SIGTERM to the batch shell while v1 was collected: requeued itself, "
       "running v2 %.1f s later; then scontrol requeue while v2 was collected; COMPLETED %.1f s "
