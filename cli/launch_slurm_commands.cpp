@@ -79,8 +79,8 @@ constexpr double kDefaultIterationS = 60;
 
 struct SlurmOptions {
   int nodes = 1;
-  int actors_per_node =
-      -1;  // -1: every CPU of a node of the partition (sinfo), per actor's threads
+  // -1: as many as the CPUs of a node of the partition (sinfo) hold, --actor-threads each.
+  int actors_per_node = -1;
   std::string time = "4:00:00";
   std::string partition;  // "": the cluster's default partition
   std::string account;
@@ -114,7 +114,8 @@ struct SlurmOptions {
 std::optional<long> slurm_seconds(const std::string& t) {
   const size_t dash = t.find('-');
   const bool has_days = dash != std::string::npos;
-  std::vector<long> parts;  // the days first, when given
+  if (has_days && t.find(':') < dash) return std::nullopt;  // the days come first
+  std::vector<long> parts;                                  // the days first, when given
   std::string part;
   for (size_t i = 0; i <= t.size(); ++i) {
     const bool end = i == t.size();

@@ -126,7 +126,18 @@ TEST_F(RlLoop, ResumedRunGoesOnFromItsSavedVersion) {
   const auto again = run_dancerl("launch local --resume --iterations 2" + common);
   const auto resumed = run_dancerl("launch local --resume --iterations 4" + common);
   const auto unknown = run_dancerl("launch local --resume --iterations 4 --run never-started");
+  // --until-version counts the saved versions (what every start of a requeued Slurm job
+  // passes): a learner resumed at version 4 with --until-version 4, or below, publishes
+  // version 4 again and stops without an update (no actor is needed for that).
+  const std::string learner = "learner --run rtest --resume --state runs/rtest/learner.state --corpus " +
+                              (dir_ / "corpus").string() + " --domain " + std::to_string(120 + (getpid() + 40) % 80);
+  const auto at_end = run_dancerl(learner + " --until-version 4");
+  const auto below = run_dancerl(learner + " --until-version 3");
   fs::current_path(cwd);
+  for (const auto* r : {&at_end, &below}) {
+    EXPECT_EQ(r->exit_code, 0) << r->output;
+    EXPECT_NE(r->output.find("run rtest: 0 iterations, last version 4"), std::string::npos) << r->output;
+  }
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(again.exit_code, 0);
   EXPECT_NE(again.output.find("at version 2 already"), std::string::npos) << again.output;

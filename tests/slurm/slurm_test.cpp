@@ -454,6 +454,9 @@ TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
             "no partition 'nosuch' on this cluster (partitions: dltest)"},
         Bad{{{"--actors-per-node", "0"}}, "--actors-per-node must be at least 1"},
         Bad{{{"--time", "0:40"}}, "--time 0:40 (40 s) is shorter than one iteration"},
+        Bad{{{"--time", "0-0:0:40"}}, "--time 0-0:0:40 (40 s) is shorter than one iteration"},
+        Bad{{{"--time", "45:00"}}, "--time 45:00 is above partition 'dltest''s limit of 1800 s"},
+        Bad{{{"--time", "1:00-5"}}, "--time '1:00-5' is not a Slurm time limit"},
         Bad{{{"--nodes", "2"}}, "partition 'dltest' has 1 nodes"},
         Bad{{{"--actors-per-node", "3"}}, "need more than the 2 CPUs"}}) {
     const auto r =
