@@ -414,6 +414,21 @@ TEST(Slurm, JobPreemptedMidIterationResumesAndFinishesEveryIterationOnce) {
     std::printf(" ]");
   }
   std::printf("; every iteration once, integrity ok\n");
+
+  // Submitting the finished run again resumes it: a --time is judged by the run's own
+  // iterations (a few seconds here, not --iteration-seconds' 60), and --iterations must go
+  // beyond its version.
+  const auto longer = testing::run_dancerl_split(
+      launch_args(cluster, assets(cluster), run,
+                  {{"--iterations", "5"}, {"--time", "0:50"}, {"--iteration-seconds", ""}}) +
+          " --dry-run",
+      cluster.dir());
+  EXPECT_EQ(longer.exit_code, 0) << longer.err;
+  EXPECT_NE(longer.out.find("\nITERATIONS=5 "), std::string::npos) << longer.out;
+  const auto done = testing::run_dancerl_split(
+      launch_args(cluster, assets(cluster), run, {{"--iteration-seconds", ""}}), cluster.dir());
+  EXPECT_EQ(done.exit_code, 1);
+  EXPECT_NE(done.err.find("run 'slurm2' is at version 3 already"), std::string::npos) << done.err;
 }
 
 TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
