@@ -6,9 +6,11 @@
 // Needs root and Debian's slurm-wlm and munge; skips with the reason otherwise.
 
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -47,22 +49,41 @@ const int kDomain = 100 + static_cast<int>(getpid() % 100);  // as the other DDS
   SlurmCluster& cluster = SlurmCluster::get();                                                \
   ASSERT_TRUE(cluster.ok()) << cluster.error()
 
-// The corpus (6 tracks) and the tiny base model of every test here, made once, in the
-// cluster's folder (a shared file system, as far as the job is concerned).
+// The corpus (6 tracks) and the tiny base model of the tests here. ctest runs each test in
+// a process of its own: they are made once per parent process (one ctest run), in
+// dancerl_slurm_assets_<parent pid> (made beside, then renamed), and folders of parents that
+// are gone are removed first. The job reads them as files on a shared file system.
 struct Assets {
   fs::path corpus, model;
   std::string error;
 };
-const Assets& assets(const SlurmCluster& cluster) {
-  static const Assets a = [&] {
-    Assets made{cluster.dir() / "corpus", cluster.dir() / "tiny.ckpt", ""};
-    const auto corpus =
-        run_dancerl("corpus make --out " + made.corpus.string() + " --tracks 6 --dancers 2");
+const Assets& assets(const SlurmCluster&) {
+  static const Assets a = [] {
+    const std::string prefix = "dancerl_slurm_assets_";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(fs::temp_directory_path(), ec)) {
+      const std::string name = e.path().filename().string();
+      const pid_t owner = name.rfind(prefix, 0) == 0 ? std::atoi(name.c_str() + prefix.size()) : 0;
+      if (owner > 0 && kill(owner, 0) != 0 && errno == ESRCH) fs::remove_all(e.path(), ec);
+    }
+    const fs::path dir = fs::temp_directory_path() / (prefix + std::to_string(getppid()));
+    Assets made{dir / "corpus", dir / "tiny.ckpt", ""};
+    if (fs::exists(dir / "ready")) return made;
+    const fs::path making = dir.string() + ".making." + std::to_string(getpid());
+    fs::create_directories(making);
+    const auto corpus = run_dancerl("corpus make --out " + (making / "corpus").string() +
+                                    " --tracks 6 --dancers 2");
     if (corpus.exit_code != 0) made.error = "corpus make: " + corpus.output;
     const auto base =
-        run_dancerl("pretrain --corpus " + made.corpus.string() + " --out " + made.model.string() +
+        run_dancerl("pretrain --corpus " + (making / "corpus").string() + " --out " +
+                    (making / "tiny.ckpt").string() +
                     " --preset tiny --steps 2 --warmup 1 --validation-windows 0 --threads 1");
     if (made.error.empty() && base.exit_code != 0) made.error = "pretrain: " + base.output;
+    std::ofstream(making / "ready") << "made by " << getpid() << "\n";
+    if (made.error.empty()) fs::rename(making, dir, ec);
+    if (ec || !made.error.empty()) fs::remove_all(making, ec);
+    if (made.error.empty() && !fs::exists(dir / "ready"))
+      made.error = "cannot make " + dir.string();
     return made;
   }();
   return a;
