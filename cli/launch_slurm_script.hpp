@@ -84,11 +84,17 @@ wait_for() {
 }
 wait_for "$learner"
 learner_code=$?
+[ "$learner_code" -ne 0 ] && say "the learner failed (exit code $learner_code; see $RUN_DIR/learner.log)"
 evaluator_done=0
 if [ "$learner_code" -eq 0 ] && [ "$stopping" -eq 0 ]; then
   # The run is complete: the evaluator archives and evaluates the last version, then exits.
   say "the learner reached version $ITERATIONS; waiting for the evaluator"
   wait_for "$evaluator"
+  evaluator_code=$?
+  if [ "$stopping" -eq 0 ] && [ "$evaluator_code" -ne 0 ]; then
+    say "the evaluator failed (exit code $evaluator_code; see $RUN_DIR/evaluator.log)"
+    learner_code=$evaluator_code
+  fi
   [ "$stopping" -eq 0 ] && evaluator_done=1
 fi
 # SIGTERM to the actors through Slurm (the srun step is the job's first, step 0): a SIGTERM
@@ -104,7 +110,7 @@ if [ -n "$server" ]; then
   wait_for "$server"
 fi
 if [ "$learner_code" -ne 0 ]; then
-  say "the learner failed (exit code $learner_code; see $RUN_DIR/learner.log): not requeued"
+  say "a role failed (exit code $learner_code; see its log in $RUN_DIR): not requeued"
   exit "$learner_code"
 fi
 if [ "$evaluator_done" -eq 0 ]; then
