@@ -251,14 +251,13 @@ Result<Job> plan_job(SlurmOptions o) {
     return fail("launch slurm: --nodes must be at least 1, not " + std::to_string(o.nodes));
   if (o.actors_per_node == 0 || o.actors_per_node < -1)
     return fail(
-        "launch slurm: --actors-per-node must be at least 1 (a job without actors makes no "
-        "samples)");
+        "launch slurm: --actors-per-node must be at least 1 (a job without actors "
+        "makes no samples)");
   if (o.iterations < 1 || o.samples_per_iter < 1 || o.samples_per_track < 1 || o.ddim_steps < 1 ||
       o.learner_threads < 1 || o.actor_threads < 1 || o.eval_windows < 1 || o.eval_every < 0)
     return fail(
-        "launch slurm: --iterations, --samples-per-iter, --samples-per-track, --ddim-steps, the "
-        "threads "
-        "and --eval-windows must be positive");
+        "launch slurm: --iterations, --samples-per-iter, --samples-per-track, --ddim-steps, "
+        "the threads and --eval-windows must be positive (--eval-every not negative)");
   if (o.warning_s < 1 || o.warning_s > 65535)
     return fail("launch slurm: --warning must be 1..65535 seconds (sbatch --signal), not " +
                 std::to_string(o.warning_s));
