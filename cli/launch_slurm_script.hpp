@@ -54,6 +54,11 @@ if [ -z "$SECURE" ]; then
   [ "$port" -gt 0 ] || port=$((20000 + ${SLURM_JOB_ID:-0} % 10000))
   fast-discovery-server -i 0 -l "$address" -p "$port" >> discovery-server.log 2>&1 &
   server=$!
+  sleep 1  # a port in use ends it at once: better a failed job than one nobody can find
+  if ! kill -0 "$server" 2>/dev/null; then
+    say "the discovery server did not start on $address:$port (see $RUN_DIR/discovery-server.log)"
+    exit 1
+  fi
   export ROS_DISCOVERY_SERVER="$address:$port"
   echo "$ROS_DISCOVERY_SERVER" > discovery-server
 fi

@@ -6,7 +6,9 @@
 // Needs root and Debian's slurm-wlm and munge; skips with the reason otherwise.
 
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -506,6 +508,35 @@ TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
   EXPECT_EQ(cluster.queued_jobs(), queued) << "a job was submitted";
   EXPECT_FALSE(fs::exists(dir));
   EXPECT_FALSE(fs::exists(cluster.dir() / "runs" / "bad"));
+}
+
+// A job whose discovery server cannot listen (its port taken) fails at once, with the reason
+// in its output, and is not requeued: it would otherwise hold its nodes with roles that never
+// find each other until the time limit.
+TEST(Slurm, JobFailsAtOnceWhenItsDiscoveryPortIsTaken) {
+  SKIP_OR_GET_CLUSTER(cluster);
+  const int taken = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in any{};
+  any.sin_family = AF_INET;
+  socklen_t len = sizeof any;
+  ASSERT_EQ(bind(taken, reinterpret_cast<sockaddr*>(&any), sizeof any), 0);
+  ASSERT_EQ(getsockname(taken, reinterpret_cast<sockaddr*>(&any), &len), 0);
+  const int port = ntohs(any.sin_port);
+  const std::string run = "porttaken";
+  const fs::path dir = cluster.dir() / "runs" / run;
+  const auto launched = run_dancerl(launch_args(cluster, placeholder_assets(cluster), run,
+                                                {{"--discovery-port", std::to_string(port)}}));
+  ASSERT_EQ(launched.exit_code, 0) << launched.output;
+  const std::string id = job_id(launched.output);
+  ASSERT_FALSE(id.empty()) << launched.output;
+  EXPECT_TRUE(cluster.wait_state(id, "FAILED", 60s)) << cluster.job(id)["JobState"];
+  close(taken);
+  auto job = cluster.job(id);
+  EXPECT_EQ(job["ExitCode"], "1:0");
+  EXPECT_EQ(job["Restarts"], "0");
+  const std::string out = read_text(dir / ("slurm-" + id + ".out"));
+  EXPECT_NE(out.find("the discovery server did not start on "), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "learner.log")) << "a role started";
 }
 
 }  // namespace
