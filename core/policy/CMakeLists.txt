@@ -1,0 +1,6 @@
+# The learned imitation policy on the simulated humanoid: rollouts (the actors' pure step),
+# the PPO + AMP iteration (the learner's), the serial trainer that runs both in one
+# process, and PolicyImitator behind physics' Imitator interface. No DDS, no SQLite.
+dancerl_library(dancerl_policy
+  SOURCES rollout.cpp trainer.cpp policy_imitator.cpp
+  DEPS dancerl_physics dancerl_control)

@@ -1,0 +1,74 @@
+#include "core/policy/policy_imitator.hpp"
+
+#include "core/common/checksum.hpp"
+
+namespace dancerl::policy {
+
+PolicyImitator::PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid,
+                               control::PolicyModel model, const physics::TrackingEnvConfig& config)
+    : humanoid_(std::move(humanoid)), config_(config), policy_(std::move(model)) {}
+
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(control::PolicyModel model,
+                                                               const motion::Skeleton& skeleton,
+                                                               const physics::TrackingEnvConfig& config,
+                                                               const std::string& source) {
+  auto humanoid = physics::make_env_humanoid(skeleton, config);
+  if (!humanoid) return std::unexpected(humanoid.error());
+  auto env = physics::TrackingEnv::create(*humanoid, config);
+  if (!env) return std::unexpected(env.error());
+  const std::string layout = env->observation_layout();
+  const uint64_t hash = crc32(std::as_bytes(std::span(layout)));
+  if (auto s = control::check_observation_layout(model, layout, hash, source); !s)
+    return std::unexpected(s.error());
+  return std::unique_ptr<PolicyImitator>(new PolicyImitator(*humanoid, std::move(model), config));
+}
+
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(const std::string& path,
+                                                             const motion::Skeleton& skeleton,
+                                                             const physics::TrackingEnvConfig& config) {
+  auto model = control::load_policy_model(path);
+  if (!model) return std::unexpected(model.error());
+  return create(std::move(*model), skeleton, config, path);
+}
+
+Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& reference) const {
+  if (auto s = physics::check_motion(reference, "reference"); !s) return std::unexpected(s.error());
+  if (reference.frames() < 2) return fail("reference: the policy needs at least 2 frames");
+  std::unique_ptr<physics::TrackingEnv> env;
+  {
+    std::lock_guard lock(pool_mutex_);
+    if (!pool_.empty()) {
+      env = std::move(pool_.back());
+      pool_.pop_back();
+    }
+  }
+  if (!env) {
+    auto made = physics::TrackingEnv::create(humanoid_, config_);
+    if (!made) return std::unexpected(made.error());
+    env = std::make_unique<physics::TrackingEnv>(std::move(*made));
+  }
+  auto result = [&]() -> Result<physics::Imitation> {
+    if (auto s = env->reset(reference, 0); !s) return std::unexpected(s.error());
+    const Index o = env->observation_size(), a = env->action_size();
+    const std::span<const float> params(policy_.model.params);
+    typename control::GaussianPolicy<float>::Workspace ws;
+    Matrix<float> raw(1, o);
+    std::vector<double> action(static_cast<size_t>(a));
+    for (;;) {
+      const auto& obs = env->observation();
+      for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
+      const Matrix<float> normalized = policy_.model.obs_normalizer.normalize(raw);
+      const Matrix<float>& mean = policy_.network.mean(params, normalized, ws);
+      for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
+      auto step = env->step(action);
+      if (!step) return std::unexpected(step.error());
+      if (step->truncated) break;
+    }
+    return env->imitation();
+  }();
+  std::lock_guard lock(pool_mutex_);
+  pool_.push_back(std::move(env));
+  return result;
+}
+
+}  // namespace dancerl::policy

@@ -1,0 +1,53 @@
+#pragma once
+// The learned imitation policy behind the Imitator interface: the humanoid tracks a
+// reference from its first frame with the policy's mean action at every control step (one
+// per reference frame), as the paper scores a motion with its imitation policy. What it
+// returns is the environment's record (TrackingEnv::imitation): the imitated motion, the
+// residual wrench, body distance, self-contact force and the first failed frame; the
+// simulation runs on after a fall, as the tracking controller's does.
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "core/common/error.hpp"
+#include "core/control/policy_file.hpp"
+#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_env.hpp"
+#include "core/policy/rollout.hpp"
+
+namespace dancerl::policy {
+
+class PolicyImitator final : public physics::Imitator {
+ public:
+  // Checks that the model's observation layout is the environment's; `source` names the
+  // model (its file) in errors.
+  static Result<std::unique_ptr<PolicyImitator>> create(control::PolicyModel model,
+                                                        const motion::Skeleton& skeleton,
+                                                        const physics::TrackingEnvConfig& config,
+                                                        const std::string& source);
+  // The same from a policy file (control::load_policy_model).
+  static Result<std::unique_ptr<PolicyImitator>> load(const std::string& path,
+                                                      const motion::Skeleton& skeleton,
+                                                      const physics::TrackingEnvConfig& config = {});
+
+  // Needs a reference of at least 2 frames at the rate the policy acts (one control step a
+  // frame); safe to call from several threads at once (an environment per caller).
+  Result<physics::Imitation> imitate(const motion::Motion& reference) const override;
+
+  const physics::Humanoid& humanoid() const { return *humanoid_; }
+  const control::PolicyModel& model() const { return policy_.model; }
+
+ private:
+  PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid, control::PolicyModel model,
+                 const physics::TrackingEnvConfig& config);
+
+  std::shared_ptr<const physics::Humanoid> humanoid_;
+  physics::TrackingEnvConfig config_;
+  ActingPolicy policy_;
+  mutable std::mutex pool_mutex_;
+  mutable std::vector<std::unique_ptr<physics::TrackingEnv>> pool_;
+};
+
+}  // namespace dancerl::policy

@@ -1,0 +1,90 @@
+#pragma once
+// The policy learner's pure step: one PPO iteration with AMP's adversarial motion prior on
+// the rollouts of one version (rollout.hpp), and the state it starts from. No DDS, no files:
+// the learner role and the serial trainer both call it.
+//
+// For the T steps of every rollout of version N (observations normalized by version N's
+// normalizer, the one the actors acted with):
+//   r_S = max(0, 1 - 0.25 (D(phi(s), phi(s')) - 1)^2)        AMP's style reward (eq. 7)
+//   r   = w_G r_G + w_S r_S                                    AMP's 0.5 / 0.5 (eq. 4)
+// with r_G the per-step imitation reward (eq. 5 of the paper plus eq. 1's residual term, the
+// environment's); values V(s) and the bootstrap values of truncated episodes from the
+// value function of version N; GAE per rollout (gamma 0.99, lambda 0.95); then PPO's
+// minibatch epochs (control/ppo.hpp), `disc_steps` Adam steps of the discriminator on
+// minibatches of the reference clips' transitions (real) against the rollouts' (fake), and
+// finally both normalizers take the iteration's data. The result is version N + 1.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "core/common/error.hpp"
+#include "core/control/discriminator.hpp"
+#include "core/control/gae.hpp"
+#include "core/control/ppo.hpp"
+#include "core/control/training_state.hpp"
+#include "core/policy/rollout.hpp"
+
+namespace dancerl::policy {
+
+struct TrainerConfig {
+  control::PpoConfig ppo{.epochs = 4,
+                         .minibatch_size = 2048,
+                         .policy_adam = {.learning_rate = 1e-4},
+                         .value_adam = {.learning_rate = 3e-4}};
+  control::GaeConfig gae;
+  control::DiscriminatorConfig discriminator{.adam = {.learning_rate = 1e-4}};
+  double goal_weight = 0.5;   // w_G
+  double style_weight = 0.5;  // w_S; 0, or a state without a discriminator: r = r_G
+  Index disc_minibatch = 512;
+  int disc_steps = 8;  // discriminator Adam steps per iteration
+};
+
+// The networks of a new training run.
+struct NetworkConfig {
+  std::vector<Index> policy_hidden = {512, 256};
+  std::vector<Index> value_hidden = {512, 256};
+  std::vector<Index> disc_hidden = {256, 128};  // empty: no discriminator (PPO on r_G alone)
+  // PHC's fixed exploration: log sigma = -2.9 on every action, not learned.
+  double log_std = -2.9;
+  bool learn_log_std = false;
+  // The policy mean starts near 0 (the PD tracking the reference's own angles, no residual).
+  double output_init_scale = 0.01;
+};
+
+// A fresh state for an environment of these sizes: networks initialized from `seed`, Adam
+// at zero, the observation normalizer empty, the discriminator's feature normalizer fitted
+// to `real` (rows [phi(s), phi(s')] of the reference clips), iteration 0.
+Result<control::TrainingState> initial_state(const NetworkConfig& networks, Index observation_size,
+                                             Index action_size, Index feature_size,
+                                             const std::string& observation_layout,
+                                             const Matrix<float>& real, uint64_t seed);
+
+struct IterationStats {
+  int64_t iteration = 0;  // the version whose rollouts were used
+  int rollouts = 0;
+  int64_t steps = 0;
+  int episodes = 0;
+  int falls = 0;
+  double mean_episode_length = 0;  // steps
+  double mean_goal_return = 0;     // sum of r_G per episode
+  double mean_goal_reward = 0;     // r_G per step
+  double mean_style_reward = 0;    // r_S per step
+  double mean_reward = 0;          // r per step
+  control::PpoStats ppo;
+  std::optional<control::DiscStats> disc;
+  double collect_seconds = 0;  // summed over the rollouts
+  double train_seconds = 0;
+};
+
+// The AMP transitions of every reference clip: rows [phi(frame t), phi(frame t + 1)],
+// (sum over clips of (frames - 1)) x 2F.
+Result<Matrix<float>> reference_transitions(const ReferenceSet& references);
+
+// One iteration; `state` becomes version iteration + 1. Every rollout must be valid for the
+// state's sizes (Rollout::validate).
+Result<IterationStats> train_iteration(const TrainerConfig& config, control::TrainingState& state,
+                                       std::span<const Rollout> rollouts, const Matrix<float>& real);
+
+}  // namespace dancerl::policy
