@@ -7,152 +7,13 @@
 #include <string>
 
 #include "core/motion/fk.hpp"
+#include "core/physics/tracking_control.hpp"
 
 namespace dancerl::physics {
 namespace {
 
 using namespace motion;
-
-// The reference, prepared once per call: rotations as quaternions and the angular velocity
-// of every interval between frames (constant within it, consistent with slerp).
-struct Reference {
-  double fps = 30;
-  int frames = 0;
-  std::vector<Quat> rotation;  // (frames * 24): joint 0 global, others local
-  std::vector<Vec3> velocity;  // ((frames - 1) * 24): joints >= 1 in the body frame, 0 world
-  RowMatrixXd root;            // (frames x 3)
-  RowMatrixXd positions;       // (frames x 72) FK joint positions
-
-  const Quat& q(int f, int j) const { return rotation[static_cast<size_t>(f) * kNumJoints + j]; }
-  const Vec3& w(int f, int j) const { return velocity[static_cast<size_t>(f) * kNumJoints + j]; }
-};
-
-Reference prepare(const Motion& motion, const Skeleton& skeleton) {
-  Reference r;
-  r.fps = motion.fps;
-  r.frames = motion.frames();
-  r.root = motion.root_position;
-  r.positions = forward_kinematics(motion, skeleton).positions;
-  r.rotation.resize(static_cast<size_t>(r.frames) * kNumJoints);
-  for (int f = 0; f < r.frames; ++f)
-    for (int j = 0; j < kNumJoints; ++j)
-      r.rotation[static_cast<size_t>(f) * kNumJoints + j] =
-          axis_angle_to_quat(motion.rotation(f, j)).normalized();
-  r.velocity.assign(static_cast<size_t>(std::max(r.frames - 1, 0)) * kNumJoints, Vec3::Zero());
-  for (int f = 0; f + 1 < r.frames; ++f)
-    for (int j = 0; j < kNumJoints; ++j) {
-      const Quat step = j == 0 ? r.q(f + 1, j) * r.q(f, j).conjugate()   // world frame
-                               : r.q(f, j).conjugate() * r.q(f + 1, j);  // body frame
-      r.velocity[static_cast<size_t>(f) * kNumJoints + j] = rotation_vector(step) * r.fps;
-    }
-  return r;
-}
-
-// The reference at time t: interpolated pose and the interval's velocities.
-struct Target {
-  std::array<Quat, kNumJoints> rotation;
-  std::array<Vec3, kNumJoints> angular_velocity;
-  Vec3 root_position, root_velocity;
-  int frame = 0, next = 0;  // the interval [frame, next] and the fraction s within it
-  double s = 0;
-};
-
-void sample(const Reference& r, double t, Target& out) {
-  const double x = std::max(t * r.fps, 0.0);
-  int i = static_cast<int>(std::floor(x));
-  double s = x - i;
-  const bool moving = i + 1 < r.frames;
-  if (!moving) {
-    i = r.frames - 1;
-    s = 0;
-  }
-  const int i1 = moving ? i + 1 : i;
-  for (int j = 0; j < kNumJoints; ++j) {
-    out.rotation[j] = s == 0 ? r.q(i, j) : slerp(r.q(i, j), r.q(i1, j), s);
-    out.angular_velocity[j] = moving ? r.w(i, j) : Vec3::Zero();
-  }
-  out.root_position = (1 - s) * r.root.row(i).transpose() + s * r.root.row(i1).transpose();
-  out.root_velocity = (r.root.row(i1) - r.root.row(i)).transpose() * r.fps;
-  out.frame = i;
-  out.next = i1;
-  out.s = s;
-}
-
-Vec3 clip_norm(const Vec3& v, double max_norm) {
-  const double n = v.norm();
-  return n > max_norm && n > 0 ? Vec3(v * (max_norm / n)) : v;
-}
-
-// qdot with J qdot = omega, damped near gimbal lock so it stays bounded.
-Vec3 hinge_rates(const Mat3& jacobian, const Vec3& omega) {
-  const Mat3 a = jacobian.transpose() * jacobian + 1e-4 * Mat3::Identity();
-  return a.inverse() * (jacobian.transpose() * omega);
-}
-
-
-// The hinge angles of a rotation that best fit the joint's limits: of the two Tait-Bryan
-// solutions (q0, q1, q2) and (q0 + pi, pi - q1, q2 + pi), wrapped, the one whose limit
-// violation is smaller (hinge_angles always returns |q1| <= pi/2, which for a hip twisted
-// past 90 degrees lies far outside the box while the other solution is inside or near it).
-Vec3 fitting_angles(const JointSpec& spec, const Mat3& rotation) {
-  const Vec3 a = hinge_angles(spec.axes, rotation);
-  auto wrap = [](double x) { return std::remainder(x, 2 * std::numbers::pi); };
-  const Vec3 b(wrap(a[0] + std::numbers::pi), wrap(std::numbers::pi - a[1]),
-               wrap(a[2] + std::numbers::pi));
-  auto violation = [&](const Vec3& q) {
-    double v = 0;
-    for (int i = 0; i < 3; ++i)
-      v += std::max(spec.range_rad[i].first - q[i], 0.0) +
-           std::max(q[i] - spec.range_rad[i].second, 0.0);
-    return v;
-  };
-  return violation(b) < violation(a) ? b : a;
-}
-
-Vec3 hinge_qpos(const mjData* d, const JointAddress& a) {
-  return Vec3(d->qpos[a.qpos], d->qpos[a.qpos + 1], d->qpos[a.qpos + 2]);
-}
-
-Quat root_quat(const mjData* d, const JointAddress& a) {
-  const double* q = d->qpos + a.qpos + 3;
-  return Quat(q[0], q[1], q[2], q[3]).normalized();  // MuJoCo: w, x, y, z
-}
-
-// Puts the body in the reference's first pose with its velocity.
-// At time 0 (reset = true: a fresh mjData state) or at d->time (a reset after a failure:
-// only the state, the time and the applied forces stay).
-void set_initial_state(const Humanoid& h, const Reference& r, mjData* d, bool reset = true) {
-  const mjModel* m = h.model();
-  if (reset) mj_resetData(m, d);
-  Target t;
-  sample(r, reset ? 0.0 : d->time, t);
-  if (!reset)
-    for (int i = 0; i < m->nv; ++i) d->qacc_warmstart[i] = 0;
-  const JointAddress& root = h.joint(kPelvis);
-  for (int c = 0; c < 3; ++c) d->qpos[root.qpos + c] = t.root_position[c];
-  const Quat& q0 = t.rotation[kPelvis];
-  d->qpos[root.qpos + 3] = q0.w();
-  d->qpos[root.qpos + 4] = q0.x();
-  d->qpos[root.qpos + 5] = q0.y();
-  d->qpos[root.qpos + 6] = q0.z();
-  const Vec3 w_local = q0.conjugate() * t.angular_velocity[kPelvis];  // free joint: body frame
-  for (int c = 0; c < 3; ++c) {
-    d->qvel[root.dof + c] = t.root_velocity[c];
-    d->qvel[root.dof + 3 + c] = w_local[c];
-  }
-  for (int j = 1; j < kNumJoints; ++j) {
-    const JointAddress& a = h.joint(j);
-    Vec3 angles = fitting_angles(a.spec, t.rotation[j].toRotationMatrix());
-    for (int i = 0; i < 3; ++i)
-      angles[i] = std::clamp(angles[i], a.spec.range_rad[i].first, a.spec.range_rad[i].second);
-    const Vec3 rates = hinge_rates(hinge_jacobian(a.spec.axes, angles), t.angular_velocity[j]);
-    for (int i = 0; i < 3; ++i) {
-      d->qpos[a.qpos + i] = angles[i];
-      d->qvel[a.dof + i] = rates[i];
-    }
-  }
-}
-
+using namespace tracking;
 
 // Inverse dynamics of the reference, per frame (ImitatorConfig::inverse_dynamics).
 struct FeedForward {
@@ -167,8 +28,7 @@ struct Support {
   int body;
 };
 
-void collect_supports(const mjModel* m, const mjData* d, double height,
-                      std::vector<Support>& out) {
+void collect_supports(const mjModel* m, const mjData* d, double height, std::vector<Support>& out) {
   out.clear();
   for (int g = 0; g < m->ngeom; ++g) {
     const int body = m->geom_bodyid[g];
@@ -344,104 +204,20 @@ struct Bounds {
   double force_n, torque_nm;
 };
 
-// Bit k of subtree_mask()[j]: joint k is j or below it.
-std::array<std::uint32_t, kNumJoints> subtree_masks() {
-  std::array<std::uint32_t, kNumJoints> mask{};
-  for (int j = kNumJoints - 1; j >= 0; --j) {
-    mask[j] |= 1u << j;
-    if (kParents[j] >= 0) mask[kParents[j]] |= mask[j];
-  }
-  return mask;
-}
-
-// Bit j: body j touches the floor (contacts are current after mj_step1's collision).
-std::uint32_t floor_contacts(const Humanoid& h, const mjData* d) {
-  std::uint32_t touching = 0;
-  for (int i = 0; i < d->ncon; ++i) {
-    const mjContact& c = d->contact[i];
-    const int other = c.geom1 == h.floor_geom()   ? c.geom2
-                      : c.geom2 == h.floor_geom() ? c.geom1
-                                                  : -1;
-    const int joint = h.joint_of_geom(other);
-    if (joint >= 0) touching |= 1u << joint;
-  }
-  return touching;
-}
-
-// Summed normal force (N) of the contacts between two body parts, not the floor, as the
-// constraint solver of the last mj_step2 left them.
-double self_contact_force(const Humanoid& h, const mjModel* m, const mjData* d) {
-  double total = 0;
-  for (int i = 0; i < d->ncon; ++i) {
-    const mjContact& c = d->contact[i];
-    if (c.geom1 == h.floor_geom() || c.geom2 == h.floor_geom() || c.efc_address < 0) continue;
-    mjtNum force[6];
-    mj_contactForce(m, d, i, force);
-    total += force[0];  // the normal component, in the contact frame
-  }
-  return total;
-}
-
 // Joint torques into ctrl and the residual wrench into xfrc_applied; returns the wrench.
 Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, const Bounds& b,
                                     const Target& t, const FeedForward* ff, mjData* d) {
-  const mjModel* m = h.model();
-  static const std::array<std::uint32_t, kNumJoints> kSubtree = subtree_masks();
-  const std::uint32_t touching = c.gravity_compensation && !ff ? floor_contacts(h, d) : ~0u;
-  const bool model_damps = !h.config().damping_as_armature;  // MuJoCo applies -kd qdot
-  auto feed = [&](const RowMatrixXd& table, int column) {
-    return (1 - t.s) * table(t.frame, column) + t.s * table(t.next, column);
-  };
-  for (int j = 1; j < kNumJoints; ++j) {
-    const JointAddress& a = h.joint(j);
-    const Vec3 angles = hinge_qpos(d, a);
-    const Mat3 jac = hinge_jacobian(a.spec.axes, angles);
-    Vec3 p;
-    if (c.hinge_space_pd) {
-      // Per hinge, towards the reference's hinge angles clamped to the limits.
-      Vec3 goal = fitting_angles(a.spec, t.rotation[j].toRotationMatrix());
-      for (int i = 0; i < 3; ++i) {
-        goal[i] = std::clamp(goal[i], a.spec.range_rad[i].first, a.spec.range_rad[i].second);
-        p[i] = a.gains.kp * std::remainder(goal[i] - angles[i], 2 * std::numbers::pi);
-      }
-    } else {
-      // Along the rotation from the current to the reference orientation (body frame).
-      const Quat current = hinge_quat(a.spec.axes, angles);
-      const Vec3 error = rotation_vector(current.conjugate() * t.rotation[j]);
-      p = a.gains.kp * (jac.transpose() * error);
-    }
-    const Vec3 rates = hinge_rates(jac, t.angular_velocity[j]);
-    // Gravity and velocity-product compensation (MuJoCo's bias force, from the RNE of
-    // mj_step1) for joints whose subtree hangs free: there it is exactly the torque that
-    // holds the subtree; a subtree on the floor is carried by the contacts instead.
-    const bool hanging = (kSubtree[j] & touching) == 0;
-    for (int i = 0; i < 3; ++i) {
-      const double kd = model_damps ? m->dof_damping[a.dof + i] : a.gains.kd;
-      const double qdot = d->qvel[a.dof + i];
-      double tau = p[i] + kd * rates[i];
-      if (hanging) tau += d->qfrc_bias[a.dof + i];
-      if (ff) tau += feed(ff->joint, a.dof + i);
-      if (c.limit_net_torque) {
-        // The motor limit bounds the PD's whole output, kp e + kd (qdot_ref - qdot) + ff:
-        // MuJoCo's implicit damping -kd qdot is part of it, so the motor may add kd qdot on
-        // top (through qfrc_applied). Otherwise the damping eats the torque budget and caps
-        // every joint's speed at limit / kd (3 rad/s for a shoulder). With the damping as
-        // armature (HumanoidConfig) the model does not damp and ctrl is the whole output.
-        d->ctrl[a.actuator + i] =
-            std::clamp(tau - kd * qdot, -a.torque_limit_nm, a.torque_limit_nm);
-        d->qfrc_applied[a.dof + i] = model_damps ? kd * qdot : 0.0;
-      } else {
-        d->ctrl[a.actuator + i] = std::clamp(tau, -a.torque_limit_nm, a.torque_limit_nm);
-        d->qfrc_applied[a.dof + i] = model_damps ? 0.0 : -kd * qdot;
-      }
-    }
-  }
+  joint_pd(h, {c.hinge_space_pd, c.gravity_compensation, c.limit_net_torque}, t, nullptr,
+           ff ? &ff->joint : nullptr, d);
   const JointAddress& root = h.joint(kPelvis);
   const Vec3 position(d->qpos[root.qpos], d->qpos[root.qpos + 1], d->qpos[root.qpos + 2]);
   const Quat orientation = root_quat(d, root);
   const Vec3 velocity(d->qvel[root.dof], d->qvel[root.dof + 1], d->qvel[root.dof + 2]);
   const Vec3 omega =
       orientation * Vec3(d->qvel[root.dof + 3], d->qvel[root.dof + 4], d->qvel[root.dof + 5]);
+  auto feed = [&](const RowMatrixXd& table, int column) {
+    return (1 - t.s) * table(t.frame, column) + t.s * table(t.next, column);
+  };
   Vec3 force_ff = Vec3::Zero(), torque_ff = Vec3::Zero();
   if (ff)
     for (int k = 0; k < 3; ++k) {
@@ -455,29 +231,13 @@ Eigen::Matrix<double, 6, 1> control(const Humanoid& h, const ImitatorConfig& c, 
   const Vec3 torque = clip_norm(torque_ff + c.root_kp_nm_per_rad * rot_error +
                                     c.root_kd_nms_per_rad * (t.angular_velocity[kPelvis] - omega),
                                 b.torque_nm);
-  // xfrc_applied acts at the body's centre of mass; the wrench is defined at the joint.
-  const int body = root.body;
-  const Vec3 origin(d->xpos + 3 * body), com(d->xipos + 3 * body);
-  const Vec3 torque_at_com = torque + (origin - com).cross(force);
-  for (int k = 0; k < 3; ++k) {
-    d->xfrc_applied[6 * body + k] = force[k];
-    d->xfrc_applied[6 * body + 3 + k] = torque_at_com[k];
-  }
+  apply_root_wrench(h, force, torque, d);
   Eigen::Matrix<double, 6, 1> wrench;
   for (int k = 0; k < 3; ++k) {  // element-wise: GCC 12 misreads `<< force, torque` (AVX)
     wrench[k] = force[k];
     wrench[3 + k] = torque[k];
   }
   return wrench;
-}
-
-bool unstable(const mjModel* m, const mjData* d) {
-  if (d->warning[mjWARN_BADQACC].number > 0 || d->warning[mjWARN_BADQVEL].number > 0 ||
-      d->warning[mjWARN_BADQPOS].number > 0)
-    return true;
-  for (int i = 0; i < m->nq; ++i)
-    if (!std::isfinite(d->qpos[i])) return true;
-  return false;
 }
 
 // Writes frame k of the imitated motion from the state (kinematics must be current) and
@@ -504,22 +264,6 @@ double distance_to(const Eigen::Matrix<double, kNumJoints, 3>& sim, const Refere
   for (int j = 0; j < kNumJoints; ++j)
     sum += (sim.row(j) - r.positions.block<1, 3>(k, 3 * j)).norm();
   return sum / kNumJoints;
-}
-
-// Fell when the body lost height against its own support: the height of its highest joint
-// above its lowest is more than 0.1 m below the reference's (a body tipping over, lying or
-// collapsing); otherwise the body kept its posture and was left behind (a floating, flying
-// or sliding reference), which also leaves it below or beside the reference.
-double posture_height(const Eigen::Matrix<double, kNumJoints, 3>& p) {
-  return p.col(2).maxCoeff() - p.col(2).minCoeff();
-}
-
-Failure classify(const Eigen::Matrix<double, kNumJoints, 3>& sim, const Reference& r, int k) {
-  Eigen::Matrix<double, kNumJoints, 3> ref;
-  for (int j = 0; j < kNumJoints; ++j) ref.row(j) = r.positions.block<1, 3>(k, 3 * j);
-  constexpr double kLostHeight_m = 0.1;
-  return posture_height(ref) - posture_height(sim) > kLostHeight_m ? Failure::kFell
-                                                                   : Failure::kLeftBehind;
 }
 
 }  // namespace
@@ -690,7 +434,8 @@ Result<Imitation> TrackingImitator::imitate(const Motion& reference,
     out.physics_steps += steps;
     out.residual_wrench.row(k) = (wrench_sum / steps).transpose();
     // An unstable step's forces are not physics (and may not be finite): left out.
-    out.self_contact_force_bw[k] = broke || !std::isfinite(contact_sum) ? 0.0 : contact_sum / steps / h.body_weight_n();
+    out.self_contact_force_bw[k] =
+        broke || !std::isfinite(contact_sum) ? 0.0 : contact_sum / steps / h.body_weight_n();
     if (broke) {
       // Instability overrides an earlier fall or lag: it says the numbers are not physics.
       if (!out.failed) out.first_failed_frame = k + 1;

@@ -86,7 +86,7 @@ struct ImitatorConfig {
   // motor limit rather than the part without the damping (see control() in imitator.cpp).
   bool limit_net_torque = true;
   // The PD acts per hinge, towards the reference's hinge angles (fitted to the limits, see
-  // fitting_angles in imitator.cpp, and clamped to them), as PHC's per-DoF PD targets do.
+  // fitting_angles in tracking_control.hpp, and clamped to them), as PHC's per-DoF PD targets do.
   // Off: along the rotation vector from the current to the reference orientation, which
   // pushes into a limit wherever the shortest rotation leaves the joint's box (on the
   // corpus, `physics_bench corpus --stride 150`: clean r_imit 0.730 against 0.759 per hinge).
