@@ -58,7 +58,41 @@ Status check_pair(const Motion& reference, const Motion& imitated) {
   return {};
 }
 
+void frame_of(const Prepared& p, int frames, int f, RewardFrame& out) {
+  for (int j = 0; j < kNumJoints; ++j) {
+    out.local[j] = p.l(f, j);
+    out.global[j] = p.g(f, j);
+    out.position[j] = p.kinematics.position(f, j);
+    out.velocity[j] = local_velocity(p, frames, f, j);
+  }
+}
+
 }  // namespace
+
+FrameImitationReward imitation_frame_reward(const RewardFrame& x, const RewardFrame& y, double fps,
+                                            const RewardConfig& config) {
+  auto norm = [&](double length) { return config.squared_errors ? length * length : length; };
+  std::array<double, kNumImitationTerms> e{};
+  for (int j = 0; j < kNumJoints; ++j) {
+    e[kLocalRotation] += norm(angle_between(x.local[j], y.local[j]));
+    const Vec3 dw = (x.velocity[j] - y.velocity[j]) * fps;
+    e[kJointVelocity] += norm(dw.norm());
+    e[kWorldPosition] += norm((x.position[j] - y.position[j]).norm());
+    e[kGlobalRotation] += norm(angle_between(x.global[j], y.global[j]));
+  }
+  FrameImitationReward out;
+  for (int s = 0; s < kNumImitationTerms; ++s) {
+    e[s] /= kNumJoints;
+    out.terms[s] = config.weights[s] * std::exp(-config.scales[s] * e[s]);
+    out.errors[s] = e[s];
+    out.total += out.terms[s];
+  }
+  return out;
+}
+
+double residual_force_reward(double force_bw, const RewardConfig& config) {
+  return config.residual_weight * std::exp(-config.residual_scale * force_bw * force_bw);
+}
 
 Result<ImitationReward> imitation_reward(const Motion& reference, const Motion& imitated,
                                          const Skeleton& skeleton, const RewardConfig& config) {
@@ -66,29 +100,19 @@ Result<ImitationReward> imitation_reward(const Motion& reference, const Motion& 
   const int n = reference.frames();
   const Prepared x = prepare(reference, skeleton);
   const Prepared y = prepare(imitated, skeleton);
-  auto norm = [&](double length) { return config.squared_errors ? length * length : length; };
-
   ImitationReward out;
   out.per_frame.resize(n);
+  RewardFrame a, b;
   for (int f = 0; f < n; ++f) {
-    std::array<double, kNumImitationTerms> e{};
-    for (int j = 0; j < kNumJoints; ++j) {
-      e[kLocalRotation] += norm(angle_between(x.l(f, j), y.l(f, j)));
-      const Vec3 dw = (local_velocity(x, n, f, j) - local_velocity(y, n, f, j)) * reference.fps;
-      e[kJointVelocity] += norm(dw.norm());
-      e[kWorldPosition] += norm((x.kinematics.position(f, j) - y.kinematics.position(f, j)).norm());
-      e[kGlobalRotation] += norm(angle_between(x.g(f, j), y.g(f, j)));
-    }
-    double r = 0;
+    frame_of(x, n, f, a);
+    frame_of(y, n, f, b);
+    const FrameImitationReward r = imitation_frame_reward(a, b, reference.fps, config);
     for (int s = 0; s < kNumImitationTerms; ++s) {
-      e[s] /= kNumJoints;
-      const double term = config.weights[s] * std::exp(-config.scales[s] * e[s]);
-      out.terms[s] += term / n;
-      out.errors[s] += e[s] / n;
-      r += term;
+      out.terms[s] += r.terms[s] / n;
+      out.errors[s] += r.errors[s] / n;
     }
-    out.per_frame[f] = r;
-    out.total += r / n;
+    out.per_frame[f] = r.total;
+    out.total += r.total / n;
   }
   return out;
 }
@@ -109,8 +133,7 @@ Result<PolicyReward> policy_reward(const Motion& reference, const Imitation& imi
   for (int f = 0; f < std::min(failed_from, n); ++f) {
     const double force_bw =
         imitation.residual_wrench.row(f).head<3>().norm() / imitation.body_weight_n;
-    const double residual =
-        config.residual_weight * std::exp(-config.residual_scale * force_bw * force_bw);
+    const double residual = residual_force_reward(force_bw, config);
     out.per_frame[f] = imit->per_frame[f] + residual;
     out.imitation += imit->per_frame[f] / n;
     out.residual += residual / n;

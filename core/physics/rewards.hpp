@@ -37,6 +37,7 @@
 
 #include "core/common/error.hpp"
 #include "core/motion/motion.hpp"
+#include "core/motion/rotation.hpp"
 #include "core/physics/imitator.hpp"
 
 namespace dancerl::physics {
@@ -72,6 +73,29 @@ struct AntiFreezingReward {
   double velocity = 0;
   double acceleration = 0;
 };
+
+// One frame of a motion as eq. 5 sees it (joint j at index j).
+struct RewardFrame {
+  std::array<motion::Quat, motion::kNumJoints> local;     // local rotations; 0: the pelvis's global
+  std::array<motion::Quat, motion::kNumJoints> global;    // global rotations
+  std::array<motion::Vec3, motion::kNumJoints> position;  // world joint positions, m
+  // The rotation vector of local(t)^T local(t + 1), body frame, rad per frame: the local
+  // rotation's change over the frame's interval (eq. 5's omega_j(t) / fps).
+  std::array<motion::Vec3, motion::kNumJoints> velocity;
+};
+
+struct FrameImitationReward {
+  double total = 0;                                 // r(t) = sum of the terms
+  std::array<double, kNumImitationTerms> terms{};   // w_s exp(-alpha_s e_s(t))
+  std::array<double, kNumImitationTerms> errors{};  // e_s(t)
+};
+
+// Eq. 5 for one frame, r(t) of x (the reference) against y (the imitation), at `fps`.
+FrameImitationReward imitation_frame_reward(const RewardFrame& x, const RewardFrame& y, double fps,
+                                            const RewardConfig& config = {});
+
+// Eq. 1's residual-force term w_r exp(-alpha_r f^2) for a force of `force_bw` body weights.
+double residual_force_reward(double force_bw, const RewardConfig& config = {});
 
 // Eq. 5. `reference` is the generated motion x, `imitated` what the humanoid did (same frame
 // count and rate); both on `skeleton`.
