@@ -8,6 +8,7 @@ void add_render_commands(CLI::App& app);  // cli/render_commands.cpp
 void add_corpus_commands(CLI::App& app);  // cli/corpus_commands.cpp
 void add_interchange_commands(CLI::App& app);  // cli/interchange_commands.cpp (after corpus)
 void add_physics_commands(CLI::App& app);  // cli/physics_commands.cpp
+void add_policy_commands(CLI::App& app);   // cli/policy_commands.cpp
 void add_score_commands(CLI::App& app);  // cli/score_commands.cpp
 void add_diffusion_commands(CLI::App& app);  // cli/diffusion_commands.cpp
 void add_pretrain_commands(CLI::App& app);  // learner/pretrain_command.cpp
@@ -26,6 +27,7 @@ void add_all_commands(CLI::App& app) {
   add_corpus_commands(app);
   add_interchange_commands(app);
   add_physics_commands(app);
+  add_policy_commands(app);
   add_score_commands(app);
   add_pretrain_commands(app);
   add_learner_commands(app);

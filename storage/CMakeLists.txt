@@ -5,6 +5,7 @@ dancerl_library(dancerl_corpus
           corpus/grounding.cpp corpus/moves.cpp corpus/moves_steps.cpp
           corpus/moves_grooves.cpp corpus/choreography.cpp corpus/artifacts.cpp
           corpus/clearance.cpp corpus/smoothing.cpp corpus/manifest.cpp corpus/corpus.cpp corpus/dataset.cpp
+          corpus/references.cpp
   DEPS dancerl_motion dancerl_music dancerl_common nlohmann_json::nlohmann_json Eigen3::Eigen)
 add_subdirectory(interchange)
 # storage/metrics/: the evaluator's SQLite archive (MetricsStore), its queries and plots.

@@ -73,11 +73,31 @@ std::string TrackingEnv::observation_layout() const {
   char text[256];
   std::snprintf(text, sizeof text,
                 "tracking-v1 bodies=%d hinges=%d future=%d obs=%d action=%d amp=%d "
-                "physics_hz=%g hinge_scale=%g force_bw=%g torque_bwh=%g",
+                "physics_hz=%g hinge_scale=%g force_bw=%g torque_bwh=%g%s",
                 kNumJoints, kHinges, config_.future_frames, observation_size(), action_size(),
                 kAmpFeatureSize, config_.physics_hz, config_.hinge_action_scale_rad,
-                config_.residual_force_max_bw, config_.residual_torque_max_bw_h);
+                config_.residual_force_max_bw, config_.residual_torque_max_bw_h,
+                config_.root_pd ? " root_pd" : "");
   return text;
+}
+
+Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
+                                                 const TrackingEnvConfig& base) {
+  TrackingEnvConfig c = base;
+  int bodies = 0, hinges = 0, obs = 0, actions = 0, amp = 0, used = 0;
+  const int n = std::sscanf(layout.c_str(),
+                            "tracking-v1 bodies=%d hinges=%d future=%d obs=%d action=%d amp=%d "
+                            "physics_hz=%lf hinge_scale=%lf force_bw=%lf torque_bwh=%lf%n",
+                            &bodies, &hinges, &c.future_frames, &obs, &actions, &amp, &c.physics_hz,
+                            &c.hinge_action_scale_rad, &c.residual_force_max_bw,
+                            &c.residual_torque_max_bw_h, &used);
+  if (n != 10 || bodies != kNumJoints || hinges != kHinges || c.future_frames < 1)
+    return fail("'" + layout + "' is not a tracking observation layout of this build");
+  const std::string rest = layout.substr(static_cast<size_t>(used));
+  if (rest != "" && rest != " root_pd")
+    return fail("'" + layout + "' ends in '" + rest + "', unknown to this build");
+  c.root_pd = rest == " root_pd";
+  return c;
 }
 
 Status TrackingEnv::reset(const Motion& reference, int start_frame) {
@@ -219,6 +239,27 @@ void TrackingEnv::compute_observation() {
   }
 }
 
+std::pair<Vec3, Vec3> TrackingEnv::root_pd_wrench(const Target& target, const Vec3& force,
+                                                  const Vec3& torque) const {
+  const Humanoid& h = *humanoid_;
+  const mjData* d = data_.get();
+  const JointAddress& root = h.joint(kPelvis);
+  const Vec3 position(d->qpos[root.qpos], d->qpos[root.qpos + 1], d->qpos[root.qpos + 2]);
+  const Quat orientation = root_quat(d, root);
+  const Vec3 velocity(d->qvel[root.dof], d->qvel[root.dof + 1], d->qvel[root.dof + 2]);
+  const Vec3 omega =
+      orientation * Vec3(d->qvel[root.dof + 3], d->qvel[root.dof + 4], d->qvel[root.dof + 5]);
+  const double weight = h.body_weight_n();
+  const Vec3 f = clip_norm(force + config_.root_kp_n_per_m * (target.root_position - position) +
+                               config_.root_kd_ns_per_m * (target.root_velocity - velocity),
+                           config_.residual_force_max_bw * weight);
+  const Vec3 rot_error = rotation_vector(target.rotation[kPelvis] * orientation.conjugate());
+  const Vec3 t = clip_norm(torque + config_.root_kp_nm_per_rad * rot_error +
+                               config_.root_kd_nms_per_rad * (target.angular_velocity[kPelvis] - omega),
+                           config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
+  return {f, t};
+}
+
 Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   if (frame_ < 0) return fail("tracking env: step before reset");
   if (static_cast<int>(action.size()) != action_size())
@@ -237,9 +278,9 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   for (int i = 0; i < kHinges; ++i) offsets[i] = config_.hinge_action_scale_rad * action[i];
   const Quat heading = heading_quat(root_quat(d, h.joint(kPelvis)));
   const double weight = h.body_weight_n();
-  const Vec3 force =
+  Vec3 force =
       heading * squash(action.data() + kHinges, config_.residual_force_max_bw * weight);
-  const Vec3 torque =
+  Vec3 torque =
       heading * squash(action.data() + kHinges + 3,
                        config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
   saved_qpos_.assign(d->qpos, d->qpos + m->nq);
@@ -250,13 +291,21 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   const JointPdOptions pd{true, config_.gravity_compensation, config_.limit_net_torque};
   Target target;
   double contact_sum = 0;
+  Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
   int steps = 0;
   bool broke = false;
   do {
     if (steps > 0) mj_step1(m, d);  // the first step's ran at the end of the last call
     sample(reference_, d->time, target);
     joint_pd(h, pd, target, offsets.data(), nullptr, d);
-    apply_root_wrench(h, force, torque, d);
+    if (config_.root_pd) {
+      const auto [f, t] = root_pd_wrench(target, force, torque);
+      apply_root_wrench(h, f, t, d);
+      force_sum += f;
+      torque_sum += t;
+    } else {
+      apply_root_wrench(h, force, torque, d);
+    }
     mj_step2(m, d);
     contact_sum += self_contact_force(h, m, d);
     ++steps;
@@ -277,6 +326,10 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   }
   mj_step1(m, d);  // kinematics and velocities of the new state
 
+  if (config_.root_pd) {  // the wrench applied: its mean over the physics steps
+    force = force_sum / steps;
+    torque = torque_sum / steps;
+  }
   const int row = k - start_;
   for (int c = 0; c < 3; ++c) {
     imitation_.residual_wrench(row, c) = force[c];

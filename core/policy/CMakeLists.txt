@@ -2,5 +2,5 @@
 # the PPO + AMP iteration (the learner's), the serial trainer that runs both in one
 # process, and PolicyImitator behind physics' Imitator interface. No DDS, no SQLite.
 dancerl_library(dancerl_policy
-  SOURCES rollout.cpp trainer.cpp policy_imitator.cpp
+  SOURCES rollout.cpp trainer.cpp serial_trainer.cpp evaluation.cpp policy_imitator.cpp
   DEPS dancerl_physics dancerl_control)

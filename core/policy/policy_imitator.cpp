@@ -25,10 +25,12 @@ Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(control::PolicyMo
 
 Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(const std::string& path,
                                                              const motion::Skeleton& skeleton,
-                                                             const physics::TrackingEnvConfig& config) {
+                                                             const physics::TrackingEnvConfig& base) {
   auto model = control::load_policy_model(path);
   if (!model) return std::unexpected(model.error());
-  return create(std::move(*model), skeleton, config, path);
+  auto config = physics::env_config_from_layout(model->observation_layout, base);
+  if (!config) return fail_file(path, config.error().message);
+  return create(std::move(*model), skeleton, *config, path);
 }
 
 Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& reference) const {

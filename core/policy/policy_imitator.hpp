@@ -27,10 +27,11 @@ class PolicyImitator final : public physics::Imitator {
                                                         const motion::Skeleton& skeleton,
                                                         const physics::TrackingEnvConfig& config,
                                                         const std::string& source);
-  // The same from a policy file (control::load_policy_model).
+  // The same from a policy file (control::load_policy_model), in the environment its
+  // observation layout names (physics::env_config_from_layout over `base`).
   static Result<std::unique_ptr<PolicyImitator>> load(const std::string& path,
                                                       const motion::Skeleton& skeleton,
-                                                      const physics::TrackingEnvConfig& config = {});
+                                                      const physics::TrackingEnvConfig& base = {});
 
   // Needs a reference of at least 2 frames at the rate the policy acts (one control step a
   // frame); safe to call from several threads at once (an environment per caller).

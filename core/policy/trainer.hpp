@@ -31,10 +31,10 @@ namespace dancerl::policy {
 struct TrainerConfig {
   control::PpoConfig ppo{.epochs = 4,
                          .minibatch_size = 2048,
-                         .policy_adam = {.learning_rate = 1e-4},
+                         .policy_adam = {.learning_rate = 5e-5},
                          .value_adam = {.learning_rate = 3e-4}};
   control::GaeConfig gae;
-  control::DiscriminatorConfig discriminator{.adam = {.learning_rate = 1e-4}};
+  control::DiscriminatorConfig discriminator;  // AMP's: w_gp 10, Adam 1e-5
   double goal_weight = 0.5;   // w_G
   double style_weight = 0.5;  // w_S; 0, or a state without a discriminator: r = r_G
   Index disc_minibatch = 512;
@@ -44,7 +44,7 @@ struct TrainerConfig {
 // The networks of a new training run.
 struct NetworkConfig {
   std::vector<Index> policy_hidden = {512, 256};
-  std::vector<Index> value_hidden = {512, 256};
+  std::vector<Index> value_hidden = {256, 128};
   std::vector<Index> disc_hidden = {256, 128};  // empty: no discriminator (PPO on r_G alone)
   // PHC's fixed exploration: log sigma = -2.9 on every action, not learned.
   double log_std = -2.9;

@@ -1,0 +1,340 @@
+// `dancerl policy train`: trains the imitation policy (PPO with AMP's motion prior) on the
+// corpus's clean training clips in one process, resumable bit for bit; `dancerl policy
+// eval`: the held-out tracking evaluation of a policy file against the PD tracker;
+// `dancerl policy info`: what a policy file holds.
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "cli/command.hpp"
+#include "core/common/binary_io.hpp"
+#include "core/common/progress.hpp"
+#include "core/control/policy_file.hpp"
+#include "core/control/training_state.hpp"
+#include "core/physics/humanoid.hpp"
+#include "core/physics/imitator.hpp"
+#include "core/policy/evaluation.hpp"
+#include "core/policy/policy_imitator.hpp"
+#include "core/policy/serial_trainer.hpp"
+#include "storage/corpus/references.hpp"
+
+namespace dancerl::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nn::Index;
+using nn::Matrix;
+
+std::atomic<bool> g_policy_stop{false};
+extern "C" void on_policy_signal(int) { g_policy_stop.store(true); }
+
+struct TrainArgs {
+  std::string corpus = "corpus";
+  std::string out = "runs/policy";
+  int iterations = 100;
+  bool resume = false;
+  int rollouts = 8;
+  int steps = 1024;
+  int episode_steps = 300;
+  int threads = 2;
+  uint64_t seed = 1;
+  int checkpoint_every = 5;
+  int eval_every = 10;
+  int eval_windows = 32;
+  double style_weight = 0.5;
+  double policy_lr = 5e-5;
+  bool no_amp = false;
+  bool no_root_pd = false;
+};
+
+// What the state's opaque bytes carry across resumes: the run's totals for the curves.
+struct RunTotals {
+  int64_t steps = 0;
+  double wall_s = 0;
+};
+
+std::vector<std::byte> totals_to_bytes(const RunTotals& t) {
+  ByteWriter w;
+  w.put<int64_t>(t.steps);
+  w.put<double>(t.wall_s);
+  return w.bytes();
+}
+
+RunTotals totals_from_bytes(std::span<const std::byte> bytes) {
+  ByteReader r(bytes);
+  RunTotals t;
+  t.steps = r.get<int64_t>();
+  t.wall_s = r.get<double>();
+  return r.ok() ? t : RunTotals{};
+}
+
+struct Corpora {
+  policy::ReferenceSet train;
+  std::vector<motion::Motion> held_out;  // evaluation windows of the test split
+};
+
+Result<Corpora> load_corpora(const std::string& dir, int eval_windows) {
+  auto corpus = corpus::load_corpus(dir);
+  if (!corpus) return std::unexpected(corpus.error());
+  auto train = corpus::load_clip_motions(*corpus, corpus::Split::kTrain);
+  if (!train) return std::unexpected(train.error());
+  auto test = corpus::load_clip_motions(*corpus, corpus::Split::kTest);
+  if (!test) return std::unexpected(test.error());
+  Corpora c;
+  for (auto& clip : *train) {
+    c.train.ids.push_back(clip.id);
+    c.train.clips.push_back(std::move(clip.motion));
+  }
+  std::vector<motion::Motion> clips;
+  for (auto& clip : *test) clips.push_back(std::move(clip.motion));
+  auto windows = policy::evaluation_windows(clips, 150, 150);
+  // A fixed, evenly spread subset: every k-th window.
+  const size_t n = std::min(windows.size(), static_cast<size_t>(std::max(1, eval_windows)));
+  for (size_t i = 0; i < n; ++i) c.held_out.push_back(windows[i * windows.size() / n]);
+  return c;
+}
+
+void write_csv_header(std::ofstream& csv) {
+  csv << "iteration,steps,wall_s,episodes,falls,mean_episode_length,mean_goal_return,"
+         "mean_r_goal,mean_r_style,mean_reward,policy_loss,value_loss,entropy,approx_kl,"
+         "clip_fraction,grad_norm,disc_loss,disc_gradient_penalty,disc_real,disc_fake,"
+         "disc_accuracy,steps_per_s,eval_r_imit,eval_falls,eval_body_error_cm\n";
+}
+
+std::string progress_detail(const policy::IterationStats& s, double steps_per_s) {
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "r_G %.3f r_S %.3f ep_len %.0f falls %d kl %.4f clip %.2f D %+.2f/%+.2f %.0f steps/s",
+                s.mean_goal_reward, s.mean_style_reward, s.mean_episode_length, s.falls,
+                s.ppo.approx_kl, s.ppo.clip_fraction, s.disc ? s.disc->real_mean : 0.0,
+                s.disc ? s.disc->fake_mean : 0.0, steps_per_s);
+  return line;
+}
+
+// The environment's sizes and observation layout, from one environment made for the purpose.
+struct EnvShape {
+  Index observations = 0, actions = 0, features = 0;
+  std::string layout;
+};
+
+Result<EnvShape> env_shape(const physics::TrackingEnvConfig& env_config, double height_m) {
+  auto humanoid = physics::make_env_humanoid(motion::make_skeleton(height_m), env_config);
+  if (!humanoid) return std::unexpected(humanoid.error());
+  auto env = physics::TrackingEnv::create(*humanoid, env_config);
+  if (!env) return std::unexpected(env.error());
+  return EnvShape{env->observation_size(), env->action_size(), env->amp_feature_size(),
+                  env->observation_layout()};
+}
+
+// A new run's state, or the saved one with --resume (checked against the environment).
+Result<control::TrainingState> start_state(const TrainArgs& args, const std::string& state_path,
+                                           const EnvShape& shape, const Matrix<float>& real) {
+  if (args.resume) {
+    auto state = control::load_training_state(state_path);
+    if (state && state->observation_layout != shape.layout)
+      return fail_file(state_path, "its observation layout '" + state->observation_layout +
+                                       "' is not this environment's '" + shape.layout + "'");
+    return state;
+  }
+  if (fs::exists(state_path))
+    return fail_file(state_path, "exists: continue it with --resume, or choose another --out");
+  policy::NetworkConfig networks;
+  if (args.no_amp) networks.disc_hidden.clear();
+  return policy::initial_state(networks, shape.observations, shape.actions, shape.features,
+                               shape.layout, real, args.seed);
+}
+
+int run_train(const TrainArgs& args) {
+  std::signal(SIGINT, on_policy_signal);
+  std::signal(SIGTERM, on_policy_signal);
+  auto corpora = load_corpora(args.corpus, args.eval_windows);
+  if (!corpora) return report(corpora.error());
+  auto real = policy::reference_transitions(corpora->train);
+  if (!real) return report(real.error());
+  physics::TrackingEnvConfig env_config;
+  env_config.root_pd = !args.no_root_pd;
+  std::error_code ec;
+  fs::create_directories(args.out, ec);
+  if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});
+  const std::string state_path = args.out + "/policy.state", model_path = args.out + "/policy.model";
+  auto shape = env_shape(env_config, corpora->train.height_m);
+  if (!shape) return report(shape.error());
+  auto state = start_state(args, state_path, *shape, *real);
+  if (!state) return report(state.error());
+  const std::string csv_path = args.out + "/curve.csv";
+  const bool new_csv = !args.resume || !fs::exists(csv_path);
+  std::ofstream csv(csv_path, new_csv ? std::ios::trunc : std::ios::app);
+  if (!csv) return report(Error{csv_path + ": cannot open for writing"});
+  if (new_csv) write_csv_header(csv);
+
+  policy::SerialTrainerOptions options;
+  options.iterations = args.iterations;
+  options.rollouts_per_iteration = args.rollouts;
+  options.rollout.steps = args.steps;
+  options.rollout.max_episode_steps = args.episode_steps;
+  options.threads = args.threads;
+  options.trainer.style_weight = args.no_amp ? 0.0 : args.style_weight;
+  options.trainer.goal_weight = args.no_amp ? 1.0 : 1.0 - args.style_weight;
+  options.trainer.ppo.policy_adam.learning_rate = args.policy_lr;
+  const motion::Skeleton skeleton = motion::make_skeleton(corpora->train.height_m);
+  RunTotals totals = totals_from_bytes(state->extra);
+  const int64_t first = state->iteration;
+  std::printf("policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
+              "iteration %lld -> %d, %d x %d steps per iteration\n",
+              corpora->train.size(), static_cast<long long>(real->rows()), corpora->held_out.size(),
+              static_cast<long long>(first), args.iterations, args.rollouts, args.steps);
+  std::fflush(stdout);
+  Progress progress("policy", static_cast<size_t>(std::max<int64_t>(1, args.iterations - first)), 0.0);
+  auto save = [&](const control::TrainingState& s) -> Status {
+    if (auto w = control::save_training_state(state_path, s); !w) return w;
+    return control::save_policy_model(model_path, s.policy_model());
+  };
+  auto observe = [&](const policy::IterationStats& s, control::TrainingState& st) -> Status {
+    const double wall = s.train_seconds + s.collect_seconds / std::max(1, args.threads);
+    totals.steps += s.steps;
+    totals.wall_s += wall;
+    st.extra = totals_to_bytes(totals);
+    std::string eval_cols = ",,,";
+    if (args.eval_every > 0 && st.iteration % args.eval_every == 0) {
+      auto imitator = policy::PolicyImitator::create(st.policy_model(), skeleton, env_config, model_path);
+      if (!imitator) return std::unexpected(imitator.error());
+      auto e = policy::evaluate_tracking(**imitator, corpora->held_out, skeleton, args.threads);
+      if (!e) return std::unexpected(e.error());
+      char cols[96];
+      std::snprintf(cols, sizeof cols, ",%.5f,%d,%.3f", e->mean_r_imit, e->falls, e->mean_body_error_cm);
+      eval_cols = cols;
+      std::printf("\nheld-out after iteration %lld: r_imit %.4f, falls %d of %d, body error %.2f cm\n",
+                  static_cast<long long>(st.iteration), e->mean_r_imit, e->falls, e->windows,
+                  e->mean_body_error_cm);
+      std::fflush(stdout);
+    }
+    const double sps = s.steps / std::max(1e-9, wall);
+    csv << s.iteration << ',' << totals.steps << ',' << totals.wall_s << ',' << s.episodes << ','
+        << s.falls << ',' << s.mean_episode_length << ',' << s.mean_goal_return << ','
+        << s.mean_goal_reward << ',' << s.mean_style_reward << ',' << s.mean_reward << ','
+        << s.ppo.policy_loss << ',' << s.ppo.value_loss << ',' << s.ppo.entropy << ','
+        << s.ppo.approx_kl << ',' << s.ppo.clip_fraction << ',' << s.ppo.grad_norm << ','
+        << (s.disc ? s.disc->loss : 0) << ',' << (s.disc ? s.disc->gradient_penalty : 0) << ','
+        << (s.disc ? s.disc->real_mean : 0) << ',' << (s.disc ? s.disc->fake_mean : 0) << ','
+        << (s.disc ? s.disc->accuracy : 0) << ',' << sps << eval_cols << '\n';
+    csv.flush();
+    progress.update(static_cast<size_t>(st.iteration - first), progress_detail(s, sps));
+    if (args.checkpoint_every > 0 && st.iteration % args.checkpoint_every == 0) return save(st);
+    return {};
+  };
+  auto trained = policy::train_serial(options, *state, env_config, corpora->train, *real, g_policy_stop,
+                                      observe);
+  if (auto s = save(*state); !s) return report(s.error());
+  if (!trained) return report(trained.error());
+  progress.finish(g_policy_stop.load() ? "stopped" : "");
+  std::printf("policy train: iteration %lld, %lld steps in %.0f s; %s and %s\n",
+              static_cast<long long>(state->iteration), static_cast<long long>(totals.steps),
+              totals.wall_s, state_path.c_str(), model_path.c_str());
+  return 0;
+}
+
+struct EvalArgs {
+  std::string model;
+  std::string corpus = "corpus";
+  int windows = 32;
+  int threads = 2;
+};
+
+int run_eval(const EvalArgs& args) {
+  auto corpora = load_corpora(args.corpus, args.windows);
+  if (!corpora) return report(corpora.error());
+  const motion::Skeleton skeleton = motion::make_skeleton(corpora->train.height_m);
+  auto print = [](const char* name, const policy::TrackingEvaluation& e) {
+    std::printf("  %-28s r_imit %.4f  falls %3d of %d  body error %6.2f cm  (%.1f s)\n", name,
+                e.mean_r_imit, e.falls, e.windows, e.mean_body_error_cm, e.seconds);
+  };
+  std::printf("held-out tracking, %zu windows of 5 s (test split, clean clips):\n", corpora->held_out.size());
+  if (!args.model.empty()) {
+    auto imitator = policy::PolicyImitator::load(args.model, skeleton);
+    if (!imitator) return report(imitator.error());
+    auto e = policy::evaluate_tracking(**imitator, corpora->held_out, skeleton, args.threads);
+    if (!e) return report(e.error());
+    print("policy", *e);
+  }
+  for (double hz : {240.0, 120.0}) {
+    physics::HumanoidConfig config;
+    config.timestep_s = 1.0 / hz;
+    auto humanoid = physics::make_humanoid(skeleton, config);
+    if (!humanoid) return report(humanoid.error());
+    const physics::TrackingImitator tracker(*humanoid);
+    auto e = policy::evaluate_tracking(tracker, corpora->held_out, skeleton, args.threads);
+    if (!e) return report(e.error());
+    print(hz == 240 ? "PD tracker, 240 Hz (scoring)" : "PD tracker, 120 Hz", *e);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_policy_commands(CLI::App& app) {
+  auto* policy_cmd = app.add_subcommand("policy", "The learned imitation policy (PPO with AMP)");
+  policy_cmd->require_subcommand(1);
+
+  auto train_args = std::make_shared<TrainArgs>();
+  auto* train = policy_cmd->add_subcommand(
+      "train", "Train the imitation policy in one process (resumable; Ctrl-C saves)");
+  train->add_option("--corpus", train_args->corpus, "corpus folder")->capture_default_str();
+  train->add_option("--out", train_args->out, "run folder: policy.state, policy.model, curve.csv")
+      ->capture_default_str();
+  train->add_option("--iterations", train_args->iterations, "train until this many iterations in all")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  train->add_flag("--resume", train_args->resume, "continue the run of --out from its policy.state");
+  train->add_option("--rollouts", train_args->rollouts, "rollouts per iteration")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  train->add_option("--steps", train_args->steps, "environment steps per rollout")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  train->add_option("--episode-steps", train_args->episode_steps, "an episode is cut after this many steps")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  train->add_option("--threads", train_args->threads, "rollout threads")
+      ->check(CLI::Range(1, kMaxThreads))
+      ->capture_default_str();
+  train->add_option("--seed", train_args->seed, "seed of a new run")->capture_default_str();
+  train->add_option("--checkpoint-every", train_args->checkpoint_every, "save the state every N iterations")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  train->add_option("--eval-every", train_args->eval_every, "held-out tracking evaluation every N (0: never)")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  train->add_option("--eval-windows", train_args->eval_windows, "held-out 5 s windows evaluated")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  train->add_option("--style-weight", train_args->style_weight, "w_S of AMP's r = (1 - w_S) r_G + w_S r_S")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  train->add_option("--lr", train_args->policy_lr, "the policy's Adam learning rate")
+      ->check(CLI::Range(1e-8, 1e-1))
+      ->capture_default_str();
+  train->add_flag("--no-amp", train_args->no_amp, "PPO on the imitation reward alone (no discriminator)");
+  train->add_flag("--no-root-pd", train_args->no_root_pd,
+                  "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
+  on_run(train, [train_args] { return run_train(*train_args); });
+
+  auto eval_args = std::make_shared<EvalArgs>();
+  auto* eval = policy_cmd->add_subcommand(
+      "eval", "Held-out tracking of a policy file against the PD tracker (test split)");
+  eval->add_option("--model", eval_args->model, "policy file (empty: the PD tracker alone)");
+  eval->add_option("--corpus", eval_args->corpus, "corpus folder")->capture_default_str();
+  eval->add_option("--windows", eval_args->windows, "held-out 5 s windows")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  eval->add_option("--threads", eval_args->threads, "threads")
+      ->check(CLI::Range(1, kMaxThreads))
+      ->capture_default_str();
+  on_run(eval, [eval_args] { return run_eval(*eval_args); });
+}
+
+}  // namespace dancerl::cli

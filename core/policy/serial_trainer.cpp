@@ -1,0 +1,68 @@
+#include "core/policy/serial_trainer.hpp"
+
+#include <thread>
+
+#include "core/nn/random.hpp"
+
+namespace dancerl::policy {
+
+uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task) {
+  constexpr uint64_t kStream = 0x726f6c6c6f7574ULL;  // "rollout"
+  return nn::random_bits(run_seed, kStream + static_cast<uint64_t>(iteration), task);
+}
+
+Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
+                                              const std::shared_ptr<const physics::Humanoid>& humanoid,
+                                              const physics::TrackingEnvConfig& env_config,
+                                              const ReferenceSet& references, const RolloutConfig& config,
+                                              int rollouts, int threads) {
+  const ActingPolicy policy(state.policy_model());
+  std::vector<Result<Rollout>> results(static_cast<size_t>(rollouts), fail("not collected"));
+  auto work = [&](int worker, int workers) {
+    auto env = physics::TrackingEnv::create(humanoid, env_config);
+    for (int k = worker; k < rollouts; k += workers) {
+      if (!env) {
+        results[k] = std::unexpected(env.error());
+        continue;
+      }
+      results[k] = collect_rollout(*env, policy, references, config,
+                                   rollout_seed(state.rng.seed, state.iteration, static_cast<uint32_t>(k)));
+      if (results[k]) {
+        results[k]->version = static_cast<uint32_t>(state.iteration);
+        results[k]->task_id = static_cast<uint32_t>(k);
+      }
+    }
+  };
+  const int workers = std::max(1, std::min(threads, rollouts));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(work, w, workers);
+  work(0, workers);
+  for (auto& t : pool) t.join();
+  std::vector<Rollout> out;
+  out.reserve(results.size());
+  for (auto& r : results) {
+    if (!r) return std::unexpected(r.error());
+    out.push_back(std::move(*r));
+  }
+  return out;
+}
+
+Status train_serial(const SerialTrainerOptions& options, control::TrainingState& state,
+                    const physics::TrackingEnvConfig& env_config, const ReferenceSet& references,
+                    const Matrix<float>& real, const std::atomic<bool>& stop,
+                    const IterationObserver& observe) {
+  auto humanoid = physics::make_env_humanoid(motion::make_skeleton(references.height_m), env_config);
+  if (!humanoid) return std::unexpected(humanoid.error());
+  while (state.iteration < options.iterations && !stop.load()) {
+    auto rollouts = collect_rollouts(state, *humanoid, env_config, references, options.rollout,
+                                     options.rollouts_per_iteration, options.threads);
+    if (!rollouts) return std::unexpected(rollouts.error());
+    auto stats = train_iteration(options.trainer, state, *rollouts, real);
+    if (!stats) return std::unexpected(stats.error());
+    if (observe)
+      if (auto s = observe(*stats, state); !s) return s;
+  }
+  return {};
+}
+
+}  // namespace dancerl::policy

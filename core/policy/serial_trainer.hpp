@@ -1,0 +1,50 @@
+#pragma once
+// The policy's training in one process: the actors' step (collect_rollout) and the learner's
+// (train_iteration) run by turns on a pool of threads, one TrackingEnv each, exactly as the
+// actor-learner job does them over DDS: the same rollout seeds, the same state, the same
+// state file, so a run can be continued by either. Used by `dancerl policy train` and by
+// tests of the whole loop.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "core/common/error.hpp"
+#include "core/control/training_state.hpp"
+#include "core/physics/tracking_env.hpp"
+#include "core/policy/rollout.hpp"
+#include "core/policy/trainer.hpp"
+
+namespace dancerl::policy {
+
+struct SerialTrainerOptions {
+  int iterations = 0;       // train until the state's iteration reaches this
+  int rollouts_per_iteration = 8;
+  RolloutConfig rollout;
+  TrainerConfig trainer;
+  int threads = 2;
+};
+
+// The seed of task `task` of iteration `iteration` of a run whose training stream starts at
+// `run_seed` (the state's rng.seed): a pure function, so the learner can publish it and any
+// actor reproduce the rollout.
+uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task);
+
+// Collects the rollouts of the state's current version on `threads` threads.
+Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
+                                              const std::shared_ptr<const physics::Humanoid>& humanoid,
+                                              const physics::TrackingEnvConfig& env_config,
+                                              const ReferenceSet& references, const RolloutConfig& config,
+                                              int rollouts, int threads);
+
+using IterationObserver = std::function<Status(const IterationStats&, control::TrainingState&)>;
+
+// Iterates until options.iterations or `stop`; after every iteration `observe` (logging,
+// checkpoints; it may set the state's `extra` bytes; an error from it ends the training).
+Status train_serial(const SerialTrainerOptions& options, control::TrainingState& state,
+                    const physics::TrackingEnvConfig& env_config, const ReferenceSet& references,
+                    const Matrix<float>& real, const std::atomic<bool>& stop,
+                    const IterationObserver& observe);
+
+}  // namespace dancerl::policy
