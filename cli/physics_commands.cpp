@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/command.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/imitator.hpp"
@@ -87,13 +88,15 @@ void add_physics_commands(CLI::App& app) {
         "imitate", "Replay a .motion on the humanoid; print rewards, failure and speed");
     struct Args {
       ModelArgs model;
-      std::string motion, out;
+      std::string motion, out, imitator;
       double force_max_bw = 0.2;
       bool json = false;
     };
     auto args = std::make_shared<Args>();
     imitate->add_option("MOTION", args->motion, "a .motion file (the reference)")->required();
     imitate->add_option("--out", args->out, "write the imitated motion to this .motion file");
+    imitate->add_option("--imitator", args->imitator,
+                        "a policy file (dancerl policy train) imitates instead of the PD tracker");
     imitate->add_option("--fmax", args->force_max_bw, "residual force bound (x body weight)")
         ->check(CLI::Range(0.0, 10.0))
         ->capture_default_str();
@@ -106,9 +109,16 @@ void add_physics_commands(CLI::App& app) {
       if (!humanoid) return report(humanoid.error());
       physics::ImitatorConfig config;
       config.residual_force_max_bw = args->force_max_bw;
-      const physics::TrackingImitator imitator(*humanoid, config);
+      std::unique_ptr<const physics::Imitator> imitator;
+      if (args->imitator.empty()) {
+        imitator = std::make_unique<physics::TrackingImitator>(*humanoid, config);
+      } else {
+        auto learned = policy::PolicyImitator::load(args->imitator, (*humanoid)->skeleton());
+        if (!learned) return report(learned.error());
+        imitator = std::move(*learned);
+      }
       const auto start = std::chrono::steady_clock::now();
-      const auto imitation = imitator.imitate(*reference);
+      const auto imitation = imitator->imitate(*reference);
       const double wall_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (!imitation) return report(imitation.error());

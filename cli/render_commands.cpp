@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "core/metrics/penetration.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/score.hpp"
@@ -30,6 +31,7 @@ struct RenderArgs {
   int frame = -1;      // >= 0: a still of this frame
   double body_height_m = 1.70;
   bool imitated = false;       // reference and simulated humanoid side by side
+  std::string imitator;        // --imitated with this policy file instead of the PD tracker
   bool highlight = true;       // penetrating parts in red
   double side_offset_m = 0.9;  // each body this far left / right of the middle
 };
@@ -57,6 +59,11 @@ Result<std::vector<render::BodyTrack>> make_tracks(const RenderArgs& args,
     config.height_m = args.body_height_m;
     config.features = false;
     physics::Scorer scorer(config);
+    if (!args.imitator.empty()) {
+      auto imitator = policy::PolicyImitator::load(args.imitator, skeleton);
+      if (!imitator) return std::unexpected(imitator.error());
+      scorer.set_imitator(std::move(*imitator));
+    }
     auto score = scorer.score(clip);
     if (!score) return std::unexpected(Error{args.motion_path + ": " + score.error().message});
     std::printf("%s: r_imit %.4f, r_policy %.4f%s\n", args.motion_path.c_str(), score->r_imit,
@@ -161,6 +168,8 @@ void add_render_commands(CLI::App& app) {
                   "captions at the top, LEFT[,RIGHT] (with --beside or --imitated), ASCII")
       ->delimiter(',')
       ->expected(1, 2);
+  cmd->add_option("--imitator", args->imitator,
+                  "with --imitated: a policy file (dancerl policy train) imitates instead of the PD tracker");
   cmd->add_flag("--imitated", args->imitated,
                 "draw the simulated humanoid's imitation beside the reference (right)");
   cmd->add_option("--beside", args->beside,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/music/features.hpp"
 #include "core/physics/score.hpp"
@@ -25,6 +26,7 @@ struct ScoreArgs {
   int start = 0, frames = 0;  // frames 0: to the end
   double height_m = 1.70, physics_hz = 240, force_max_bw = 0.2, self_contact_margin_m = 0;
   bool physics_volumes = false, imitated_metrics = false;
+  std::string imitator;  // a policy file; empty: the PD tracker
 };
 
 // Exact beats when the WAV is a track of a corpus (DIR/music/<id>.wav beside
@@ -90,6 +92,11 @@ int run_score(const ScoreArgs& args) {
   config.imitated_metrics = args.imitated_metrics;
   if (args.physics_volumes) config.penetration_volumes = physics::PenetrationVolumes::kPhysics;
   physics::Scorer scorer(config);
+  if (!args.imitator.empty()) {
+    auto imitator = policy::PolicyImitator::load(args.imitator, motion::make_skeleton(args.height_m));
+    if (!imitator) return report(imitator.error());
+    scorer.set_imitator(std::move(*imitator));
+  }
   auto score = scorer.score(reference, beats);
   if (!score) return report(Error{args.motion + ": " + score.error().message});
   if (!args.out.empty())
@@ -153,6 +160,8 @@ void add_score_commands(CLI::App& app) {
   cmd->add_option("--start", args->start, "score from this frame (the music is shifted too)");
   cmd->add_option("--frames", args->frames, "score this many frames (0: to the end)");
   cmd->add_option("--out", args->out, "write the imitated motion to this .motion file");
+  cmd->add_option("--imitator", args->imitator,
+                  "a policy file (dancerl policy train) imitates instead of the PD tracker");
   cmd->add_option("--height", args->height_m, "body height (m)")
       ->check(CLI::Range(0.5, 2.5))
       ->capture_default_str();

@@ -106,7 +106,7 @@ Result<Score> Scorer::score(const motion::Motion& reference, std::span<const dou
 
   Score score;
   auto start = std::chrono::steady_clock::now();
-  auto imitation = imitator_->imitate(reference, workspace_);
+  auto imitation = external_ ? external_->imitate(reference) : imitator_->imitate(reference, workspace_);
   if (!imitation) return std::unexpected(imitation.error());
   auto imit = imitation_reward(reference, imitation->imitated, skeleton, config_.rewards);
   if (!imit) return std::unexpected(imit.error());

@@ -101,6 +101,12 @@ class Scorer {
   // imitation with finite rewards.
   Result<Score> score(const motion::Motion& reference, std::span<const double> beat_times_s = {});
 
+  // Imitates with `imitator` from now on (a learned policy, core/policy) instead of the
+  // tracking controller; the humanoid still gives the body for the metrics. Null restores
+  // the tracker.
+  void set_imitator(std::shared_ptr<const Imitator> imitator) { external_ = std::move(imitator); }
+  bool external_imitator() const { return external_ != nullptr; }
+
   // False when the Humanoid could not be built (score() then returns that error).
   bool ok() const { return humanoid_ != nullptr; }
   const Humanoid& humanoid() const { return *humanoid_; }
@@ -114,6 +120,7 @@ class Scorer {
   std::shared_ptr<const Humanoid> humanoid_;
   Error build_error_;
   std::unique_ptr<TrackingImitator> imitator_;
+  std::shared_ptr<const Imitator> external_;
   ImitationWorkspace workspace_;
   metrics::BodyModel body_;
 };

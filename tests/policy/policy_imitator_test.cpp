@@ -1,0 +1,115 @@
+// The learned policy behind the Imitator interface: what it returns, the environment read
+// from the model's layout, and the files and models it refuses.
+
+#include "core/policy/policy_imitator.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/physics/score.hpp"
+#include "tests/policy/policy_test_util.hpp"
+
+namespace dancerl::policy {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct PolicyImitatorTest : ::testing::Test {
+  ReferenceSet references = testing::small_references();
+  Matrix<float> real = *reference_transitions(references);
+  control::TrainingState state = testing::tiny_state(real);
+  motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  fs::path dir = fs::temp_directory_path() / ("policy_imitator_test_" + std::to_string(getpid()));
+
+  void SetUp() override { fs::create_directories(dir); }
+  void TearDown() override { fs::remove_all(dir); }
+};
+
+TEST_F(PolicyImitatorTest, ImitatesTheWholeReference) {
+  auto imitator = PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
+  ASSERT_TRUE(imitator) << imitator.error().message;
+  const motion::Motion& clip = references.clips[1];
+  auto imitation = (*imitator)->imitate(clip);
+  ASSERT_TRUE(imitation) << imitation.error().message;
+  EXPECT_EQ(imitation->imitated.frames(), clip.frames());
+  EXPECT_EQ(imitation->residual_wrench.rows(), clip.frames());
+  EXPECT_EQ(static_cast<int>(imitation->body_distance_m.size()), clip.frames());
+  // The first frame is the reference's own pose (reference-state initialization).
+  EXPECT_LT(imitation->body_distance_m[0], 1e-6);
+  // Deterministic: the mean action.
+  auto again = (*imitator)->imitate(clip);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->imitated.root_position, imitation->imitated.root_position);
+}
+
+TEST_F(PolicyImitatorTest, ScorerTakesIt) {
+  auto imitator = PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
+  ASSERT_TRUE(imitator);
+  physics::ScoreConfig config;
+  config.features = false;
+  physics::Scorer scorer(config);
+  scorer.set_imitator(std::shared_ptr<const physics::Imitator>(std::move(*imitator)));
+  EXPECT_TRUE(scorer.external_imitator());
+  auto score = scorer.score(references.clips[0]);
+  ASSERT_TRUE(score) << score.error().message;
+  EXPECT_GT(score->r_imit, 0.0);
+  EXPECT_LE(score->r_imit, 1.0);
+}
+
+TEST_F(PolicyImitatorTest, LoadsItsEnvironmentFromTheFile) {
+  const std::string path = (dir / "p.model").string();
+  ASSERT_TRUE(control::save_policy_model(path, state.policy_model()));
+  auto imitator = PolicyImitator::load(path, skeleton);  // root_pd from the layout string
+  ASSERT_TRUE(imitator) << imitator.error().message;
+  EXPECT_TRUE(imitator.value()->imitate(references.clips[0]).has_value());
+}
+
+TEST_F(PolicyImitatorTest, RefusesAModelOfAnotherEnvironment) {
+  physics::TrackingEnvConfig other = testing::env_config();
+  other.future_frames = 1;
+  auto imitator = PolicyImitator::create(state.policy_model(), skeleton, other, "p.model");
+  ASSERT_FALSE(imitator);
+  EXPECT_NE(imitator.error().message.find("p.model"), std::string::npos);
+}
+
+TEST_F(PolicyImitatorTest, RefusesTruncatedCorruptAndMissingFiles) {
+  const std::string path = (dir / "p.model").string();
+  ASSERT_TRUE(control::save_policy_model(path, state.policy_model()));
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size / 2);
+  auto truncated = PolicyImitator::load(path, skeleton);
+  ASSERT_FALSE(truncated);
+  EXPECT_EQ(truncated.error().message.rfind(path, 0), 0u) << truncated.error().message;
+  ASSERT_TRUE(control::save_policy_model(path, state.policy_model()));
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(size / 3));
+    f.put('\x5a');
+  }
+  auto corrupt = PolicyImitator::load(path, skeleton);
+  ASSERT_FALSE(corrupt);
+  EXPECT_NE(corrupt.error().message.find(path), std::string::npos);
+  EXPECT_FALSE(PolicyImitator::load((dir / "missing.model").string(), skeleton));
+}
+
+TEST(EnvConfigFromLayout, RoundTripsAndRefusesOthers) {
+  physics::TrackingEnvConfig c;
+  c.root_pd = true;
+  c.future_frames = 1;
+  c.hinge_action_scale_rad = 0.5;
+  auto env = physics::TrackingEnv::create(*physics::make_env_humanoid(motion::make_skeleton(1.70), c), c);
+  ASSERT_TRUE(env);
+  auto back = physics::env_config_from_layout(env->observation_layout());
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_TRUE(back->root_pd);
+  EXPECT_EQ(back->future_frames, 1);
+  EXPECT_DOUBLE_EQ(back->hinge_action_scale_rad, 0.5);
+  EXPECT_FALSE(physics::env_config_from_layout("tracking-v2 bodies=24"));
+  EXPECT_FALSE(physics::env_config_from_layout(env->observation_layout() + " extra"));
+}
+
+}  // namespace
+}  // namespace dancerl::policy

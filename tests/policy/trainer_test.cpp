@@ -1,0 +1,117 @@
+// The learner's step: one iteration changes what it should and is deterministic; the serial
+// trainer resumed from a saved state continues bit for bit.
+
+#include "core/policy/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "core/policy/serial_trainer.hpp"
+#include "tests/policy/policy_test_util.hpp"
+
+namespace dancerl::policy {
+namespace {
+
+struct TrainerTest : ::testing::Test {
+  ReferenceSet references = testing::small_references();
+  Matrix<float> real = *reference_transitions(references);
+  RolloutConfig rollout{.steps = 48, .max_episode_steps = 16};
+  TrainerConfig trainer = [] {
+    TrainerConfig c;
+    c.ppo.minibatch_size = 32;
+    c.ppo.epochs = 2;
+    c.disc_minibatch = 16;
+    c.disc_steps = 2;
+    return c;
+  }();
+
+  std::vector<Rollout> rollouts(const control::TrainingState& s) {
+    return *collect_rollouts(s, testing::env_humanoid(), testing::env_config(), references, rollout, 2, 2);
+  }
+};
+
+TEST_F(TrainerTest, ReferenceTransitionsPairConsecutiveFrames) {
+  EXPECT_EQ(real.rows(), (40 - 1) + (60 - 1));
+  EXPECT_EQ(real.cols(), 2 * physics::kAmpFeatureSize);
+  EXPECT_EQ(real.row(0).tail(physics::kAmpFeatureSize), real.row(1).head(physics::kAmpFeatureSize));
+}
+
+TEST_F(TrainerTest, OneIterationStepsEveryNetworkAndTheNormalizers) {
+  control::TrainingState s = testing::tiny_state(real);
+  const control::TrainingState before = s;
+  const auto batch = rollouts(s);
+  auto stats = train_iteration(trainer, s, batch, real);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(stats->iteration, 0);
+  EXPECT_EQ(s.iteration, 1);
+  EXPECT_EQ(stats->steps, 96);
+  EXPECT_NE(s.policy.params, before.policy.params);
+  EXPECT_NE(s.value.params, before.value.params);
+  EXPECT_NE(s.discriminator.params, before.discriminator.params);
+  EXPECT_EQ(s.policy.adam.step, 2 * 3);  // 2 epochs x ceil(96 / 32) minibatches
+  EXPECT_EQ(s.discriminator.adam.step, 2);
+  EXPECT_NEAR(s.obs_normalizer.count(), before.obs_normalizer.count() + 96, 1e-6);
+  ASSERT_TRUE(stats->disc.has_value());
+  // r = w_G r_G + w_S r_S with 0.5 / 0.5.
+  EXPECT_NEAR(stats->mean_reward, 0.5 * stats->mean_goal_reward + 0.5 * stats->mean_style_reward, 1e-6);
+  EXPECT_GT(stats->mean_goal_reward, 0.0);
+  EXPECT_GE(stats->mean_style_reward, 0.0);
+  EXPECT_LE(stats->mean_style_reward, 1.0);
+}
+
+TEST_F(TrainerTest, WithoutDiscriminatorTheRewardIsTheGoal) {
+  NetworkConfig networks = testing::tiny_networks();
+  networks.disc_hidden.clear();
+  auto env = physics::TrackingEnv::create(testing::env_humanoid(), testing::env_config());
+  auto s = initial_state(networks, env->observation_size(), env->action_size(), env->amp_feature_size(),
+                         env->observation_layout(), real, 3);
+  ASSERT_TRUE(s);
+  EXPECT_FALSE(s->discriminator_config.has_value());
+  const auto batch = rollouts(*s);
+  auto stats = train_iteration(trainer, *s, batch, real);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_FALSE(stats->disc.has_value());
+  EXPECT_DOUBLE_EQ(stats->mean_reward, stats->mean_goal_reward);
+}
+
+TEST_F(TrainerTest, RefusesRolloutsThatDoNotFit) {
+  control::TrainingState s = testing::tiny_state(real);
+  auto batch = rollouts(s);
+  batch[1].rewards.pop_back();
+  auto stats = train_iteration(trainer, s, batch, real);
+  ASSERT_FALSE(stats);
+  EXPECT_EQ(s.iteration, 0);  // nothing changed
+  EXPECT_FALSE(train_iteration(trainer, s, {}, real));
+}
+
+TEST_F(TrainerTest, ResumedTrainingContinuesBitForBit) {
+  SerialTrainerOptions options;
+  options.rollouts_per_iteration = 2;
+  options.rollout = rollout;
+  options.trainer = trainer;
+  const std::atomic<bool> stop{false};
+  control::TrainingState straight = testing::tiny_state(real);
+  options.iterations = 3;
+  ASSERT_TRUE(train_serial(options, straight, testing::env_config(), references, real, stop, {}));
+  EXPECT_EQ(straight.iteration, 3);
+
+  control::TrainingState first = testing::tiny_state(real);
+  options.iterations = 1;
+  ASSERT_TRUE(train_serial(options, first, testing::env_config(), references, real, stop, {}));
+  auto restored = control::training_state_from_bytes(control::training_state_to_bytes(first), "state");
+  ASSERT_TRUE(restored);
+  options.iterations = 3;
+  ASSERT_TRUE(train_serial(options, *restored, testing::env_config(), references, real, stop, {}));
+  EXPECT_EQ(control::training_state_to_bytes(*restored), control::training_state_to_bytes(straight));
+}
+
+TEST_F(TrainerTest, RolloutSeedsDifferByTaskAndIteration) {
+  EXPECT_NE(rollout_seed(1, 0, 0), rollout_seed(1, 0, 1));
+  EXPECT_NE(rollout_seed(1, 0, 0), rollout_seed(1, 1, 0));
+  EXPECT_NE(rollout_seed(1, 0, 0), rollout_seed(2, 0, 0));
+  EXPECT_EQ(rollout_seed(4, 9, 3), rollout_seed(4, 9, 3));
+}
+
+}  // namespace
+}  // namespace dancerl::policy
