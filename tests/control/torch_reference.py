@@ -39,9 +39,14 @@ _spec.loader.exec_module(_diffusion)
 read_manifest, load_flat = _diffusion.read_manifest, _diffusion.load_flat
 
 ACTIVATIONS = {"relu": nn.ReLU, "elu": nn.ELU, "tanh": nn.Tanh}
-INT_KEYS = {"observations", "actions", "features", "real", "fake", "rows"}
-FLOAT_KEYS = {"clip", "value_clip", "value_coefficient", "entropy_coefficient",
-              "gradient_penalty"}
+PARSERS = {
+    "activation": lambda v: v[0],
+    "hidden": lambda v: [int(x) for x in v],
+    **{k: lambda v: int(v[0]) for k in ("observations", "actions", "features", "real", "fake",
+                                        "rows")},
+    **{k: lambda v: float(v[0]) for k in ("clip", "value_clip", "value_coefficient",
+                                          "entropy_coefficient", "gradient_penalty")},
+}
 
 
 def mlp(sizes, activation):
@@ -83,24 +88,13 @@ class Disc(nn.Module):
 
 
 def read_config(path):
-    config = {}
+    """config.txt as a dict, each value parsed by its key's PARSERS entry."""
     with open(path) as f:
-        for line in f:
-            parts = line.split()
-            if not parts:
-                continue
-            key, values = parts[0], parts[1:]
-            if key == "activation":
-                config[key] = values[0]
-            elif key == "hidden":
-                config[key] = [int(v) for v in values]
-            elif key in INT_KEYS:
-                config[key] = int(values[0])
-            elif key in FLOAT_KEYS:
-                config[key] = float(values[0])
-            else:
-                sys.exit(f"torch_reference: unknown config key {key}")
-    return config
+        rows = [line.split() for line in f if line.strip()]
+    unknown = [row[0] for row in rows if row[0] not in PARSERS]
+    if unknown:
+        sys.exit(f"torch_reference: unknown config keys {unknown}")
+    return {row[0]: PARSERS[row[0]](row[1:]) for row in rows}
 
 
 def write_grads(model, entries, size, path):
