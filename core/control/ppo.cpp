@@ -68,14 +68,15 @@ template <class T>
 PolicyLoss ppo_policy_loss(const PpoConfig& config, const GaussianPolicy<T>& policy,
                            nn::ParamsView<T> params, const Matrix<T>& obs, const Matrix<T>& actions,
                            const Vector<T>& old_log_prob, const Vector<T>& advantages,
-                           nn::GradsView<T> grads, typename GaussianPolicy<T>::Workspace& ws) {
+                           nn::GradsView<T> grads, typename GaussianPolicy<T>::Workspace& ws,
+                           Index mean_over, bool entropy_gradient) {
   const Vector<T> logp = policy.log_prob(params, obs, actions, ws);
-  const Index m = logp.size();
+  const Index m = mean_over > 0 ? mean_over : logp.size();
   const T low = static_cast<T>(1.0 - config.clip), high = static_cast<T>(1.0 + config.clip);
   PolicyLoss out;
-  Vector<T> dlogp(m);
+  Vector<T> dlogp(logp.size());
   double surrogate = 0, kl = 0, clipped = 0;
-  for (Index i = 0; i < m; ++i) {
+  for (Index i = 0; i < logp.size(); ++i) {
     const T log_ratio = logp[i] - old_log_prob[i];
     const T ratio = std::exp(log_ratio);
     const T a = advantages[i];
@@ -94,7 +95,8 @@ PolicyLoss ppo_policy_loss(const PpoConfig& config, const GaussianPolicy<T>& pol
   out.entropy = static_cast<double>(policy.entropy(params));
   out.approx_kl = kl / md;
   out.clip_fraction = clipped / md;
-  policy.backward(params, actions, dlogp, static_cast<T>(-config.entropy_coefficient), ws, grads);
+  const T d_entropy = entropy_gradient ? static_cast<T>(-config.entropy_coefficient) : T(0);
+  policy.backward(params, actions, dlogp, d_entropy, ws, grads);
   return out;
 }
 
@@ -102,15 +104,15 @@ template <class T>
 double ppo_value_loss(const PpoConfig& config, const ValueFunction<T>& value,
                       nn::ParamsView<T> params, const Matrix<T>& obs, const Vector<T>& old_values,
                       const Vector<T>& returns, nn::GradsView<T> grads,
-                      typename ValueFunction<T>::Workspace& ws) {
+                      typename ValueFunction<T>::Workspace& ws, Index mean_over) {
   const Matrix<T>& v = value.forward(params, obs, ws);
-  const Index m = v.rows();
+  const Index m = mean_over > 0 ? mean_over : v.rows();
   const T eps = static_cast<T>(config.value_clip);
   const bool clip = config.value_clip > 0;
   const T scale = static_cast<T>(config.value_coefficient / static_cast<double>(m));
-  Matrix<T> dv(m, 1);
+  Matrix<T> dv(v.rows(), 1);
   double loss = 0;
-  for (Index i = 0; i < m; ++i) {
+  for (Index i = 0; i < v.rows(); ++i) {
     const T vi = v(i, 0), r = returns[i];
     const T l1 = (vi - r) * (vi - r);
     const T moved = vi - old_values[i];
@@ -128,11 +130,72 @@ double ppo_value_loss(const PpoConfig& config, const ValueFunction<T>& value,
   return 0.5 * loss / static_cast<double>(m);
 }
 
+namespace {
+
+// What one minibatch contributes to the statistics (each already a mean over the minibatch).
+struct MinibatchTerms {
+  PolicyLoss policy;
+  double value_loss = 0;
+};
+
+// The minibatch `rows` of the batch: losses, and the gradients in `grads` (each worker
+// computes its static shard of the rows into its own buffers, reduced in worker order).
+template <class T>
+MinibatchTerms minibatch_gradients(const PpoConfig& config, const GaussianPolicy<T>& policy,
+                                   const ValueFunction<T>& value, nn::ParamsView<T> policy_params,
+                                   nn::ParamsView<T> value_params, const PpoBatch<T>& batch,
+                                   const Vector<T>& batch_advantages, std::span<const Index> rows,
+                                   nn::ThreadPool* pool, nn::WorkerGradients<T>& policy_grads,
+                                   nn::WorkerGradients<T>& value_grads) {
+  const auto m = static_cast<Index>(rows.size());
+  Vector<T> advantages = gather_rows(batch_advantages, rows);
+  if (config.advantage_normalization == AdvantageNormalization::minibatch)
+    normalize_advantages(advantages);
+  const int workers = policy_grads.workers();
+  std::vector<MinibatchTerms> terms(static_cast<size_t>(workers));
+  policy_grads.zero(pool);
+  value_grads.zero(pool);
+  auto shard_task = [&](const nn::Shard& shard) {
+    if (shard.size() == 0) return;
+    const std::span<const Index> mine =
+        rows.subspan(static_cast<size_t>(shard.begin), static_cast<size_t>(shard.size()));
+    const Vector<T> adv = advantages.segment(shard.begin, shard.size());
+    typename GaussianPolicy<T>::Workspace ws;
+    typename ValueFunction<T>::Workspace vws;
+    MinibatchTerms& t = terms[static_cast<size_t>(shard.worker)];
+    t.policy =
+        ppo_policy_loss<T>(config, policy, policy_params, gather_rows(batch.obs, mine),
+                           gather_rows(batch.actions, mine), gather_rows(batch.old_log_prob, mine),
+                           adv, policy_grads[shard.worker], ws, m, shard.worker == 0);
+    t.value_loss =
+        ppo_value_loss<T>(config, value, value_params, gather_rows(batch.obs, mine),
+                          gather_rows(batch.old_values, mine), gather_rows(batch.returns, mine),
+                          value_grads[shard.worker], vws, m);
+  };
+  if (pool != nullptr) {
+    pool->for_shards(m, shard_task);
+  } else {
+    shard_task(nn::Shard{0, 0, m});
+  }
+  MinibatchTerms total;
+  total.policy.entropy = terms[0].policy.entropy;
+  for (const MinibatchTerms& t : terms) {
+    total.policy.loss += t.policy.loss;
+    total.policy.approx_kl += t.policy.approx_kl;
+    total.policy.clip_fraction += t.policy.clip_fraction;
+    total.value_loss += t.value_loss;
+  }
+  return total;
+}
+
+}  // namespace
+
 template <class T>
 PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
                     const ValueFunction<T>& value, std::span<T> policy_params,
                     std::span<T> value_params, nn::AdamState<T>& policy_adam,
-                    nn::AdamState<T>& value_adam, const PpoBatch<T>& batch, uint64_t seed) {
+                    nn::AdamState<T>& value_adam, const PpoBatch<T>& batch, uint64_t seed,
+                    nn::ThreadPool* pool) {
   DANCERL_NN_CHECK(config.minibatch_size > 0 && config.epochs >= 0, "PPO minibatch size");
   DANCERL_NN_CHECK(batch.size() > 0 && batch.obs.cols() == policy.config().observations,
                    "PPO batch shape (validate() it first)");
@@ -140,10 +203,11 @@ PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
   Vector<T> batch_advantages = batch.advantages;
   if (config.advantage_normalization == AdvantageNormalization::batch)
     normalize_advantages(batch_advantages);
+  const int workers = pool != nullptr ? pool->size() : 1;
+  nn::WorkerGradients<T> policy_workers(workers, policy.layout().size());
+  nn::WorkerGradients<T> value_workers(workers, value.layout().size());
   nn::Buffer<T> policy_grads = policy.layout().template zeros<T>();
   nn::Buffer<T> value_grads = value.layout().template zeros<T>();
-  typename GaussianPolicy<T>::Workspace policy_ws;
-  typename ValueFunction<T>::Workspace value_ws;
   Rng rng{seed, 0};
   PpoStats stats;
   for (int epoch = 0; epoch < config.epochs && !stats.early_stopped; ++epoch) {
@@ -151,23 +215,15 @@ PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
     for (Index begin = 0; begin < n; begin += config.minibatch_size) {
       const std::span<const Index> rows(
           order.data() + begin, static_cast<size_t>(std::min(config.minibatch_size, n - begin)));
-      const Matrix<T> obs = gather_rows(batch.obs, rows);
-      const Matrix<T> actions = gather_rows(batch.actions, rows);
-      const Vector<T> old_log_prob = gather_rows(batch.old_log_prob, rows);
-      Vector<T> advantages = gather_rows(batch_advantages, rows);
-      if (config.advantage_normalization == AdvantageNormalization::minibatch)
-        normalize_advantages(advantages);
-      std::fill(policy_grads.begin(), policy_grads.end(), T(0));
-      std::fill(value_grads.begin(), value_grads.end(), T(0));
-      const PolicyLoss pl = ppo_policy_loss<T>(config, policy, policy_params, obs, actions,
-                                               old_log_prob, advantages, policy_grads, policy_ws);
-      if (config.target_kl > 0 && pl.approx_kl > config.target_kl) {
+      const MinibatchTerms t =
+          minibatch_gradients<T>(config, policy, value, policy_params, value_params, batch,
+                                 batch_advantages, rows, pool, policy_workers, value_workers);
+      if (config.target_kl > 0 && t.policy.approx_kl > config.target_kl) {
         stats.early_stopped = true;
         break;
       }
-      const double vl =
-          ppo_value_loss<T>(config, value, value_params, obs, gather_rows(batch.old_values, rows),
-                            gather_rows(batch.returns, rows), value_grads, value_ws);
+      policy_workers.reduce(std::span<T>(policy_grads), pool);
+      value_workers.reduce(std::span<T>(value_grads), pool);
       const bool clip = config.max_grad_norm > 0;
       const double gp = clip ? nn::clip_grad_norm(std::span<T>(policy_grads), config.max_grad_norm)
                              : nn::global_norm(std::span<const T>(policy_grads));
@@ -179,11 +235,11 @@ PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
                       policy_adam);
       if (std::isfinite(gv))
         nn::adam_step(config.value_adam, value_params, std::span<const T>(value_grads), value_adam);
-      stats.policy_loss += pl.loss;
-      stats.value_loss += vl;
-      stats.entropy += pl.entropy;
-      stats.approx_kl += pl.approx_kl;
-      stats.clip_fraction += pl.clip_fraction;
+      stats.policy_loss += t.policy.loss;
+      stats.value_loss += t.value_loss;
+      stats.entropy += t.policy.entropy;
+      stats.approx_kl += t.policy.approx_kl;
+      stats.clip_fraction += t.policy.clip_fraction;
       stats.grad_norm += gp;
       stats.value_grad_norm += gv;
       stats.minibatches += 1;
@@ -204,13 +260,15 @@ PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
   template PolicyLoss ppo_policy_loss<T>(const PpoConfig&, const GaussianPolicy<T>&,              \
                                          nn::ParamsView<T>, const Matrix<T>&, const Matrix<T>&,   \
                                          const Vector<T>&, const Vector<T>&, nn::GradsView<T>,    \
-                                         typename GaussianPolicy<T>::Workspace&);                 \
+                                         typename GaussianPolicy<T>::Workspace&, Index, bool);    \
   template double ppo_value_loss<T>(const PpoConfig&, const ValueFunction<T>&, nn::ParamsView<T>, \
                                     const Matrix<T>&, const Vector<T>&, const Vector<T>&,         \
-                                    nn::GradsView<T>, typename ValueFunction<T>::Workspace&);     \
-  template PpoStats ppo_update<T>(                                                                \
-      const PpoConfig&, const GaussianPolicy<T>&, const ValueFunction<T>&, std::span<T>,          \
-      std::span<T>, nn::AdamState<T>&, nn::AdamState<T>&, const PpoBatch<T>&, uint64_t);
+                                    nn::GradsView<T>, typename ValueFunction<T>::Workspace&,      \
+                                    Index);                                                       \
+  template PpoStats ppo_update<T>(const PpoConfig&, const GaussianPolicy<T>&,                     \
+                                  const ValueFunction<T>&, std::span<T>, std::span<T>,            \
+                                  nn::AdamState<T>&, nn::AdamState<T>&, const PpoBatch<T>&,       \
+                                  uint64_t, nn::ThreadPool*);
 
 DANCERL_CONTROL_PPO(float)
 DANCERL_CONTROL_PPO(double)

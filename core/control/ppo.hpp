@@ -17,6 +17,7 @@
 
 #include "core/control/policy.hpp"
 #include "core/nn/optimizer.hpp"
+#include "core/nn/thread_pool.hpp"
 
 namespace dancerl::control {
 
@@ -77,26 +78,32 @@ template <class T>
 void normalize_advantages(Vector<T>& advantages);
 
 // L_pi and H on a minibatch; grads += d(L_pi - c_H H)/dparams. `advantages` as used (already
-// normalized when the config normalizes).
+// normalized when the config normalizes). For a shard of a minibatch, mean_over is the
+// minibatch's size (the means of the shards then add up) and entropy_gradient is true in one
+// shard only.
 template <class T>
 PolicyLoss ppo_policy_loss(const PpoConfig& config, const GaussianPolicy<T>& policy,
                            nn::ParamsView<T> params, const Matrix<T>& obs, const Matrix<T>& actions,
                            const Vector<T>& old_log_prob, const Vector<T>& advantages,
-                           nn::GradsView<T> grads, typename GaussianPolicy<T>::Workspace& ws);
+                           nn::GradsView<T> grads, typename GaussianPolicy<T>::Workspace& ws,
+                           Index mean_over = 0, bool entropy_gradient = true);
 
-// L_V on a minibatch; grads += d(c_V L_V)/dparams.
+// L_V on a minibatch (mean_over as above); grads += d(c_V L_V)/dparams.
 template <class T>
 double ppo_value_loss(const PpoConfig& config, const ValueFunction<T>& value,
                       nn::ParamsView<T> params, const Matrix<T>& obs, const Vector<T>& old_values,
                       const Vector<T>& returns, nn::GradsView<T> grads,
-                      typename ValueFunction<T>::Workspace& ws);
+                      typename ValueFunction<T>::Workspace& ws, Index mean_over = 0);
 
 // config.epochs passes over the batch in minibatches shuffled by `seed` (the same seed, the
-// same update, bit for bit); one Adam step per minibatch for each network.
+// same update, bit for bit); one Adam step per minibatch for each network. With a pool, each
+// minibatch's rows are split into the pool's static shards, each worker with its own
+// gradient buffer, reduced in worker order: bit-identical for a given thread count.
 template <class T>
 PpoStats ppo_update(const PpoConfig& config, const GaussianPolicy<T>& policy,
                     const ValueFunction<T>& value, std::span<T> policy_params,
                     std::span<T> value_params, nn::AdamState<T>& policy_adam,
-                    nn::AdamState<T>& value_adam, const PpoBatch<T>& batch, uint64_t seed);
+                    nn::AdamState<T>& value_adam, const PpoBatch<T>& batch, uint64_t seed,
+                    nn::ThreadPool* pool = nullptr);
 
 }  // namespace dancerl::control

@@ -119,6 +119,34 @@ TEST(Ppo, UpdateIsDeterministicForASeed) {
   EXPECT_NE(a.first, c.first);  // another shuffle
 }
 
+TEST(Ppo, TwoThreadsAgreeWithOneAndRepeatBitForBit) {
+  const SmallPpo s;
+  PpoConfig config;
+  config.epochs = 2;
+  config.minibatch_size = 50;
+  config.policy_adam.learning_rate = 1e-3;
+  config.entropy_coefficient = 0.01;
+  nn::ThreadPool pool(2);
+  auto run = [&](nn::ThreadPool* p) {
+    nn::Buffer<float> pp = s.policy.initial_params(1), vp = s.value.initial_params(2);
+    auto pa = nn::AdamState<float>::zeros(s.policy.layout().size());
+    auto va = nn::AdamState<float>::zeros(s.value.layout().size());
+    const PpoStats stats = ppo_update(config, s.policy, s.value, std::span<float>(pp),
+                                      std::span<float>(vp), pa, va, s.batch, 5, p);
+    return std::tuple{pp, vp, stats.policy_loss, stats.value_loss};
+  };
+  const auto serial = run(nullptr), a = run(&pool), b = run(&pool);
+  EXPECT_EQ(std::get<0>(a), std::get<0>(b));
+  EXPECT_EQ(std::get<1>(a), std::get<1>(b));
+  // Another summation order only: the parameters agree to float rounding.
+  double worst = 0;
+  for (size_t i = 0; i < std::get<0>(a).size(); ++i)
+    worst = std::max(worst, double(std::abs(std::get<0>(a)[i] - std::get<0>(serial)[i])));
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_NEAR(std::get<2>(a), std::get<2>(serial), 1e-6);
+  EXPECT_NEAR(std::get<3>(a), std::get<3>(serial), 1e-6);
+}
+
 TEST(Ppo, KlEarlyStopAndBatchValidation) {
   SmallPpo s;
   PpoConfig config;
