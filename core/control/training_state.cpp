@@ -38,8 +38,10 @@ Result<NetworkState> get_network(ByteReader& r, Index size, const std::string& w
 }  // namespace
 
 PolicyModel TrainingState::policy_model() const {
-  return PolicyModel{policy_config, policy.params, obs_normalizer, observation_layout,
-                     observation_layout_hash};
+  PolicyModel model{policy_config, policy.params, obs_normalizer, observation_layout,
+                    observation_layout_hash};
+  model.obs_normalizer.set_frozen(true);  // a published model normalizes, it does not learn
+  return model;
 }
 
 std::vector<std::byte> training_state_to_bytes(const TrainingState& s) {

@@ -50,7 +50,7 @@ struct TrainingState {
   Rng rng;
   std::vector<std::byte> extra;  // the caller's, stored as is
 
-  // The weights-only model of the current policy.
+  // The weights-only model of the current policy (its normalizer frozen).
   PolicyModel policy_model() const;
   bool operator==(const TrainingState&) const = default;
 };

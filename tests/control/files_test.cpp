@@ -99,6 +99,7 @@ TEST_F(Files, PolicyModelRoundTripsBitExact) {
   EXPECT_EQ(back->config, model.config);
   EXPECT_EQ(back->params, model.params);
   EXPECT_TRUE(back->obs_normalizer == model.obs_normalizer);
+  EXPECT_TRUE(back->obs_normalizer.frozen());
   EXPECT_EQ(back->observation_layout, model.observation_layout);
   EXPECT_EQ(back->observation_layout_hash, model.observation_layout_hash);
   EXPECT_EQ(policy_model_to_bytes(*back), policy_model_to_bytes(model));
