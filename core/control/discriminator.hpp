@@ -3,6 +3,7 @@
 // features x = [phi(s), phi(s')] (normalized by a RunningNormalizer of the caller), trained
 // by the least-squares objective with a gradient penalty on the motion data:
 //   L_D = E_real[(D - 1)^2] + E_fake[(D + 1)^2] + w_gp/2 E_real[||dD/dx||^2]     (eq. 8)
+// x is the normalized features (the penalty is on the network input, as AMP's code does it).
 // The penalty's parameter gradient needs the derivative of dD/dx with respect to the
 // weights: Mlp::backward_with_input_gradient computes it analytically (see mlp.hpp).
 //   style reward  r_S = max(0, 1 - 0.25 (D - 1)^2)                               (eq. 7)

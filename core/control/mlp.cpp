@@ -58,10 +58,10 @@ void activation_derivative(MlpActivation a, const Matrix<T>& z, Matrix<T>& d) {
   const auto x = z.array();
   switch (a) {
     case MlpActivation::relu:  // 0 at 0, as torch
-      d.array() = (x > T(0)).select(Matrix<T>::Ones(z.rows(), z.cols()).array(), T(0));
+      d.array() = (x > T(0)).template cast<T>();
       break;
     case MlpActivation::elu:
-      d.array() = (x > T(0)).select(Matrix<T>::Ones(z.rows(), z.cols()).array(), x.exp());
+      d.array() = (x > T(0)).select(T(1), x.exp());
       break;
     case MlpActivation::tanh:
       d.array() = T(1) - x.tanh().square();

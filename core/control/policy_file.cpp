@@ -83,6 +83,14 @@ Result<PolicyModel> load_policy_model(const std::string& path) {
   return policy_model_from_bytes(*bytes, path);
 }
 
+const Matrix<float>& mean_action(const PolicyModel& model, const GaussianPolicy<float>& policy,
+                                 const Matrix<float>& raw_obs, GaussianPolicy<float>::Workspace& ws,
+                                 Matrix<float>& normalized) {
+  DANCERL_NN_CHECK(policy.config() == model.config, "mean_action: a policy of another config");
+  normalized = model.obs_normalizer.normalize(raw_obs);
+  return policy.mean(model.params, normalized, ws);
+}
+
 Status check_observation_layout(const PolicyModel& model, const std::string& expected_layout,
                                 uint64_t expected_hash, const std::string& source) {
   if (model.observation_layout_hash == expected_hash && model.observation_layout == expected_layout)

@@ -33,6 +33,13 @@ Result<PolicyModel> policy_model_from_bytes(std::span<const std::byte> bytes,
 Status save_policy_model(const std::string& path, const PolicyModel& model);
 Result<PolicyModel> load_policy_model(const std::string& path);
 
+// The policy's mean action for raw observations (rows x O), normalized by the model's
+// normalizer first: what an imitator does at each control step. `policy` is
+// GaussianPolicy<float>(model.config); the result lives in ws.
+const Matrix<float>& mean_action(const PolicyModel& model, const GaussianPolicy<float>& policy,
+                                 const Matrix<float>& raw_obs, GaussianPolicy<float>::Workspace& ws,
+                                 Matrix<float>& normalized);
+
 // The model against the observation an environment produces: an error naming the file and
 // both layouts when the hashes (or strings) differ.
 Status check_observation_layout(const PolicyModel& model, const std::string& expected_layout,

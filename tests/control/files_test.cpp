@@ -103,6 +103,16 @@ TEST_F(Files, PolicyModelRoundTripsBitExact) {
   EXPECT_EQ(back->observation_layout, model.observation_layout);
   EXPECT_EQ(back->observation_layout_hash, model.observation_layout_hash);
   EXPECT_EQ(policy_model_to_bytes(*back), policy_model_to_bytes(model));
+  // The loaded model acts as the trained one: normalized observations, the mean action.
+  const GaussianPolicy<float> policy(back->config);
+  const Matrix<float> raw = random_matrix(3, 6, 21, 3.0).cast<float>();
+  typename GaussianPolicy<float>::Workspace ws;
+  Matrix<float> normalized;
+  const Matrix<float> action = mean_action(*back, policy, raw, ws, normalized);
+  const Matrix<float> by_hand = s.obs_normalizer.normalize(raw);
+  EXPECT_EQ(normalized, by_hand);
+  EXPECT_EQ(action, policy.mean(s.policy.params, by_hand, ws));
+  EXPECT_EQ(action.cols(), 3);
   EXPECT_TRUE(check_observation_layout(*back, model.observation_layout,
                                        model.observation_layout_hash, path("policy.bin")));
   const Status other = check_observation_layout(*back, "another body", 7, path("policy.bin"));
