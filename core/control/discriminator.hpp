@@ -14,6 +14,7 @@
 
 #include "core/control/mlp.hpp"
 #include "core/nn/optimizer.hpp"
+#include "core/nn/thread_pool.hpp"
 
 namespace dancerl::control {
 
@@ -58,17 +59,18 @@ class Discriminator {
 };
 
 // L_D and its statistics on real (N_r x F) and fake (N_f x F) transitions; grads += dL_D/d
-// params (both batches must be non-empty).
+// params (both batches must be non-empty). With a pool, each worker takes a static shard of
+// both batches (bit-identical for a given thread count).
 template <class T>
 DiscStats discriminator_loss(const DiscriminatorConfig& config, const Discriminator<T>& disc,
                              nn::ParamsView<T> params, const Matrix<T>& real, const Matrix<T>& fake,
-                             nn::GradsView<T> grads);
+                             nn::GradsView<T> grads, nn::ThreadPool* pool = nullptr);
 
 // One Adam step of L_D on the given batches (skipped when the gradient is not finite).
 template <class T>
 DiscStats discriminator_update(const DiscriminatorConfig& config, const Discriminator<T>& disc,
                                std::span<T> params, nn::AdamState<T>& adam, const Matrix<T>& real,
-                               const Matrix<T>& fake);
+                               const Matrix<T>& fake, nn::ThreadPool* pool = nullptr);
 
 inline double style_reward(double d) {
   const double e = d - 1.0;

@@ -66,6 +66,23 @@ TEST_P(GradientTest, DiscriminatorInputGradient) {
   EXPECT_TRUE(gradients_match(nn::testing::span_of(g), numeric, kTolerance));
 }
 
+TEST_P(GradientTest, DiscriminatorOnTwoThreadsEqualsOne) {
+  const Problem p = testing::make_problem(GetParam(), 11);
+  const Discriminator<double> disc(p.disc_config);
+  nn::Buffer<double> serial = disc.layout().zeros<double>(), split = serial;
+  nn::ThreadPool pool(2);
+  const DiscStats a =
+      discriminator_loss<double>(p.disc, disc, p.disc_params, p.real, p.fake, serial);
+  const DiscStats b =
+      discriminator_loss<double>(p.disc, disc, p.disc_params, p.real, p.fake, split, &pool);
+  EXPECT_LT(nn::testing::relative_error(span_of(split), span_of(serial)), 1e-14);
+  EXPECT_NEAR(a.loss, b.loss, 1e-14);
+  EXPECT_NEAR(a.gradient_penalty, b.gradient_penalty, 1e-14);
+  EXPECT_EQ(a.accuracy, b.accuracy);
+  EXPECT_NEAR(a.real_mean, b.real_mean, 1e-14);
+  EXPECT_NEAR(a.fake_mean, b.fake_mean, 1e-14);
+}
+
 INSTANTIATE_TEST_SUITE_P(Activations, GradientTest,
                          ::testing::Values(MlpActivation::relu, MlpActivation::elu,
                                            MlpActivation::tanh),
