@@ -8,3 +8,8 @@ dancerl_test(physics_tests
 dancerl_test(physics_cli_tests SOURCES cli_test.cpp test_motions.cpp
   DEPS dancerl_physics opencv_core opencv_imgcodecs)
 add_dependencies(physics_cli_tests dancerl)
+
+# The learning environment and AMP's features.
+dancerl_test(physics_env_tests
+  SOURCES test_motions.cpp tracking_env_test.cpp amp_features_test.cpp
+  DEPS dancerl_physics)
