@@ -1,0 +1,188 @@
+// The tracking environment (core/physics/tracking_env.hpp) at each physics rate (never run by
+// ctest):
+//
+//   env_bench [--repeats N] [--rates 60,120,240]
+//
+// For every rate, on the physics tests' hand-made motions (tests/physics/test_motions: a 5 s
+// squat dance at speeds 1 and 1.5, standing, a leaning fall) with no corpus needed:
+// - speed: control steps (one reference frame, 30 Hz) per CPU second of this thread with zero
+//   actions and with Gaussian actions (std 0.1, a policy's exploration), and MuJoCo's share
+//   (the sum of its own stage timers, mjcb_time: position, velocity, actuation, acceleration,
+//   constraint; the Euler update itself is left out, so the share is a lower bound);
+// - tracking with zero action (the env's hinge PD without residual support) against the
+//   TrackingImitator (its residual wrench on; at the same rate and at its default 240 Hz):
+//   whole-clip r_imit (eq. 5), mean and largest body distance, the first failed frame.
+//
+// Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; nice build/bench/env_bench`.
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/physics/rewards.hpp"
+#include "core/physics/tracking_env.hpp"
+#include "tests/physics/test_motions.hpp"
+
+namespace {
+
+using namespace dancerl;
+using namespace dancerl::physics;
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+mjtNum cpu_us() {
+  return 1e6 * thread_cpu_s();
+}
+
+// MuJoCo's own stage timers of one mjData (microseconds), read before a reset clears them.
+double mujoco_us(const mjData* d) {
+  double sum = 0;
+  for (int t : {mjTIMER_POSITION, mjTIMER_VELOCITY, mjTIMER_ACTUATION, mjTIMER_ACCELERATION,
+                mjTIMER_CONSTRAINT})
+    sum += d->timer[t].duration;
+  return sum;
+}
+
+struct Clip {
+  std::string name;
+  motion::Motion motion;
+};
+
+struct Tracking {
+  double r_imit = 0, mean_distance = 0, max_distance = 0;
+  int failed_at = -1;
+};
+
+Tracking summarize(const motion::Motion& reference, const Imitation& im,
+                   const motion::Skeleton& skeleton) {
+  Tracking t;
+  auto r = imitation_reward(reference, im.imitated, skeleton);
+  t.r_imit = r ? r->total : -1;
+  for (double d : im.body_distance_m) {
+    t.mean_distance += d / static_cast<double>(im.body_distance_m.size());
+    t.max_distance = std::max(t.max_distance, d);
+  }
+  t.failed_at = im.failed ? im.first_failed_frame : -1;
+  return t;
+}
+
+void print(const char* who, const Clip& clip, const Tracking& t) {
+  std::printf("    %-26s %-18s r_imit %.4f  distance mean %6.1f mm max %6.1f mm  failed at %d\n",
+              who, clip.name.c_str(), t.r_imit, 1e3 * t.mean_distance, 1e3 * t.max_distance,
+              t.failed_at);
+}
+
+int run_rate(double hz, const std::vector<Clip>& clips, int repeats) {
+  TrackingEnvConfig config;
+  config.physics_hz = hz;
+  auto humanoid = make_env_humanoid(motion::make_skeleton(1.70), config);
+  if (!humanoid) {
+    std::fprintf(stderr, "%s\n", humanoid.error().message.c_str());
+    return 1;
+  }
+  auto env = TrackingEnv::create(*humanoid, config);
+  if (!env) {
+    std::fprintf(stderr, "%s\n", env.error().message.c_str());
+    return 1;
+  }
+  const auto& skeleton = (*humanoid)->skeleton();
+  std::printf("physics %g Hz (%d substeps per 30 fps frame), %s\n", hz,
+              static_cast<int>(hz / 30 + 0.5), env->observation_layout().c_str());
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  for (const bool noisy : {false, true}) {
+    long steps = 0, physics = 0;
+    double mujoco = 0;
+    const double cpu0 = thread_cpu_s();
+    std::vector<double> action(kEnvActionSize, 0.0);
+    for (int rep = 0; rep < repeats; ++rep)
+      for (const Clip& clip : clips) {
+        if (!env->reset(clip.motion, 0)) return 1;
+        for (;;) {
+          if (noisy)
+            for (double& a : action) a = noise(rng);
+          auto s = env->step(action);
+          if (!s) {
+            std::fprintf(stderr, "%s\n", s.error().message.c_str());
+            return 1;
+          }
+          ++steps;
+          if (s->truncated) break;  // through falls: the cost of whole clips
+        }
+        physics += env->imitation().physics_steps;
+        mujoco += mujoco_us(env->data());
+      }
+    const double cpu = thread_cpu_s() - cpu0;
+    std::printf(
+        "  %-14s %7.0f control steps/s per core, %6.1f us per physics step, MuJoCo >= %.0f %%\n",
+        noisy ? "actions N(0,.1)" : "zero action", steps / cpu, 1e6 * cpu / physics,
+        100 * 1e-6 * mujoco / cpu);
+  }
+  ImitatorConfig same;
+  HumanoidConfig base = config.humanoid;
+  base.timestep_s = 1.0 / hz;
+  auto same_humanoid = make_humanoid(skeleton, base);
+  auto default_humanoid = make_humanoid(skeleton, HumanoidConfig{});
+  if (!same_humanoid || !default_humanoid) return 1;
+  const TrackingImitator tracker_same(*same_humanoid), tracker_240(*default_humanoid);
+  std::vector<double> zero(kEnvActionSize, 0.0);
+  for (const Clip& clip : clips) {
+    if (!env->reset(clip.motion, 0)) return 1;
+    for (;;) {
+      auto s = env->step(zero);
+      if (!s) return 1;
+      if (s->truncated) break;
+    }
+    print("env, zero action", clip, summarize(clip.motion, env->imitation(), skeleton));
+    auto a = tracker_same.imitate(clip.motion);
+    auto b = tracker_240.imitate(clip.motion);
+    if (!a || !b) return 1;
+    print("TrackingImitator same rate", clip, summarize(clip.motion, *a, skeleton));
+    print("TrackingImitator 240 Hz", clip, summarize(clip.motion, *b, skeleton));
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int repeats = 3;
+  std::vector<double> rates = {60, 120, 240};
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--repeats") {
+      repeats = std::max(1, std::atoi(argv[i + 1]));
+    } else if (flag == "--rates") {
+      rates.clear();
+      std::stringstream list(argv[i + 1]);
+      for (std::string item; std::getline(list, item, ',');)
+        rates.push_back(std::atof(item.c_str()));
+    } else {
+      std::fprintf(stderr, "usage: env_bench [--repeats N] [--rates 60,120,240]\n");
+      return 2;
+    }
+  }
+  mjcb_time = cpu_us;
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  const motion::Motion dance = physics::testing::squat_dance(skeleton);
+  const std::vector<Clip> clips = {
+      {"squat dance", dance},
+      {"squat dance x1.5", physics::testing::squat_dance(skeleton, 150, 1.5)},
+      {"standing", physics::testing::standing(150, skeleton)},
+      {"leaning 0.3 rad", physics::testing::leaning(skeleton, 150, 30, 0.3)},
+  };
+  for (double hz : rates)
+    if (int rc = run_rate(hz, clips, repeats); rc != 0) return rc;
+  return 0;
+}
