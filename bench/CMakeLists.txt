@@ -14,5 +14,6 @@ dancerl_bench(gradient_noise SOURCES gradient_noise.cpp DEPS dancerl_physics dan
 dancerl_bench(paper_tables SOURCES paper_tables.cpp
   DEPS dancerl_physics dancerl_diffusion dancerl_corpus dancerl_evaluator dancerl_learner CLI11::CLI11)
 # core/physics: the tracking environment's control steps per second and zero-action tracking
-# at 60, 120 and 240 Hz physics (on the physics tests' hand-made motions, no corpus needed).
-dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp DEPS dancerl_physics)
+# at 60, 120 and 240 Hz physics (the physics tests' hand-made motions; corpus clips made in memory).
+dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp
+  DEPS dancerl_physics dancerl_corpus)

@@ -1,8 +1,9 @@
 // The tracking environment (core/physics/tracking_env.hpp) at each physics rate (never run by
 // ctest):
 //
-//   env_bench [--repeats N] [--rates 60,120,240]
+//   env_bench [hand|corpus] [--repeats N] [--rates 60,120,240] [--clips N]
 //
+// hand (the default):
 // For every rate, on the physics tests' hand-made motions (tests/physics/test_motions: a 5 s
 // squat dance at speeds 1 and 1.5, standing, a leaning fall) with no corpus needed:
 // - speed: control steps (one reference frame, 30 Hz) per CPU second of this thread with zero
@@ -12,6 +13,10 @@
 // - tracking with zero action (the env's hinge PD without residual support) against the
 //   TrackingImitator (its residual wrench on; at the same rate and at its default 240 Hz):
 //   whole-clip r_imit (eq. 5), mean and largest body distance, the first failed frame.
+// corpus: the first N clean clips of the default corpus (storage/corpus, synthesized in memory:
+//   no corpus directory needed), cut into 5 s windows at a 150-frame stride: zero-action
+//   tracking at every rate against the TrackingImitator at every rate (240 Hz: the scorer's): mean
+//   r_imit, falls (windows where the 0.25 m test fired), mean body distance.
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; nice build/bench/env_bench`.
 
@@ -28,6 +33,8 @@
 
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_env.hpp"
+#include "storage/corpus/corpus.hpp"
+#include "storage/corpus/pose.hpp"
 #include "tests/physics/test_motions.hpp"
 
 namespace {
@@ -154,14 +161,117 @@ int run_rate(double hz, const std::vector<Clip>& clips, int repeats) {
   return 0;
 }
 
+// The first `count` clean clips of the default corpus, as make_corpus would write them.
+Result<std::vector<motion::Motion>> clean_clips(int count) {
+  const corpus::CorpusConfig config;
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  std::vector<motion::Motion> out;
+  const int clips = config.tracks * config.dancers_per_track;
+  for (int i = 0; i < clips && static_cast<int>(out.size()) < count; ++i) {
+    auto plan = corpus::plan_clip(config, i);
+    if (!plan) return std::unexpected(plan.error());
+    if (!plan->artifacts.labels.empty()) continue;
+    const corpus::Dance dance = corpus::synthesize_clip(*plan, skeleton, false);
+    out.push_back(corpus::to_motion(dance.poses, dance.roots, config.fps));
+  }
+  return out;
+}
+
+struct Tally {
+  std::vector<double> r_imit, distance;
+  int failed = 0;
+  double cpu_s = 0;
+  void add(const Tracking& t) {
+    r_imit.push_back(t.r_imit);
+    distance.push_back(t.mean_distance);
+    failed += t.failed_at >= 0 ? 1 : 0;
+  }
+  void print(const std::string& who) const {
+    double r = 0, d = 0;
+    for (size_t i = 0; i < r_imit.size(); ++i) {
+      r += r_imit[i] / static_cast<double>(r_imit.size());
+      d += distance[i] / static_cast<double>(r_imit.size());
+    }
+    std::printf(
+        "  %-34s windows %3zu  r_imit %.4f  falls %3d  mean distance %6.1f mm  %.2f s CPU\n",
+        who.c_str(), r_imit.size(), r, failed, 1e3 * d, cpu_s);
+  }
+};
+
+int run_corpus(const std::vector<double>& rates, int count) {
+  auto clips = clean_clips(count);
+  if (!clips) {
+    std::fprintf(stderr, "%s\n", clips.error().message.c_str());
+    return 1;
+  }
+  std::vector<motion::Motion> windows;
+  for (const motion::Motion& m : *clips)
+    for (int start = 0; start + 150 <= m.frames(); start += 150)
+      windows.push_back(motion::slice(m, start, 150));
+  std::printf("%zu clean clips of the default corpus, %zu windows of 150 frames\n", clips->size(),
+              windows.size());
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  for (double hz : rates) {
+    HumanoidConfig h;
+    h.timestep_s = 1.0 / hz;
+    auto humanoid = make_humanoid(skeleton, h);
+    if (!humanoid) return 1;
+    const TrackingImitator tracker(*humanoid);
+    Tally t;
+    const double cpu0 = thread_cpu_s();
+    for (const motion::Motion& w : windows) {
+      auto im = tracker.imitate(w);
+      if (!im) return 1;
+      t.add(summarize(w, *im, skeleton));
+    }
+    t.cpu_s = thread_cpu_s() - cpu0;
+    char name[64];
+    std::snprintf(name, sizeof name, "TrackingImitator %g Hz (residual)", hz);
+    t.print(name);
+  }
+  for (double hz : rates) {
+    TrackingEnvConfig config;
+    config.physics_hz = hz;
+    auto humanoid = make_env_humanoid(skeleton, config);
+    if (!humanoid) return 1;
+    auto env = TrackingEnv::create(*humanoid, config);
+    if (!env) return 1;
+    const std::vector<double> zero(kEnvActionSize, 0.0);
+    Tally t;
+    const double cpu0 = thread_cpu_s();
+    for (const motion::Motion& w : windows) {
+      if (!env->reset(w, 0)) return 1;
+      for (;;) {
+        auto s = env->step(zero);
+        if (!s) return 1;
+        if (s->truncated) break;
+      }
+      t.add(summarize(w, env->imitation(), skeleton));
+    }
+    t.cpu_s = thread_cpu_s() - cpu0;
+    char name[64];
+    std::snprintf(name, sizeof name, "env %g Hz, zero action", hz);
+    t.print(name);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeats = 3;
+  int repeats = 3, corpus_clips = 6;
   std::vector<double> rates = {60, 120, 240};
-  for (int i = 1; i + 1 < argc; i += 2) {
+  int first = 1;
+  std::string mode = "hand";
+  if (argc > 1 && argv[1][0] != '-') {
+    mode = argv[1];
+    first = 2;
+  }
+  for (int i = first; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--repeats") {
+    if (flag == "--clips") {
+      corpus_clips = std::max(1, std::atoi(argv[i + 1]));
+    } else if (flag == "--repeats") {
       repeats = std::max(1, std::atoi(argv[i + 1]));
     } else if (flag == "--rates") {
       rates.clear();
@@ -169,11 +279,18 @@ int main(int argc, char** argv) {
       for (std::string item; std::getline(list, item, ',');)
         rates.push_back(std::atof(item.c_str()));
     } else {
-      std::fprintf(stderr, "usage: env_bench [--repeats N] [--rates 60,120,240]\n");
+      std::fprintf(stderr,
+                   "usage: env_bench [hand|corpus] [--repeats N] [--rates 60,120,240] "
+                   "[--clips N]\n");
       return 2;
     }
   }
   mjcb_time = cpu_us;
+  if (mode == "corpus") return run_corpus(rates, corpus_clips);
+  if (mode != "hand") {
+    std::fprintf(stderr, "unknown mode %s (hand or corpus)\n", mode.c_str());
+    return 2;
+  }
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   const motion::Motion dance = physics::testing::squat_dance(skeleton);
   const std::vector<Clip> clips = {
