@@ -130,8 +130,8 @@ Status TrackingEnv::reset(const Motion& reference, int start_frame) {
   imitation_.body_distance_m.assign(rows, 0.0);
   imitation_.self_contact_force_bw.assign(rows, 0.0);
   record(frame_);
-  const RewardFrame now = sim_frame();
-  previous_local_ = now.local;
+  previous_local_.fill(Quat::Identity());  // sim_frame's velocities are not used here
+  previous_local_ = sim_frame().local;
   compute_observation();
   physics::amp_features(h, d, amp_);
   return {};

@@ -99,6 +99,57 @@ TEST_F(Env, ZeroActionStandsForASecond) {
   EXPECT_NEAR(env.imitation().residual_wrench.norm(), 0, 1e-12);
 }
 
+// With action 0 the env is the tracker's hinge-space PD with the residual wrench bounded to 0.
+TEST_F(Env, ZeroActionIsTheTrackerWithoutResidual) {
+  const Motion dance = testing::squat_dance(skeleton(), 60);
+  ImitatorConfig none;
+  none.residual_force_max_bw = 0;
+  none.residual_torque_max_bw_h = 0;
+  auto tracked = TrackingImitator(humanoid_, none).imitate(dance);
+  ASSERT_TRUE(tracked.has_value());
+  TrackingEnv env = make();
+  ASSERT_TRUE(env.reset(dance, 0).has_value());
+  for (int k = 1; k < dance.frames(); ++k) ASSERT_TRUE(env.step(kZero).has_value());
+  const Imitation im = env.imitation();
+  ASSERT_EQ(im.imitated.frames(), dance.frames());
+  double largest = 0;
+  for (int k = 0; k < dance.frames(); ++k)
+    largest = std::max(largest, std::abs(im.body_distance_m[k] - tracked->body_distance_m[k]));
+  EXPECT_LT(largest, 1e-6);
+  EXPECT_GT(tracked->body_distance_m.back(), 0.005);  // it is not trivially zero
+  EXPECT_EQ(im.physics_steps, tracked->physics_steps);
+}
+
+// The observation is in the heading frame: the same dance turned about z (and moved) gives
+// the same observation and the same AMP features.
+TEST_F(Env, ObservationIgnoresHeading) {
+  const Motion dance = testing::squat_dance(skeleton(), 40);
+  Motion turned = dance;
+  const Quat yaw(Eigen::AngleAxisd(2.0, Vec3::UnitZ()));
+  for (int f = 0; f < dance.frames(); ++f) {
+    const Vec3 p = yaw * Vec3(dance.root_position.row(f).transpose()) + Vec3(1.5, -0.7, 0);
+    for (int c = 0; c < 3; ++c) turned.root_position(f, c) = p[c];
+    turned.set_rotation(f, kPelvis,
+                        quat_to_axis_angle(yaw * axis_angle_to_quat(dance.rotation(f, kPelvis))));
+  }
+  TrackingEnv a = make(), b = make();
+  ASSERT_TRUE(a.reset(dance, 5).has_value());
+  ASSERT_TRUE(b.reset(turned, 5).has_value());
+  // Right after the reset (kinematics alone: after steps MuJoCo's friction pyramids, fixed
+  // to the contact frame, differ by millimetres with the heading).
+  double obs = 0, amp = 0;
+  for (int i = 0; i < a.observation_size(); ++i)
+    obs = std::max(obs, std::abs(a.observation()[i] - b.observation()[i]));
+  for (int i = 0; i < kAmpFeatureSize; ++i)
+    amp = std::max(amp, std::abs(a.amp_features()[i] - b.amp_features()[i]));
+  EXPECT_LT(obs, 1e-9);
+  EXPECT_LT(amp, 1e-9);
+  double residual = 0;  // the residual to the next frame is not all zero
+  for (int i = kEnvSelfSize; i < kEnvSelfSize + 72; ++i)
+    residual = std::max(residual, std::abs(a.observation()[i]));
+  EXPECT_GT(residual, 1e-4);
+}
+
 TEST_F(Env, AFallIsTerminal) {
   // Tipping forward 40 degrees about the ankles: with no residual support the body cannot
   // follow and the 0.25 m test fires.
