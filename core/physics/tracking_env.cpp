@@ -80,42 +80,64 @@ std::string TrackingEnv::observation_layout() const {
   return text;
 }
 
-Status TrackingEnv::reset(const Motion& reference, int start_frame) {
-  if (auto ok = check_motion(reference, "reference"); !ok) return ok;
+Result<std::shared_ptr<const EnvReference>> prepare_env_reference(const Humanoid& h,
+                                                                  const Motion& reference) {
+  if (auto ok = check_motion(reference, "reference"); !ok) return std::unexpected(ok.error());
   const int n = reference.frames();
+  if (n < 2) return fail("tracking env: the reference needs at least 2 frames");
+  auto out = std::make_shared<EnvReference>();
+  out->skeleton = &h.skeleton();
+  out->clip = prepare(reference, h.skeleton());
+  const Kinematics kin = forward_kinematics(reference, h.skeleton());
+  out->global.resize(at(n, 0));
+  out->linear.resize(at(n, 0));
+  out->angular.resize(at(n, 0));
+  out->goal.assign(at(n, 0), Vec3::Zero());
+  for (int f = 0; f < n; ++f)
+    for (int j = 0; j < kNumJoints; ++j) {
+      out->global[at(f, j)] = Quat(kin.global_rotation(f, j)).normalized();
+      if (j > 0) out->goal[at(f, j)] = hinge_goal(h.joint(j).spec, out->clip.q(f, j));
+    }
+  for (int f = 0; f < n; ++f) {
+    const int f0 = f == 0 ? 0 : f - 1, f1 = f == n - 1 ? f : f + 1;
+    const double rate = reference.fps / (f1 - f0);
+    for (int j = 0; j < kNumJoints; ++j) {
+      out->linear[at(f, j)] = (kin.position(f1, j) - kin.position(f0, j)) * rate;
+      // Central difference of the global rotation: the mean of the intervals around f.
+      Vec3 w = Vec3::Zero();
+      if (f > 0)
+        w += rotation_vector(out->global[at(f, j)] * out->global[at(f - 1, j)].conjugate());
+      if (f + 1 < n)
+        w += rotation_vector(out->global[at(f + 1, j)] * out->global[at(f, j)].conjugate());
+      out->angular[at(f, j)] = w * rate;
+    }
+  }
+  return std::shared_ptr<const EnvReference>(std::move(out));
+}
+
+Status TrackingEnv::reset(const Motion& reference, int start_frame) {
+  auto prepared = prepare_env_reference(*humanoid_, reference);
+  if (!prepared) return std::unexpected(prepared.error());
+  return reset(std::move(*prepared), start_frame);
+}
+
+Status TrackingEnv::reset(std::shared_ptr<const EnvReference> reference, int start_frame) {
+  if (!reference) return fail("tracking env: no reference");
+  if (reference->skeleton != &humanoid_->skeleton())
+    return fail("tracking env: the reference was prepared for another humanoid");
+  const int n = reference->frames();
   if (start_frame < 0 || start_frame + 1 >= n)
     return fail("tracking env: start frame " + std::to_string(start_frame) +
                 " must leave at least one step in a reference of " + std::to_string(n) + " frames");
   const Humanoid& h = *humanoid_;
   const mjModel* m = h.model();
   mjData* d = data_.get();
-  reference_ = prepare(reference, h.skeleton());
-  const Kinematics kin = forward_kinematics(reference, h.skeleton());
-  global_.resize(at(n, 0));
-  linear_.resize(at(n, 0));
-  angular_.resize(at(n, 0));
-  goal_.resize(at(n, 0));
-  for (int f = 0; f < n; ++f)
-    for (int j = 0; j < kNumJoints; ++j) {
-      global_[at(f, j)] = Quat(kin.global_rotation(f, j)).normalized();
-      if (j > 0) goal_[at(f, j)] = hinge_goal(h.joint(j).spec, reference_.q(f, j));
-    }
-  for (int f = 0; f < n; ++f) {
-    const int f0 = f == 0 ? 0 : f - 1, f1 = f == n - 1 ? f : f + 1;
-    const double rate = reference.fps / (f1 - f0);
-    for (int j = 0; j < kNumJoints; ++j) {
-      linear_[at(f, j)] = (kin.position(f1, j) - kin.position(f0, j)) * rate;
-      // Central difference of the global rotation: the mean of the intervals around f.
-      Vec3 w = Vec3::Zero();
-      if (f > 0) w += rotation_vector(global_[at(f, j)] * global_[at(f - 1, j)].conjugate());
-      if (f + 1 < n) w += rotation_vector(global_[at(f + 1, j)] * global_[at(f, j)].conjugate());
-      angular_[at(f, j)] = w * (reference.fps / (f1 - f0));
-    }
-  }
+  reference_ = std::move(reference);
+  const tracking::Reference& clip = reference_->clip;
 
   mj_resetData(m, d);
-  d->time = start_frame / reference.fps;
-  set_initial_state(h, reference_, d, false);
+  d->time = start_frame / clip.fps;
+  set_initial_state(h, clip, d, false);
   mj_step1(m, d);  // kinematics and velocities of the new state
 
   start_ = frame_ = start_frame;
@@ -123,7 +145,7 @@ Status TrackingEnv::reset(const Motion& reference, int start_frame) {
   imitation_ = Imitation{};
   imitation_.body_weight_n = h.body_weight_n();
   imitation_.height_m = h.skeleton().height_m;
-  imitation_.imitated.fps = reference.fps;
+  imitation_.imitated.fps = clip.fps;
   imitation_.imitated.root_position = RowMatrixXd::Zero(rows, 3);
   imitation_.imitated.local_rotation = RowMatrixXd::Zero(rows, 3 * kNumJoints);
   imitation_.residual_wrench = RowMatrixXd::Zero(rows, 6);
@@ -166,8 +188,9 @@ double TrackingEnv::record(int k) {
     const JointAddress& a = h.joint(j);
     if (j > 0)
       out.set_rotation(row, j, quat_to_axis_angle(hinge_quat(a.spec.axes, hinge_qpos(d, a))));
-    sum += (Vec3(d->xpos + 3 * a.body) - reference_.positions.block<1, 3>(k, 3 * j).transpose())
-               .norm();
+    sum +=
+        (Vec3(d->xpos + 3 * a.body) - reference_->clip.positions.block<1, 3>(k, 3 * j).transpose())
+            .norm();
   }
   const double distance = sum / kNumJoints;
   imitation_.body_distance_m[row] = distance;
@@ -203,19 +226,24 @@ void TrackingEnv::compute_observation() {
   for (int j = 0; j < kNumJoints; ++j) put(o, i, Mat3(hT * rotation[j]));
   for (int j = 0; j < kNumJoints; ++j) put(o, i, Vec3(hT * linear[j]));
   for (int j = 0; j < kNumJoints; ++j) put(o, i, Vec3(hT * angular[j]));
-  const int last = reference_.frames - 1;
+  const int last = reference_->clip.frames - 1;
   for (int step = 1; step <= config_.future_frames; ++step) {
     const int f = std::min(frame_ + step, last);
     for (int j = 0; j < kNumJoints; ++j)
-      put(o, i, Vec3(hT * (reference_.positions.block<1, 3>(f, 3 * j).transpose() - position[j])));
+      put(o, i,
+          Vec3(hT * (reference_->clip.positions.block<1, 3>(f, 3 * j).transpose() - position[j])));
     for (int j = 0; j < kNumJoints; ++j)
-      put(o, i, Mat3(hT * global_[at(f, j)].toRotationMatrix() * rotation[j].transpose() * hm));
-    for (int j = 0; j < kNumJoints; ++j) put(o, i, Vec3(hT * (linear_[at(f, j)] - linear[j])));
-    for (int j = 0; j < kNumJoints; ++j) put(o, i, Vec3(hT * (angular_[at(f, j)] - angular[j])));
+      put(o, i,
+          Mat3(hT * reference_->global[at(f, j)].toRotationMatrix() * rotation[j].transpose() *
+               hm));
+    for (int j = 0; j < kNumJoints; ++j)
+      put(o, i, Vec3(hT * (reference_->linear[at(f, j)] - linear[j])));
+    for (int j = 0; j < kNumJoints; ++j)
+      put(o, i, Vec3(hT * (reference_->angular[at(f, j)] - angular[j])));
     for (int j = 1; j < kNumJoints; ++j)
       for (int c = 0; c < 3; ++c)
-        o[i++] =
-            std::remainder(goal_[at(f, j)][c] - d->qpos[h.joint(j).qpos + c], 2 * std::numbers::pi);
+        o[i++] = std::remainder(reference_->goal[at(f, j)][c] - d->qpos[h.joint(j).qpos + c],
+                                2 * std::numbers::pi);
   }
 }
 
@@ -227,7 +255,7 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   for (size_t i = 0; i < action.size(); ++i)
     if (!std::isfinite(action[i]))
       return fail("tracking env: action value " + std::to_string(i) + " is not finite");
-  if (frame_ + 1 >= reference_.frames)
+  if (frame_ + 1 >= reference_->clip.frames)
     return fail("tracking env: the reference ended (truncated); reset first");
   const Humanoid& h = *humanoid_;
   const mjModel* m = h.model();
@@ -246,7 +274,7 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   saved_qvel_.assign(d->qvel, d->qvel + m->nv);
 
   const int k = frame_;
-  const double next_time = (k + 1) / reference_.fps, dt = m->opt.timestep;
+  const double next_time = (k + 1) / reference_->clip.fps, dt = m->opt.timestep;
   const JointPdOptions pd{true, config_.gravity_compensation, config_.limit_net_torque};
   Target target;
   double contact_sum = 0;
@@ -254,7 +282,7 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   bool broke = false;
   do {
     if (steps > 0) mj_step1(m, d);  // the first step's ran at the end of the last call
-    sample(reference_, d->time, target);
+    sample(reference_->clip, d->time, target);
     joint_pd(h, pd, target, offsets.data(), nullptr, d);
     apply_root_wrench(h, force, torque, d);
     mj_step2(m, d);
@@ -293,14 +321,16 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   // r_G: eq. 5 for the new frame, eq. 1's residual term.
   RewardFrame ref;
   for (int j = 0; j < kNumJoints; ++j) {
-    ref.local[j] = reference_.q(frame_, j);
-    ref.global[j] = global_[at(frame_, j)];
-    ref.position[j] = reference_.positions.block<1, 3>(frame_, 3 * j).transpose();
-    ref.velocity[j] = rotation_vector(reference_.q(k, j).conjugate() * reference_.q(frame_, j));
+    ref.local[j] = reference_->clip.q(frame_, j);
+    ref.global[j] = reference_->global[at(frame_, j)];
+    ref.position[j] = reference_->clip.positions.block<1, 3>(frame_, 3 * j).transpose();
+    ref.velocity[j] =
+        rotation_vector(reference_->clip.q(k, j).conjugate() * reference_->clip.q(frame_, j));
   }
   const RewardFrame sim = sim_frame();
   previous_local_ = sim.local;
-  const FrameImitationReward r = imitation_frame_reward(ref, sim, reference_.fps, config_.reward);
+  const FrameImitationReward r =
+      imitation_frame_reward(ref, sim, reference_->clip.fps, config_.reward);
   out.imitation = r.total;
   out.terms = r.terms;
   out.errors = r.errors;
@@ -312,12 +342,12 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   if (out.terminal) {
     Eigen::Matrix<double, kNumJoints, 3> p;
     for (int j = 0; j < kNumJoints; ++j) p.row(j) = Eigen::RowVector3d(sim.position[j]);
-    out.failure = broke ? Failure::kUnstable : classify(p, reference_, frame_);
+    out.failure = broke ? Failure::kUnstable : classify(p, reference_->clip, frame_);
     if (!imitation_.failed || broke) imitation_.failure = out.failure;
     if (!imitation_.failed) imitation_.first_failed_frame = frame_ - start_;
     imitation_.failed = true;
   }
-  out.truncated = frame_ + 1 >= reference_.frames;
+  out.truncated = frame_ + 1 >= reference_->clip.frames;
   compute_observation();
   physics::amp_features(h, d, amp_);
   out.amp = amp_;

@@ -85,6 +85,23 @@ inline constexpr int kEnvActionSize = 69 + 6;  // hinge offsets, residual force 
 Result<std::shared_ptr<const Humanoid>> make_env_humanoid(const motion::Skeleton& skeleton,
                                                           const TrackingEnvConfig& config);
 
+// A reference clip prepared for the environment (FK, rotations, velocities, the hinge goals of
+// every frame): immutable, so one per clip can serve every thread's env. Preparing costs ~7 us
+// per frame (12 ms for a 60 s clip); prepare the training clips once, then reset cheaply.
+struct EnvReference {
+  tracking::Reference clip;   // rotations, interval velocities, root, FK positions
+  std::vector<Quat> global;   // (frames * 24) global rotations
+  std::vector<Vec3> linear;   // (frames * 24) body velocities, world, central differences
+  std::vector<Vec3> angular;  // (frames * 24) angular velocities, world, central differences
+  std::vector<Vec3> goal;     // (frames * 24) hinge goals (joints >= 1; fitted, clamped)
+  const motion::Skeleton* skeleton = nullptr;  // the humanoid's it was prepared for
+  int frames() const { return clip.frames; }
+};
+
+// Checks the motion (check_motion, >= 2 frames) and prepares it for `humanoid`'s envs.
+Result<std::shared_ptr<const EnvReference>> prepare_env_reference(const Humanoid& humanoid,
+                                                                  const motion::Motion& motion);
+
 struct StepResult {
   double reward = 0;                                // r_G = imitation + residual
   double imitation = 0;                             // eq. 5, frame k + 1
@@ -115,7 +132,8 @@ class TrackingEnv {
 
   // Reference-state initialization: the body in the reference's pose at start_frame with the
   // velocity of the interval [start_frame, start_frame + 1]. Needs start_frame + 1 < frames.
-  Status reset(const motion::Motion& reference, int start_frame);
+  Status reset(const motion::Motion& reference, int start_frame);  // prepares it first
+  Status reset(std::shared_ptr<const EnvReference> reference, int start_frame);
   // One control step (one reference frame). Errors: no reset, the clip already ended, an
   // action of the wrong size or with NaN / inf. After `terminal` stepping may go on (the
   // simulation runs, as the tracker's does); after `truncated` it is an error.
@@ -146,11 +164,7 @@ class TrackingEnv {
   std::shared_ptr<const Humanoid> humanoid_;
   TrackingEnvConfig config_;
   DataPtr data_;
-  tracking::Reference reference_;
-  std::vector<Quat> global_;   // (frames * 24) the reference's global rotations
-  std::vector<Vec3> linear_;   // (frames * 24) its body velocities, world, central differences
-  std::vector<Vec3> angular_;  // (frames * 24) its angular velocities, world
-  std::vector<Vec3> goal_;     // (frames * 24) hinge goals (joints >= 1)
+  std::shared_ptr<const EnvReference> reference_;
   std::array<Quat, motion::kNumJoints> previous_local_{};  // the body's, at the previous frame
   int start_ = 0, frame_ = -1;
   Imitation imitation_;  // rows for every frame from start_ on, filled to frame_

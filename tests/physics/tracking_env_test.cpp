@@ -82,6 +82,27 @@ TEST_F(Env, ResetPutsTheBodyOnTheReference) {
   EXPECT_FALSE(env.reset(dance, -1).has_value());
 }
 
+TEST_F(Env, APreparedReferenceServesSeveralEnvs) {
+  const Motion dance = testing::squat_dance(skeleton(), 30);
+  auto prepared = prepare_env_reference(*humanoid_, dance);
+  ASSERT_TRUE(prepared.has_value()) << prepared.error().message;
+  TrackingEnv a = make(), b = make();
+  ASSERT_TRUE(a.reset(*prepared, 3).has_value());
+  ASSERT_TRUE(b.reset(dance, 3).has_value());
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(a.step(kZero).has_value());
+    ASSERT_TRUE(b.step(kZero).has_value());
+  }
+  EXPECT_EQ(a.observation(), b.observation());
+  EXPECT_FALSE(prepare_env_reference(*humanoid_, slice(dance, 0, 1)).has_value());
+  auto other = make_env_humanoid(make_skeleton(1.80), TrackingEnvConfig{});
+  ASSERT_TRUE(other.has_value());
+  auto env = TrackingEnv::create(*other);
+  ASSERT_TRUE(env.has_value());
+  EXPECT_FALSE(env->reset(*prepared, 0).has_value());  // prepared for another body
+  EXPECT_FALSE(a.reset(std::shared_ptr<const EnvReference>(), 0).has_value());
+}
+
 TEST_F(Env, ZeroActionStandsForASecond) {
   TrackingEnv env = make();
   ASSERT_TRUE(env.reset(testing::standing(60, skeleton()), 0).has_value());
