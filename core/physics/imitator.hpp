@@ -145,7 +145,7 @@ class Imitator {
 // too slow to pay per call.
 struct ImitationWorkspace {
   DataPtr data;
-  DataPtr inverse;  // the reference's state, for its inverse dynamics
+  DataPtr inverse;                 // the reference's state, for its inverse dynamics
   const mjModel* model = nullptr;  // the model `data` was made for
 };
 

@@ -86,8 +86,9 @@ Result<std::shared_ptr<const Humanoid>> make_env_humanoid(const motion::Skeleton
                                                           const TrackingEnvConfig& config);
 
 // A reference clip prepared for the environment (FK, rotations, velocities, the hinge goals of
-// every frame): immutable, so one per clip can serve every thread's env. Preparing costs ~7 us
-// per frame (12 ms for a 60 s clip); prepare the training clips once, then reset cheaply.
+// every frame): immutable, so one per clip can serve every thread's env. Preparing costs ~8 us
+// per frame (14 ms for a 60 s clip), a reset from it ~0.1 ms: prepare the training clips
+// once, then reset cheaply.
 struct EnvReference {
   tracking::Reference clip;   // rotations, interval velocities, root, FK positions
   std::vector<Quat> global;   // (frames * 24) global rotations
