@@ -192,6 +192,33 @@ TEST_F(Env, AFallIsTerminal) {
   EXPECT_EQ(im.first_failed_frame, terminal_at);
 }
 
+// The bound keeps flight untrackable: a reference floating 0.5 m up for a second cannot be
+// followed even with the whole residual force pushing up (0.2 x weight, tanh(5) of it).
+TEST_F(Env, TheResidualBoundLeavesFlightUntrackable) {
+  const Motion stand = testing::standing(90, skeleton());
+  const Motion flying = testing::floating(stand, 20, 40, 0.5);
+  TrackingEnv env = make();
+  ASSERT_TRUE(env.reset(flying, 0).has_value());
+  std::vector<double> up(kEnvActionSize, 0.0);
+  up[71] = 5;  // force along z
+  bool terminal = false;
+  double force = 0;
+  for (int k = 0; k < 60 && !terminal; ++k) {
+    auto s = env.step(up);
+    ASSERT_TRUE(s.has_value());
+    terminal = s->terminal;
+    force = s->residual_force_bw;
+    if (terminal) {
+      EXPECT_EQ(s->failure, Failure::kLeftBehind);
+    }
+  }
+  EXPECT_TRUE(terminal);
+  EXPECT_NEAR(force, 0.2 * std::tanh(5.0), 1e-12);
+  // World z: the force acts upwards whatever the heading.
+  const Imitation im = env.imitation();
+  EXPECT_NEAR(im.residual_wrench(5, 2), force * humanoid_->body_weight_n(), 1e-9);
+}
+
 TEST_F(Env, TheEndOfTheClipTruncates) {
   TrackingEnv env = make();
   const Motion stand = testing::standing(20, skeleton());
