@@ -41,6 +41,22 @@ void put(std::vector<double>& out, int& i, const Mat3& r) {
 
 }  // namespace
 
+Vec3 EnvReference::linear_velocity(int f, int j) const {
+  const int n = frames(), f0 = f == 0 ? 0 : f - 1, f1 = f == n - 1 ? f : f + 1;
+  return (clip.positions.block<1, 3>(f1, 3 * j) - clip.positions.block<1, 3>(f0, 3 * j))
+             .transpose() *
+         (clip.fps / (f1 - f0));
+}
+
+Vec3 EnvReference::angular_velocity(int f, int j) const {
+  // Central difference of the global rotation: the mean of the intervals around f.
+  const int n = frames(), f0 = f == 0 ? 0 : f - 1, f1 = f == n - 1 ? f : f + 1;
+  Vec3 w = Vec3::Zero();
+  if (f > 0) w += rotation_vector(global[at(f, j)] * global[at(f - 1, j)].conjugate());
+  if (f + 1 < n) w += rotation_vector(global[at(f + 1, j)] * global[at(f, j)].conjugate());
+  return w * (clip.fps / (f1 - f0));
+}
+
 Result<std::shared_ptr<const Humanoid>> make_env_humanoid(const Skeleton& skeleton,
                                                           const TrackingEnvConfig& config) {
   if (!(config.physics_hz >= 50 && config.physics_hz <= 2000))
@@ -90,28 +106,9 @@ Result<std::shared_ptr<const EnvReference>> prepare_env_reference(const Humanoid
   out->clip = prepare(reference, h.skeleton());
   const Kinematics kin = forward_kinematics(reference, h.skeleton());
   out->global.resize(at(n, 0));
-  out->linear.resize(at(n, 0));
-  out->angular.resize(at(n, 0));
-  out->goal.assign(at(n, 0), Vec3::Zero());
   for (int f = 0; f < n; ++f)
-    for (int j = 0; j < kNumJoints; ++j) {
+    for (int j = 0; j < kNumJoints; ++j)
       out->global[at(f, j)] = Quat(kin.global_rotation(f, j)).normalized();
-      if (j > 0) out->goal[at(f, j)] = hinge_goal(h.joint(j).spec, out->clip.q(f, j));
-    }
-  for (int f = 0; f < n; ++f) {
-    const int f0 = f == 0 ? 0 : f - 1, f1 = f == n - 1 ? f : f + 1;
-    const double rate = reference.fps / (f1 - f0);
-    for (int j = 0; j < kNumJoints; ++j) {
-      out->linear[at(f, j)] = (kin.position(f1, j) - kin.position(f0, j)) * rate;
-      // Central difference of the global rotation: the mean of the intervals around f.
-      Vec3 w = Vec3::Zero();
-      if (f > 0)
-        w += rotation_vector(out->global[at(f, j)] * out->global[at(f - 1, j)].conjugate());
-      if (f + 1 < n)
-        w += rotation_vector(out->global[at(f + 1, j)] * out->global[at(f, j)].conjugate());
-      out->angular[at(f, j)] = w * rate;
-    }
-  }
   return std::shared_ptr<const EnvReference>(std::move(out));
 }
 
@@ -237,13 +234,15 @@ void TrackingEnv::compute_observation() {
           Mat3(hT * reference_->global[at(f, j)].toRotationMatrix() * rotation[j].transpose() *
                hm));
     for (int j = 0; j < kNumJoints; ++j)
-      put(o, i, Vec3(hT * (reference_->linear[at(f, j)] - linear[j])));
+      put(o, i, Vec3(hT * (reference_->linear_velocity(f, j) - linear[j])));
     for (int j = 0; j < kNumJoints; ++j)
-      put(o, i, Vec3(hT * (reference_->angular[at(f, j)] - angular[j])));
-    for (int j = 1; j < kNumJoints; ++j)
+      put(o, i, Vec3(hT * (reference_->angular_velocity(f, j) - angular[j])));
+    for (int j = 1; j < kNumJoints; ++j) {
+      const JointAddress& a = h.joint(j);
+      const Vec3 goal = hinge_goal(a.spec, reference_->clip.q(f, j));
       for (int c = 0; c < 3; ++c)
-        o[i++] = std::remainder(reference_->goal[at(f, j)][c] - d->qpos[h.joint(j).qpos + c],
-                                2 * std::numbers::pi);
+        o[i++] = std::remainder(goal[c] - d->qpos[a.qpos + c], 2 * std::numbers::pi);
+    }
   }
 }
 

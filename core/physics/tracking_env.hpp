@@ -85,18 +85,19 @@ inline constexpr int kEnvActionSize = 69 + 6;  // hinge offsets, residual force 
 Result<std::shared_ptr<const Humanoid>> make_env_humanoid(const motion::Skeleton& skeleton,
                                                           const TrackingEnvConfig& config);
 
-// A reference clip prepared for the environment (FK, rotations, velocities, the hinge goals of
-// every frame): immutable, so one per clip can serve every thread's env. Preparing costs ~8 us
-// per frame (14 ms for a 60 s clip), a reset from it ~0.1 ms: prepare the training clips
+// A reference clip prepared for the environment (FK, rotations, interval velocities): immutable,
+// so one per clip can serve every thread's env. ~2.7 KB and ~5 us per frame (130 MB for the
+// default corpus's ~48,000 clean frames); a reset from it ~0.1 ms. Prepare the training clips
 // once, then reset cheaply.
 struct EnvReference {
-  tracking::Reference clip;   // rotations, interval velocities, root, FK positions
-  std::vector<Quat> global;   // (frames * 24) global rotations
-  std::vector<Vec3> linear;   // (frames * 24) body velocities, world, central differences
-  std::vector<Vec3> angular;  // (frames * 24) angular velocities, world, central differences
-  std::vector<Vec3> goal;     // (frames * 24) hinge goals (joints >= 1; fitted, clamped)
+  tracking::Reference clip;                    // rotations, interval velocities, root, FK positions
+  std::vector<Quat> global;                    // (frames * 24) global rotations
   const motion::Skeleton* skeleton = nullptr;  // the humanoid's it was prepared for
   int frames() const { return clip.frames; }
+  // Body j's velocities at frame f, world frame: central differences (forward / backward at
+  // the first / last frame) of the FK position (m/s) and of the global rotation (rad/s).
+  Vec3 linear_velocity(int f, int j) const;
+  Vec3 angular_velocity(int f, int j) const;
 };
 
 // Checks the motion (check_motion, >= 2 frames) and prepares it for `humanoid`'s envs.
