@@ -195,7 +195,7 @@ int run_train(const TrainArgs& args) {
     return control::save_policy_model(model_path, s.policy_model());
   };
   auto observe = [&](const policy::IterationStats& s, control::TrainingState& st) -> Status {
-    const double wall = s.train_seconds + s.collect_seconds / std::max(1, args.threads);
+    const double wall = s.wall_seconds;
     totals.steps += s.steps;
     totals.wall_s += wall;
     st.extra = totals_to_bytes(totals);

@@ -18,12 +18,12 @@ bool all_finite(const std::vector<float>& v) {
 }
 
 // Picks (clip, start frame) uniformly over every frame that has a next one.
-std::pair<int, int> draw_start(const ReferenceSet& references, control::Rng& rng) {
+std::pair<int, int> draw_start(const PreparedReferences& references, control::Rng& rng) {
   int64_t total = 0;
-  for (const auto& clip : references.clips) total += std::max(0, clip.frames() - 1);
+  for (const auto& clip : references.clips) total += std::max(0, clip->frames() - 1);
   int64_t pick = static_cast<int64_t>(rng.next_below(static_cast<uint64_t>(total)));
   for (size_t c = 0; c < references.clips.size(); ++c) {
-    const int starts = std::max(0, references.clips[c].frames() - 1);
+    const int starts = std::max(0, references.clips[c]->frames() - 1);
     if (pick < starts) return {static_cast<int>(c), static_cast<int>(pick)};
     pick -= starts;
   }
@@ -31,6 +31,18 @@ std::pair<int, int> draw_start(const ReferenceSet& references, control::Rng& rng
 }
 
 }  // namespace
+
+Result<PreparedReferences> prepare_references(const physics::Humanoid& humanoid,
+                                              const ReferenceSet& references) {
+  PreparedReferences out;
+  for (size_t c = 0; c < references.size(); ++c) {
+    auto prepared = physics::prepare_env_reference(humanoid, references.clips[c]);
+    if (!prepared) return fail(references.ids[c] + ": " + prepared.error().message);
+    out.ids.push_back(references.ids[c]);
+    out.clips.push_back(std::move(*prepared));
+  }
+  return out;
+}
 
 Status Rollout::validate(Index observation_size, Index action_size, Index feature_size) const {
   const Index t = steps();
@@ -65,7 +77,7 @@ Status Rollout::validate(Index observation_size, Index action_size, Index featur
 }
 
 Result<Rollout> collect_rollout(physics::TrackingEnv& env, const ActingPolicy& policy,
-                                const ReferenceSet& references, const RolloutConfig& config,
+                                const PreparedReferences& references, const RolloutConfig& config,
                                 uint64_t seed) {
   const auto t0 = std::chrono::steady_clock::now();
   if (references.size() == 0) return fail("no reference clip to track");

@@ -7,6 +7,7 @@
 // with the version's normalizer, recomputes values, adds AMP's style reward and runs PPO.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -32,6 +33,18 @@ struct ReferenceSet {
 
   size_t size() const { return clips.size(); }
 };
+
+// The reference clips prepared once for the environments of one humanoid (resetting onto a
+// prepared clip costs 0.1 ms; preparing it, ~5 us a frame).
+struct PreparedReferences {
+  std::vector<std::string> ids;
+  std::vector<std::shared_ptr<const physics::EnvReference>> clips;
+
+  size_t size() const { return clips.size(); }
+};
+
+Result<PreparedReferences> prepare_references(const physics::Humanoid& humanoid,
+                                              const ReferenceSet& references);
 
 // Step flags (one byte per step).
 inline constexpr uint8_t kTerminal = 1;   // the episode ended by a fall: no bootstrap
@@ -82,7 +95,7 @@ struct ActingPolicy {
 // rollout's own random stream `seed`. The same (policy, references, seed) gives the same
 // rollout, bit for bit, on any thread.
 Result<Rollout> collect_rollout(physics::TrackingEnv& env, const ActingPolicy& policy,
-                                const ReferenceSet& references, const RolloutConfig& config,
+                                const PreparedReferences& references, const RolloutConfig& config,
                                 uint64_t seed);
 
 }  // namespace dancerl::policy

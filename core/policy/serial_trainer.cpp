@@ -1,5 +1,6 @@
 #include "core/policy/serial_trainer.hpp"
 
+#include <chrono>
 #include <thread>
 
 #include "core/nn/random.hpp"
@@ -14,8 +15,8 @@ uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task) {
 Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
                                               const std::shared_ptr<const physics::Humanoid>& humanoid,
                                               const physics::TrackingEnvConfig& env_config,
-                                              const ReferenceSet& references, const RolloutConfig& config,
-                                              int rollouts, int threads) {
+                                              const PreparedReferences& references,
+                                              const RolloutConfig& config, int rollouts, int threads) {
   const ActingPolicy policy(state.policy_model());
   std::vector<Result<Rollout>> results(static_cast<size_t>(rollouts), fail("not collected"));
   auto work = [&](int worker, int workers) {
@@ -53,12 +54,16 @@ Status train_serial(const SerialTrainerOptions& options, control::TrainingState&
                     const IterationObserver& observe) {
   auto humanoid = physics::make_env_humanoid(motion::make_skeleton(references.height_m), env_config);
   if (!humanoid) return std::unexpected(humanoid.error());
+  auto prepared = prepare_references(**humanoid, references);
+  if (!prepared) return std::unexpected(prepared.error());
   while (state.iteration < options.iterations && !stop.load()) {
-    auto rollouts = collect_rollouts(state, *humanoid, env_config, references, options.rollout,
+    const auto t0 = std::chrono::steady_clock::now();
+    auto rollouts = collect_rollouts(state, *humanoid, env_config, *prepared, options.rollout,
                                      options.rollouts_per_iteration, options.threads);
     if (!rollouts) return std::unexpected(rollouts.error());
     auto stats = train_iteration(options.trainer, state, *rollouts, real);
     if (!stats) return std::unexpected(stats.error());
+    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (observe)
       if (auto s = observe(*stats, state); !s) return s;
   }

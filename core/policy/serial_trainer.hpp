@@ -32,11 +32,12 @@ struct SerialTrainerOptions {
 uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task);
 
 // Collects the rollouts of the state's current version on `threads` threads.
+// `references` prepared for `humanoid` (prepare_references).
 Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
                                               const std::shared_ptr<const physics::Humanoid>& humanoid,
                                               const physics::TrackingEnvConfig& env_config,
-                                              const ReferenceSet& references, const RolloutConfig& config,
-                                              int rollouts, int threads);
+                                              const PreparedReferences& references,
+                                              const RolloutConfig& config, int rollouts, int threads);
 
 using IterationObserver = std::function<Status(const IterationStats&, control::TrainingState&)>;
 

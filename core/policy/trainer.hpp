@@ -76,6 +76,7 @@ struct IterationStats {
   std::optional<control::DiscStats> disc;
   double collect_seconds = 0;  // summed over the rollouts
   double train_seconds = 0;
+  double wall_seconds = 0;     // the whole iteration, collection included (the runner's)
 };
 
 // The AMP transitions of every reference clip: rows [phi(frame t), phi(frame t + 1)],

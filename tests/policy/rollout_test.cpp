@@ -18,11 +18,12 @@ struct RolloutTest : ::testing::Test {
   control::TrainingState state = testing::tiny_state(real);
   ActingPolicy policy{state.policy_model()};
   physics::TrackingEnv env = *physics::TrackingEnv::create(testing::env_humanoid(), testing::env_config());
+  PreparedReferences prepared = *prepare_references(*testing::env_humanoid(), references);
   RolloutConfig config{.steps = 64, .max_episode_steps = 20};
 };
 
 TEST_F(RolloutTest, ShapesFlagsAndEpisodes) {
-  auto r = collect_rollout(env, policy, references, config, 11);
+  auto r = collect_rollout(env, policy, prepared, config, 11);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->steps(), 64);
   EXPECT_EQ(r->observations.cols(), env.observation_size());
@@ -58,10 +59,10 @@ TEST_F(RolloutTest, ShapesFlagsAndEpisodes) {
 }
 
 TEST_F(RolloutTest, SameSeedSameRolloutOtherSeedOther) {
-  auto a = collect_rollout(env, policy, references, config, 5);
+  auto a = collect_rollout(env, policy, prepared, config, 5);
   physics::TrackingEnv other = *physics::TrackingEnv::create(testing::env_humanoid(), testing::env_config());
-  auto b = collect_rollout(other, policy, references, config, 5);
-  auto c = collect_rollout(env, policy, references, config, 6);
+  auto b = collect_rollout(other, policy, prepared, config, 5);
+  auto c = collect_rollout(env, policy, prepared, config, 6);
   ASSERT_TRUE(a && b && c);
   EXPECT_EQ(a->observations, b->observations);
   EXPECT_EQ(a->actions, b->actions);
@@ -72,7 +73,7 @@ TEST_F(RolloutTest, SameSeedSameRolloutOtherSeedOther) {
 }
 
 TEST_F(RolloutTest, LogProbabilityIsThePolicysOfTheAction) {
-  auto r = collect_rollout(env, policy, references, config, 3);
+  auto r = collect_rollout(env, policy, prepared, config, 3);
   ASSERT_TRUE(r);
   const Matrix<float> obs = policy.model.obs_normalizer.normalize(Matrix<float>(r->observations.topRows(4)));
   const Matrix<float> actions = r->actions.topRows(4);
@@ -82,7 +83,7 @@ TEST_F(RolloutTest, LogProbabilityIsThePolicysOfTheAction) {
 }
 
 TEST_F(RolloutTest, ValidateRefusesWhatIsWrong) {
-  auto r = collect_rollout(env, policy, references, config, 2);
+  auto r = collect_rollout(env, policy, prepared, config, 2);
   ASSERT_TRUE(r);
   const Index o = env.observation_size(), a = env.action_size(), f = physics::kAmpFeatureSize;
   {
@@ -118,7 +119,7 @@ TEST_F(RolloutTest, PolicyOfOtherSizesIsRefused) {
   model.params = control::GaussianPolicy<float>(model.config).initial_params(1);
   model.obs_normalizer = control::RunningNormalizer(model.config.observations);
   ActingPolicy wrong(model);
-  auto r = collect_rollout(env, wrong, references, config, 1);
+  auto r = collect_rollout(env, wrong, prepared, config, 1);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("do not fit"), std::string::npos);
 }

@@ -27,7 +27,8 @@ struct TrainerTest : ::testing::Test {
   }();
 
   std::vector<Rollout> rollouts(const control::TrainingState& s) {
-    return *collect_rollouts(s, testing::env_humanoid(), testing::env_config(), references, rollout, 2, 2);
+    const auto prepared = *prepare_references(*testing::env_humanoid(), references);
+    return *collect_rollouts(s, testing::env_humanoid(), testing::env_config(), prepared, rollout, 2, 2);
   }
 };
 
