@@ -7,7 +7,7 @@ dancerl_bench(diffusion_bench SOURCES diffusion_bench.cpp DEPS dancerl_diffusion
 # Acceptance 4: foot height, joint speed, contact ratio and BAS of a checkpoint's samples.
 dancerl_bench(base_model_stats SOURCES base_model_stats.cpp DEPS dancerl_diffusion dancerl_corpus dancerl_metrics)
 # core/physics: scoring one 5 s clip vs sampling it with the small denoiser; the corpus AUC.
-dancerl_bench(physics_bench SOURCES physics_bench.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
+dancerl_bench(physics_bench SOURCES physics_bench.cpp DEPS dancerl_physics dancerl_policy dancerl_diffusion dancerl_corpus)
 # The learner's --skip-final-steps: the policy gradient's noise and signal per band of DDIM steps.
 dancerl_bench(gradient_noise SOURCES gradient_noise.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
 # Issue 6: the paper's table (bench/paper_tables.sh runs the fine-tuning, then this).

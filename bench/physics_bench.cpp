@@ -15,6 +15,9 @@
 //     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
 //     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
 //
+//   physics_bench corpus|twins ... --imitator POLICY
+//     the same with a learned policy file (dancerl policy train) as the imitator.
+//
 //   physics_bench twins [--corpus DIR]
 //     acceptance 6 paired: every artifact event against its clip's clean twin (the same clip
 //     regenerated without its artifacts, corpus::synthesize_clip), the 5 s window centred on
@@ -58,6 +61,7 @@
 #include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "storage/corpus/corpus.hpp"
 #include "storage/corpus/manifest.hpp"
 #include "storage/corpus/pose.hpp"
@@ -199,6 +203,22 @@ struct Group {
 // Experiment knobs (environment, for the corpus and diag modes): DANCERL_ID=0 turns the
 // inverse-dynamics feed-forward off, DANCERL_TORQUE=x scales the torque limits,
 // DANCERL_HZ=n sets the physics rate, DANCERL_FMAX=x the residual force bound.
+// --imitator FILE: a learned policy (dancerl policy train) imitates in every mode instead of
+// the PD tracker.
+std::string g_imitator;
+
+// Puts the --imitator policy into `scorer`; false (with the reason printed) if it fails.
+bool use_imitator(physics::Scorer& scorer) {
+  if (g_imitator.empty()) return true;
+  auto imitator = policy::PolicyImitator::load(g_imitator, scorer.humanoid().skeleton());
+  if (!imitator) {
+    std::fprintf(stderr, "%s\n", imitator.error().message.c_str());
+    return false;
+  }
+  scorer.set_imitator(std::move(*imitator));
+  return true;
+}
+
 physics::ScoreConfig bench_config() {
   physics::ScoreConfig config;
   config.features = false;
@@ -366,7 +386,7 @@ int run_speeds(const corpus::Corpus& c) {
 int run_corpus(const corpus::Corpus& c, int stride) {
   physics::ScoreConfig config = bench_config();
   physics::Scorer scorer(config);
-  if (!scorer.ok()) return 1;
+  if (!scorer.ok() || !use_imitator(scorer)) return 1;
   Group clean, artifact;
   std::map<std::string, Group> by_type;
   std::vector<double> clip_clean, clip_artifact;
@@ -447,7 +467,7 @@ int run_twins(const corpus::Corpus& c) {
   config.dancers_per_track = static_cast<int>(c.clips.size() / c.tracks.size());
   config.fps = c.clips.front().fps;
   physics::Scorer scorer(bench_config());
-  if (!scorer.ok()) return 1;
+  if (!scorer.ok() || !use_imitator(scorer)) return 1;
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);  // make_corpus's
   struct Pairs {
     std::vector<double> twin, artifact;
@@ -568,6 +588,8 @@ int main(int argc, char** argv) {
       repeats = std::max(1, std::atoi(argv[i + 1]));
     } else if (flag == "--stride") {
       stride = std::max(1, std::atoi(argv[i + 1]));
+    } else if (flag == "--imitator") {
+      g_imitator = argv[i + 1];
     } else {
       std::fprintf(stderr, "unknown flag %s\n", flag.c_str());
       return 2;
@@ -587,6 +609,6 @@ int main(int argc, char** argv) {
   if (mode == "frames") return run_frames(*c, std::getenv("DANCERL_CLIP"), stride);
   std::fprintf(stderr,
                "usage: physics_bench timing|corpus|twins|diag|speeds|frames [--corpus DIR] [--repeats N] "
-               "[--stride FRAMES]\n");
+               "[--stride FRAMES] [--imitator POLICY]\n");
   return 2;
 }
