@@ -22,6 +22,9 @@ struct ActorOptions {
   int64_t max_samples = 0;    // stop after publishing this many (0: run until stopped)
   double exit_idle_s = 0;     // stop after this long without weights (0: never)
   bool verbose = false;
+  // "finetune": the dance model's fine-tuning (run_actor); "policy": the imitation policy's
+  // training (policy_actor.hpp, run_policy_actor).
+  std::string job = "finetune";
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")
 };
 

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "actor/actor.hpp"
+#include "actor/policy_actor.hpp"
 #include "cli/command.hpp"
 #include "cli/security_options.hpp"
 
@@ -27,11 +28,15 @@ void add_actor_commands(CLI::App& app) {
   cmd->add_option("--max-samples", o->max_samples, "Exit after publishing this many (0: never)")->capture_default_str();
   cmd->add_option("--exit-idle", o->exit_idle_s, "Exit after this many seconds without new weights (0: never)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o->verbose, "One line per sample");
+  cmd->add_option("--job", o->job, "finetune: sample and score dances; policy: rollouts for the imitation policy")
+      ->check(CLI::IsMember({"finetune", "policy"}))
+      ->capture_default_str();
   add_security_options(cmd, o->security, "actor");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_actor_signal);
     std::signal(SIGTERM, on_actor_signal);
-    const auto result = actor::run_actor(*o, g_actor_stop);
+    const auto result =
+        o->job == "policy" ? actor::run_policy_actor(*o, g_actor_stop) : actor::run_actor(*o, g_actor_stop);
     if (!result) return report(result.error());
     std::fprintf(stderr,
                  "dancerl actor: %lld published, %lld stale, %lld failed writes; sampling %.1f s, "

@@ -50,28 +50,8 @@ struct TrainArgs {
   double policy_lr = 5e-5;
   bool no_amp = false;
   bool no_root_pd = false;
+  bool tiny = false;
 };
-
-// What the state's opaque bytes carry across resumes: the run's totals for the curves.
-struct RunTotals {
-  int64_t steps = 0;
-  double wall_s = 0;
-};
-
-std::vector<std::byte> totals_to_bytes(const RunTotals& t) {
-  ByteWriter w;
-  w.put<int64_t>(t.steps);
-  w.put<double>(t.wall_s);
-  return w.bytes();
-}
-
-RunTotals totals_from_bytes(std::span<const std::byte> bytes) {
-  ByteReader r(bytes);
-  RunTotals t;
-  t.steps = r.get<int64_t>();
-  t.wall_s = r.get<double>();
-  return r.ok() ? t : RunTotals{};
-}
 
 struct Corpora {
   policy::ReferenceSet train;
@@ -116,37 +96,23 @@ std::string progress_detail(const policy::IterationStats& s, double steps_per_s)
   return line;
 }
 
-// The environment's sizes and observation layout, from one environment made for the purpose.
-struct EnvShape {
-  Index observations = 0, actions = 0, features = 0;
-  std::string layout;
-};
-
-Result<EnvShape> env_shape(const physics::TrackingEnvConfig& env_config, double height_m) {
-  auto humanoid = physics::make_env_humanoid(motion::make_skeleton(height_m), env_config);
-  if (!humanoid) return std::unexpected(humanoid.error());
-  auto env = physics::TrackingEnv::create(*humanoid, env_config);
-  if (!env) return std::unexpected(env.error());
-  return EnvShape{env->observation_size(), env->action_size(), env->amp_feature_size(),
-                  env->observation_layout()};
-}
-
 // A new run's state, or the saved one with --resume (checked against the environment).
 Result<control::TrainingState> start_state(const TrainArgs& args, const std::string& state_path,
-                                           const EnvShape& shape, const Matrix<float>& real) {
+                                           const physics::TrackingEnvConfig& env_config,
+                                           const policy::ReferenceSet& train, const Matrix<float>& real) {
   if (args.resume) {
     auto state = control::load_training_state(state_path);
-    if (state && state->observation_layout != shape.layout)
-      return fail_file(state_path, "its observation layout '" + state->observation_layout +
-                                       "' is not this environment's '" + shape.layout + "'");
+    if (!state) return state;
+    if (auto s = policy::check_state_environment(*state, env_config, train.height_m, state_path); !s)
+      return std::unexpected(s.error());
     return state;
   }
   if (fs::exists(state_path))
     return fail_file(state_path, "exists: continue it with --resume, or choose another --out");
   policy::NetworkConfig networks;
+  if (args.tiny) networks = policy::tiny_networks();
   if (args.no_amp) networks.disc_hidden.clear();
-  return policy::initial_state(networks, shape.observations, shape.actions, shape.features,
-                               shape.layout, real, args.seed);
+  return policy::new_training_state(networks, env_config, train, real, args.seed);
 }
 
 int run_train(const TrainArgs& args) {
@@ -162,9 +128,7 @@ int run_train(const TrainArgs& args) {
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});
   const std::string state_path = args.out + "/policy.state", model_path = args.out + "/policy.model";
-  auto shape = env_shape(env_config, corpora->train.height_m);
-  if (!shape) return report(shape.error());
-  auto state = start_state(args, state_path, *shape, *real);
+  auto state = start_state(args, state_path, env_config, corpora->train, *real);
   if (!state) return report(state.error());
   const std::string csv_path = args.out + "/curve.csv";
   const bool new_csv = !args.resume || !fs::exists(csv_path);
@@ -181,8 +145,10 @@ int run_train(const TrainArgs& args) {
   options.trainer.style_weight = args.no_amp ? 0.0 : args.style_weight;
   options.trainer.goal_weight = args.no_amp ? 1.0 : 1.0 - args.style_weight;
   options.trainer.ppo.policy_adam.learning_rate = args.policy_lr;
+  if (args.tiny) policy::use_tiny_batches(options.trainer);
   const motion::Skeleton skeleton = motion::make_skeleton(corpora->train.height_m);
-  RunTotals totals = totals_from_bytes(state->extra);
+  policy::RunInfo totals = policy::run_info_from_bytes(state->extra);
+  if (totals.run_id.empty()) totals.run_id = fs::path(args.out).filename().string();
   const int64_t first = state->iteration;
   std::printf("policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
               "iteration %lld -> %d, %d x %d steps per iteration\n",
@@ -198,7 +164,7 @@ int run_train(const TrainArgs& args) {
     const double wall = s.wall_seconds;
     totals.steps += s.steps;
     totals.wall_s += wall;
-    st.extra = totals_to_bytes(totals);
+    st.extra = policy::run_info_to_bytes(totals);
     std::string eval_cols = ",,,";
     if (args.eval_every > 0 && st.iteration % args.eval_every == 0) {
       auto imitator = policy::PolicyImitator::create(st.policy_model(), skeleton, env_config, model_path);
@@ -319,6 +285,7 @@ void add_policy_commands(CLI::App& app) {
       ->check(CLI::Range(1e-8, 1e-1))
       ->capture_default_str();
   train->add_flag("--no-amp", train_args->no_amp, "PPO on the imitation reward alone (no discriminator)");
+  train->add_flag("--tiny", train_args->tiny, "tiny networks and minibatches (tests; as policy-learner --tiny)");
   train->add_flag("--no-root-pd", train_args->no_root_pd,
                   "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
   on_run(train, [train_args] { return run_train(*train_args); });

@@ -7,6 +7,37 @@
 
 namespace dancerl::policy {
 
+namespace {
+
+Result<physics::TrackingEnv> probe_env(const physics::TrackingEnvConfig& env_config, double height_m) {
+  auto humanoid = physics::make_env_humanoid(motion::make_skeleton(height_m), env_config);
+  if (!humanoid) return std::unexpected(humanoid.error());
+  return physics::TrackingEnv::create(*humanoid, env_config);
+}
+
+}  // namespace
+
+Result<control::TrainingState> new_training_state(const NetworkConfig& networks,
+                                                  const physics::TrackingEnvConfig& env_config,
+                                                  const ReferenceSet& references,
+                                                  const Matrix<float>& real, uint64_t seed) {
+  auto env = probe_env(env_config, references.height_m);
+  if (!env) return std::unexpected(env.error());
+  return initial_state(networks, env->observation_size(), env->action_size(), env->amp_feature_size(),
+                       env->observation_layout(), real, seed);
+}
+
+Status check_state_environment(const control::TrainingState& state,
+                               const physics::TrackingEnvConfig& env_config, double height_m,
+                               const std::string& source) {
+  auto env = probe_env(env_config, height_m);
+  if (!env) return std::unexpected(env.error());
+  if (state.observation_layout != env->observation_layout())
+    return fail_file(source, "its observation layout '" + state.observation_layout +
+                                 "' is not this environment's '" + env->observation_layout() + "'");
+  return {};
+}
+
 uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task) {
   constexpr uint64_t kStream = 0x726f6c6c6f7574ULL;  // "rollout"
   return nn::random_bits(run_seed, kStream + static_cast<uint64_t>(iteration), task);

@@ -26,6 +26,19 @@ struct SerialTrainerOptions {
   int threads = 2;
 };
 
+// A new run's state for the environment of `env_config` on the references' skeleton
+// (initial_state with the environment's sizes and observation layout).
+Result<control::TrainingState> new_training_state(const NetworkConfig& networks,
+                                                  const physics::TrackingEnvConfig& env_config,
+                                                  const ReferenceSet& references,
+                                                  const Matrix<float>& real, uint64_t seed);
+
+// A saved state against the environment of `env_config`: an error naming `source` when its
+// observation layout is another.
+Status check_state_environment(const control::TrainingState& state,
+                               const physics::TrackingEnvConfig& env_config, double height_m,
+                               const std::string& source);
+
 // The seed of task `task` of iteration `iteration` of a run whose training stream starts at
 // `run_seed` (the state's rng.seed): a pure function, so the learner can publish it and any
 // actor reproduce the rollout.

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <functional>
 
+#include "core/common/binary_io.hpp"
 #include "core/common/checksum.hpp"
 #include "core/physics/amp_features.hpp"
 
@@ -35,6 +36,15 @@ std::vector<float> values_of(const control::ValueFunction<float>& value, std::sp
 }
 
 }  // namespace
+
+NetworkConfig tiny_networks() {
+  return NetworkConfig{.policy_hidden = {32}, .value_hidden = {32}, .disc_hidden = {16}};
+}
+
+void use_tiny_batches(TrainerConfig& config) {
+  config.ppo.minibatch_size = 256;
+  config.disc_minibatch = 64;
+}
 
 Result<control::TrainingState> initial_state(const NetworkConfig& networks, Index observation_size,
                                              Index action_size, Index feature_size,
@@ -74,6 +84,25 @@ Result<control::TrainingState> initial_state(const NetworkConfig& networks, Inde
   s.observation_layout_hash = crc32(std::as_bytes(std::span(observation_layout)));
   s.rng = control::Rng{seed + 3, 0};
   return s;
+}
+
+std::vector<std::byte> run_info_to_bytes(const RunInfo& info) {
+  ByteWriter w;
+  w.put_string(info.run_id);
+  w.put_string(info.learner_id);
+  w.put<int64_t>(info.steps);
+  w.put<double>(info.wall_s);
+  return w.bytes();
+}
+
+RunInfo run_info_from_bytes(std::span<const std::byte> bytes) {
+  ByteReader r(bytes);
+  RunInfo info;
+  info.run_id = r.get_string();
+  info.learner_id = r.get_string();
+  info.steps = r.get<int64_t>();
+  info.wall_s = r.get<double>();
+  return r.ok() ? info : RunInfo{};
 }
 
 Result<Matrix<float>> reference_transitions(const ReferenceSet& references) {

@@ -53,6 +53,11 @@ struct NetworkConfig {
   double output_init_scale = 0.01;
 };
 
+// Networks and minibatches small enough for tests of the whole job (hidden layers of 32, the
+// discriminator's of 16; minibatches of 256 and 64).
+NetworkConfig tiny_networks();
+void use_tiny_batches(TrainerConfig& config);
+
 // A fresh state for an environment of these sizes: networks initialized from `seed`, Adam
 // at zero, the observation normalizer empty, the discriminator's feature normalizer fitted
 // to `real` (rows [phi(s), phi(s')] of the reference clips), iteration 0.
@@ -78,6 +83,17 @@ struct IterationStats {
   double train_seconds = 0;
   double wall_seconds = 0;     // the whole iteration, collection included (the runner's)
 };
+
+// What a training state's opaque bytes (TrainingState::extra) carry across resumes: whose
+// run it is and its totals for the curves. Written by both runners, so either continues it.
+struct RunInfo {
+  std::string run_id;
+  std::string learner_id;  // the learner that made the run's weights, kept by --resume
+  int64_t steps = 0;       // environment steps trained on
+  double wall_s = 0;       // wall time of the iterations
+};
+std::vector<std::byte> run_info_to_bytes(const RunInfo& info);
+RunInfo run_info_from_bytes(std::span<const std::byte> bytes);  // empty bytes: a new RunInfo
 
 // The AMP transitions of every reference clip: rows [phi(frame t), phi(frame t + 1)],
 // (sum over clips of (frames - 1)) x 2F.
