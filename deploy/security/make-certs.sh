@@ -53,20 +53,26 @@ t_progress=dancerl/progress
 t_trajectories=dancerl/trajectories
 t_iterations=dancerl/iterations
 t_status=dancerl/status
-t_all="$t_catalog $t_weights $t_progress $t_trajectories $t_iterations $t_status"
+# The imitation policy's job (idl/wire/policy_wire.hpp).
+t_motions=dancerl/motions
+t_policy_weights=dancerl/policy_weights
+t_policy_progress=dancerl/policy_progress
+t_rollouts=dancerl/rollouts
+t_policy="$t_motions $t_policy_weights $t_policy_progress $t_rollouts"
+t_all="$t_catalog $t_weights $t_progress $t_trajectories $t_iterations $t_status $t_policy"
 
 # What each kind of role publishes and subscribes to; every other topic is denied.
 publishes() {
   case "$1" in
-    learner) echo "$t_catalog $t_weights $t_progress $t_iterations $t_status" ;;
-    actor) echo "$t_trajectories $t_status" ;;
+    learner) echo "$t_catalog $t_weights $t_progress $t_iterations $t_status $t_motions $t_policy_weights $t_policy_progress" ;;
+    actor) echo "$t_trajectories $t_status $t_rollouts" ;;
     evaluator|monitor|launch) echo "$t_status" ;;
   esac
 }
 subscribes() {
   case "$1" in
-    learner) echo "$t_trajectories $t_status" ;;
-    actor) echo "$t_catalog $t_weights $t_progress $t_status" ;;
+    learner) echo "$t_trajectories $t_status $t_rollouts" ;;
+    actor) echo "$t_catalog $t_weights $t_progress $t_status $t_motions $t_policy_weights $t_policy_progress" ;;
     evaluator|monitor) echo "$t_all" ;;
     launch) echo "$t_iterations $t_status" ;;
   esac
