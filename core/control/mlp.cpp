@@ -30,8 +30,8 @@ Status MlpConfig::validate() const {
   if (hidden.size() > 16) return fail("MLP has more than 16 hidden layers");
   for (const Index h : hidden)
     if (h <= 0 || h > kMaxWidth) return fail("MLP hidden width " + std::to_string(h));
-  if (!(output_init_scale > 0.0) || !std::isfinite(output_init_scale))
-    return fail("MLP output_init_scale must be positive");
+  if (!(output_init_scale >= 0.0) || !std::isfinite(output_init_scale))
+    return fail("MLP output_init_scale must be >= 0");
   return {};
 }
 
@@ -97,9 +97,9 @@ Mlp<T>::Mlp(nn::ParamLayout& layout, const std::string& prefix, const MlpConfig&
     const Index out = k < n ? config.hidden[static_cast<size_t>(k)] : config.out;
     const std::string name = nn::join_name(prefix, std::to_string(2 * k));  // Sequential index
     const double bound = 1.0 / std::sqrt(static_cast<double>(in));
-    const double weight_bound = k < n ? bound : bound * config.output_init_scale;
-    linear_.emplace_back(layout, name, in, out, nn::InitSpec::uniform(weight_bound),
-                         nn::InitSpec::uniform(bound));
+    const double last = k < n ? 1.0 : config.output_init_scale;
+    linear_.emplace_back(layout, name, in, out, nn::InitSpec::uniform(bound * last),
+                         nn::InitSpec::uniform(bound * last));
     in = out;
   }
 }

@@ -40,8 +40,9 @@ struct MlpConfig {
   Index out = 0;
   std::vector<Index> hidden = {1024, 512};  // AMP's actor, critic and discriminator
   MlpActivation activation = MlpActivation::relu;
-  // The last layer's weights are drawn from U(-s/sqrt(fan_in), s/sqrt(fan_in)) with this s
-  // (1 is PyTorch's default; PPO implementations often start the policy mean near 0).
+  // The last layer's weights and bias are drawn from U(-s/sqrt(fan_in), s/sqrt(fan_in)) with
+  // this s (1 is PyTorch's default; PPO implementations often start the policy mean near 0;
+  // 0 starts it at exactly 0).
   double output_init_scale = 1.0;
 
   Status validate() const;

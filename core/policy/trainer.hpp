@@ -49,8 +49,10 @@ struct NetworkConfig {
   // PHC's fixed exploration: log sigma = -2.9 on every action, not learned.
   double log_std = -2.9;
   bool learn_log_std = false;
-  // The policy mean starts near 0 (the PD tracking the reference's own angles, no residual).
-  double output_init_scale = 0.01;
+  // The policy's mean starts at exactly 0: with the environment's root PD that is the PD
+  // tracker itself (same rewards to the digit), which PPO then improves; a small random
+  // output layer (0.01) started 0.10 lower in held-out r_imit (0.616 against 0.717).
+  double output_init_scale = 0.0;
 };
 
 // Networks and minibatches small enough for tests of the whole job (hidden layers of 32, the
