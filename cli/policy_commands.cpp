@@ -51,6 +51,7 @@ struct TrainArgs {
   bool no_amp = false;
   bool no_root_pd = false;
   bool tiny = false;
+  std::string init;  // a policy file whose weights and normalizer a new run starts from
 };
 
 struct Corpora {
@@ -112,7 +113,12 @@ Result<control::TrainingState> start_state(const TrainArgs& args, const std::str
   policy::NetworkConfig networks;
   if (args.tiny) networks = policy::tiny_networks();
   if (args.no_amp) networks.disc_hidden.clear();
-  return policy::new_training_state(networks, env_config, train, real, args.seed);
+  auto state = policy::new_training_state(networks, env_config, train, real, args.seed);
+  if (!state || args.init.empty()) return state;
+  auto model = control::load_policy_model(args.init);
+  if (!model) return std::unexpected(model.error());
+  if (auto s = policy::start_from_model(*state, *model, args.init); !s) return std::unexpected(s.error());
+  return state;
 }
 
 int run_train(const TrainArgs& args) {
@@ -256,6 +262,10 @@ void add_policy_commands(CLI::App& app) {
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
   train->add_flag("--resume", train_args->resume, "continue the run of --out from its policy.state");
+  train->add_option("--init", train_args->init,
+                    "a new run that starts from this policy file's weights and normalizer (fresh "
+                    "value function, discriminator and optimizer)")
+      ->excludes("--resume");
   train->add_option("--rollouts", train_args->rollouts, "rollouts per iteration")
       ->check(CLI::Range(1, 4096))
       ->capture_default_str();

@@ -86,6 +86,20 @@ Result<control::TrainingState> initial_state(const NetworkConfig& networks, Inde
   return s;
 }
 
+Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
+                        const std::string& source) {
+  if (auto s = control::check_observation_layout(model, state.observation_layout,
+                                                 state.observation_layout_hash, source);
+      !s)
+    return s;
+  if (!(model.config == state.policy_config))
+    return fail_file(source, "its policy network is not this run's (another size or activation)");
+  state.policy.params = model.params;
+  state.obs_normalizer = model.obs_normalizer;
+  state.obs_normalizer.set_frozen(false);
+  return {};
+}
+
 std::vector<std::byte> run_info_to_bytes(const RunInfo& info) {
   ByteWriter w;
   w.put_string(info.run_id);

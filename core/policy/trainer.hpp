@@ -86,6 +86,13 @@ struct IterationStats {
   double wall_seconds = 0;     // the whole iteration, collection included (the runner's)
 };
 
+// A new run's state that starts from a trained policy (its weights-only file): the policy's
+// parameters and observation normalizer replace the fresh ones; the value function, the
+// discriminator and the optimizers stay fresh. The model must be of the state's config and
+// observation layout; `source` names it in errors.
+Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
+                        const std::string& source);
+
 // What a training state's opaque bytes (TrainingState::extra) carry across resumes: whose
 // run it is and its totals for the curves. Written by both runners, so either continues it.
 struct RunInfo {

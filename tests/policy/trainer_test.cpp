@@ -116,3 +116,29 @@ TEST_F(TrainerTest, RolloutSeedsDifferByTaskAndIteration) {
 
 }  // namespace
 }  // namespace dancerl::policy
+
+namespace dancerl::policy {
+namespace {
+
+TEST_F(TrainerTest, ANewRunStartsFromAPolicyFile) {
+  control::TrainingState trained = testing::tiny_state(real);
+  const auto batch = rollouts(trained);
+  ASSERT_TRUE(train_iteration(trainer, trained, batch, real));
+  const control::PolicyModel model = trained.policy_model();
+  control::TrainingState fresh = testing::tiny_state(real, 8);
+  ASSERT_TRUE(start_from_model(fresh, model, "p.model"));
+  EXPECT_EQ(fresh.policy.params, trained.policy.params);
+  EXPECT_EQ(fresh.obs_normalizer.mean(), trained.obs_normalizer.mean());
+  EXPECT_FALSE(fresh.obs_normalizer.frozen());
+  EXPECT_EQ(fresh.iteration, 0);
+  EXPECT_NE(fresh.value.params, trained.value.params);
+
+  control::PolicyModel other = model;
+  other.observation_layout += " x";
+  auto refused = start_from_model(fresh, other, "p.model");
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("p.model"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dancerl::policy
