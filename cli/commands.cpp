@@ -14,7 +14,7 @@ void add_diffusion_commands(CLI::App& app);  // cli/diffusion_commands.cpp
 void add_pretrain_commands(CLI::App& app);  // learner/pretrain_command.cpp
 void add_metrics_commands(CLI::App& app);  // cli/metrics_commands.cpp (query, plot)
 void add_learner_commands(CLI::App& app);  // learner/learner_command.cpp
-void add_policy_learner_commands(CLI::App& app);  // learner/policy_learner_command.cpp
+void add_policy_learner_commands(CLI::App& app);  // cli/policy_learner_commands.cpp
 void add_actor_commands(CLI::App& app);  // actor/actor_command.cpp
 void add_evaluator_commands(CLI::App& app);  // evaluator/evaluator_command.cpp
 void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
