@@ -15,8 +15,9 @@
 //     mean r_imit (and r_policy), the AUC of r_imit (P(clean window > artifact window)),
 //     per artifact type, and per clip (a clip's worst window). Goal: AUC >= 0.8.
 //
-//   physics_bench corpus|twins ... --imitator POLICY
-//     the same with a learned policy file (dancerl policy train) as the imitator.
+//   physics_bench timing|corpus|twins ... --imitator POLICY
+//     corpus and twins with a learned policy file (dancerl policy train) as the imitator;
+//     timing adds a row scoring the clip with it.
 //
 //   physics_bench twins [--corpus DIR]
 //     the corpus AUC paired: every artifact event against its clip's clean twin (the same clip
@@ -109,6 +110,22 @@ Result<motion::Motion> timing_clip(const corpus::Corpus& c, std::string& name) {
   return fail("corpus has no clean clip of 10 s");
 }
 
+// --imitator FILE: a learned policy (dancerl policy train) imitates in every mode instead of
+// the PD tracker.
+std::string g_imitator;
+
+// Puts the --imitator policy into `scorer`; false (with the reason printed) if it fails.
+bool use_imitator(physics::Scorer& scorer) {
+  if (g_imitator.empty()) return true;
+  auto imitator = policy::PolicyImitator::load(g_imitator, scorer.humanoid().skeleton());
+  if (!imitator) {
+    std::fprintf(stderr, "%s\n", imitator.error().message.c_str());
+    return false;
+  }
+  scorer.set_imitator(std::move(*imitator));
+  return true;
+}
+
 int run_timing(const corpus::Corpus& c, int repeats) {
   std::string name;
   auto clip = timing_clip(c, name);
@@ -137,6 +154,10 @@ int run_timing(const corpus::Corpus& c, int repeats) {
   timed.push_back(std::make_unique<Timed>("MuJoCo's PGS solver, 10 iterations", pgs));
   timed.push_back(std::make_unique<Timed>("the PD's damping as armature", armature));
   timed.push_back(std::make_unique<Timed>("the PD's damping as armature, PGS 10", armature_pgs));
+  if (!g_imitator.empty()) {  // the learned policy (its own 120 Hz humanoid) as the imitator
+    timed.push_back(std::make_unique<Timed>("the policy of --imitator", physics::ScoreConfig{}));
+    if (!use_imitator(timed.back()->scorer)) return 1;
+  }
   for (auto& t : timed) {
     if (!t->scorer.ok()) return 1;
     (void)t->scorer.score(*clip);  // warm-up: the mjData is made once
@@ -203,22 +224,6 @@ struct Group {
 // Experiment knobs (environment, for the corpus and diag modes): DANCERL_ID=0 turns the
 // inverse-dynamics feed-forward off, DANCERL_TORQUE=x scales the torque limits,
 // DANCERL_HZ=n sets the physics rate, DANCERL_FMAX=x the residual force bound.
-// --imitator FILE: a learned policy (dancerl policy train) imitates in every mode instead of
-// the PD tracker.
-std::string g_imitator;
-
-// Puts the --imitator policy into `scorer`; false (with the reason printed) if it fails.
-bool use_imitator(physics::Scorer& scorer) {
-  if (g_imitator.empty()) return true;
-  auto imitator = policy::PolicyImitator::load(g_imitator, scorer.humanoid().skeleton());
-  if (!imitator) {
-    std::fprintf(stderr, "%s\n", imitator.error().message.c_str());
-    return false;
-  }
-  scorer.set_imitator(std::move(*imitator));
-  return true;
-}
-
 physics::ScoreConfig bench_config() {
   physics::ScoreConfig config;
   config.features = false;
