@@ -88,6 +88,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   ActorReport report;
   std::optional<msg::Catalog> catalog;
   std::optional<Current> current;
+  std::map<std::string, uint64_t> learners;  // run id -> the learner whose weights are taken
   uint64_t heartbeat = 0;
   int64_t working_on = -1;  // the task being sampled and scored, -1 when none
   auto last_heartbeat = Clock::now() - std::chrono::seconds(10);
@@ -100,15 +101,19 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   };
 
   auto send_heartbeat = [&] {
-    const msg::Status s = wire::make_status(
-        current ? current->run_id : "", "actor", heartbeat++,
-        current ? static_cast<int64_t>(current->version) : -1, state,
-        {{"published", static_cast<double>(report.published)},
-         {"stale", static_cast<double>(report.stale)},
-         {"failed_writes", static_cast<double>(report.failed_writes)},
-         {"refused_weights", static_cast<double>(report.refused_weights)},
-         {"sample_s", report.sample_s}, {"score_s", report.score_s}, {"idle_s", report.idle_s},
-         {"uptime_s", seconds_since(started)}, {"task", static_cast<double>(working_on)}});
+    const msg::Status s =
+        wire::make_status(current ? current->run_id : "", "actor", heartbeat++,
+                          current ? static_cast<int64_t>(current->version) : -1, state,
+                          {{"published", static_cast<double>(report.published)},
+                           {"stale", static_cast<double>(report.stale)},
+                           {"failed_writes", static_cast<double>(report.failed_writes)},
+                           {"refused_weights", static_cast<double>(report.refused_weights)},
+                           {"conflicts", static_cast<double>(report.conflicts)},
+                           {"sample_s", report.sample_s},
+                           {"score_s", report.score_s},
+                           {"idle_s", report.idle_s},
+                           {"uptime_s", seconds_since(started)},
+                           {"task", static_cast<double>(working_on)}});
     (void)(*status_writer)->write(s);
     last_heartbeat = Clock::now();
   };
@@ -130,6 +135,20 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     (*weights_reader)->take(weights);
     for (const msg::Weights& w : weights) {
       if (!o.run.empty() && w.run_id() != o.run) continue;
+      // One learner per run: the first whose weights arrive. Another publishing under the
+      // same run id (a second learner started by mistake) is refused, never mixed in.
+      const uint64_t learner = learners.try_emplace(w.run_id(), w.learner_id()).first->second;
+      if (w.learner_id() != learner) {
+        ++report.conflicts;
+        if (logged.insert("conflict " + std::to_string(w.learner_id())).second)
+          std::fprintf(stderr,
+                       "dancerl actor: CONFLICT: weights of a second learner (id %016llx) under "
+                       "run '%s', whose "
+                       "learner is %016llx: refused\n",
+                       static_cast<unsigned long long>(w.learner_id()), w.run_id().c_str(),
+                       static_cast<unsigned long long>(learner));
+        continue;
+      }
       if (current && current->run_id == w.run_id() && w.version() == current->version) {
         // The same version again: a learner restarted with --resume (a new writer; the
         // same writer rediscovered after a network cut does not resend what this reader
@@ -312,6 +331,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     t.score_seconds(score_s);
     t.publish_seconds(report.published > 0 ? report.publish_s / static_cast<double>(report.published) : 0.0);
     t.checksum(wire::trajectory_checksum(t));
+    t.learner_id(learners[current->run_id]);
     const auto t_publish = Clock::now();
     if (auto written = (*trajectory_writer)->write(t); !written) {
       ++report.failed_writes;

@@ -30,6 +30,7 @@ struct ActorReport {
   int64_t stale = 0;          // samples of replaced weights, not published
   int64_t failed_writes = 0;
   int64_t refused_weights = 0;
+  int64_t conflicts = 0;  // weights of a second learner under the run's id, refused
   double sample_s = 0, score_s = 0, publish_s = 0, idle_s = 0;
 };
 

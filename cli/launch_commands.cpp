@@ -12,15 +12,16 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
-#include <cstring>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -85,12 +86,17 @@ struct Child {
   std::string log;
   int status = 0;
   bool running = false;
+  std::vector<std::string> args;  // to start it again
+  int restarts = 0;
 };
 
-Result<Child> spawn(const std::string& role, const std::vector<std::string>& args, const std::string& log) {
+// `append`: the log goes on after what an earlier run of the role wrote (--resume).
+Result<Child> spawn(const std::string& role, const std::vector<std::string>& args,
+                    const std::string& log, bool append) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(),
+                                   O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   std::vector<std::string> all = {"dancerl"};
   all.insert(all.end(), args.begin(), args.end());
@@ -101,7 +107,7 @@ Result<Child> spawn(const std::string& role, const std::vector<std::string>& arg
   const int rc = posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) return fail("launch: cannot start the " + role + ": " + std::strerror(rc));
-  return Child{role, pid, log, 0, true};
+  return Child{role, pid, log, 0, true, args, 0};
 }
 
 bool reap(Child& c, bool block) {
@@ -154,6 +160,62 @@ void print_table(const metrics_store::MetricsStore& store, const std::string& ru
   }
 }
 
+// "v3 v4" of a list of versions.
+std::string versions_text(const std::vector<int64_t>& versions) {
+  std::string out;
+  for (size_t i = 0; i < versions.size() && i < 8; ++i)
+    out += (i ? " v" : "v") + std::to_string(versions[i]);
+  if (versions.size() > 8) out += " ...";
+  return out;
+}
+
+// What the archive lacks of what the learner reported (its iteration records: version ->
+// samples used) and of the evaluations scheduled; "" when it holds all of it, once.
+std::string missing_from_archive(const metrics_store::MetricsStore& store, const std::string& run,
+                                 const std::map<uint32_t, uint32_t>& learned,
+                                 const std::set<int64_t>& evaluations) {
+  const auto iterations = store.iterations(run);
+  const auto samples = store.samples(run);
+  const auto evals = store.evaluations(run);
+  if (!iterations || !samples || !evals)
+    return "cannot read it: " + (!iterations ? iterations.error()
+                                 : !samples  ? samples.error()
+                                             : evals.error())
+                                    .message;
+  std::set<int64_t> have_iterations, have_evals;
+  for (const auto& it : *iterations) have_iterations.insert(it.version);
+  for (const auto& ev : *evals) have_evals.insert(ev.version);
+  std::map<int64_t, std::set<int64_t>> tasks;  // version -> tasks archived
+  for (const auto& sample : *samples) tasks[sample.version].insert(sample.task_id);
+  std::vector<int64_t> lost_iterations, lost_evals;
+  int64_t expected = 0, lacking = 0, archived = 0;
+  for (const auto& [version, n] : learned) {
+    if (!have_iterations.count(version)) lost_iterations.push_back(version);
+    expected += n;
+    const int64_t got = tasks.count(version) ? static_cast<int64_t>(tasks.at(version).size()) : 0;
+    lacking += std::max<int64_t>(0, n - got);
+    archived += got;
+  }
+  for (const int64_t v : evaluations)
+    if (!have_evals.count(v)) lost_evals.push_back(v);
+  int64_t extra = 0;  // rows beyond one per task of the versions the learner reported
+  for (const auto& sample : *samples)
+    if (learned.count(static_cast<uint32_t>(sample.version))) ++extra;
+  extra -= archived;
+  std::string out;
+  auto add = [&](const std::string& part) { out += (out.empty() ? "" : ", ") + part; };
+  if (!lost_iterations.empty())
+    add("missing " + std::to_string(lost_iterations.size()) + " of " +
+        std::to_string(learned.size()) + " iterations (" + versions_text(lost_iterations) + ")");
+  if (lacking > 0)
+    add("missing " + std::to_string(lacking) + " of " + std::to_string(expected) + " samples");
+  if (!lost_evals.empty())
+    add("missing " + std::to_string(lost_evals.size()) + " of " +
+        std::to_string(evaluations.size()) + " evaluations (" + versions_text(lost_evals) + ")");
+  if (extra > 0) add(std::to_string(extra) + " sample rows beyond one per task");
+  return out;
+}
+
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
   if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
@@ -204,7 +266,7 @@ int run_local(LaunchOptions o) {
   std::vector<Child> children;
   auto start = [&](const std::string& role, std::vector<std::string> args) -> bool {
     if (o.security.enabled()) args.insert(args.end(), {"--secure", o.security.dir});
-    auto c = spawn(role, args, (dir / (role + ".log")).string());
+    auto c = spawn(role, args, (dir / (role + ".log")).string(), o.resume);
     if (!c) {
       report(c.error());
       return false;
@@ -246,6 +308,7 @@ int run_local(LaunchOptions o) {
   };
   int code = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  std::map<uint32_t, uint32_t> learned;  // version -> samples, from the learner's records
   if (ok) {
     Child* learner = &children[1];
     while (!g_launch_stop.load()) {
@@ -254,6 +317,7 @@ int run_local(LaunchOptions o) {
       (*iterations)->take(its);
       for (const msg::Iteration& it : its) {
         if (it.run_id() != o.run) continue;
+        learned[it.version()] = it.samples();
         std::map<std::string, double> m;
         for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
         uint64_t dropped = 0;
@@ -267,6 +331,25 @@ int run_local(LaunchOptions o) {
         std::fflush(stdout);
       }
       bool any_failed = false;
+      // The evaluator keeps no state of its own (what it missed comes back with the learner's
+      // records): one that dies is said at once and started again.
+      Child& evaluator = children.front();
+      if (evaluator.running && reap(evaluator, false) && !g_launch_stop.load() &&
+          !(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0)) {
+        std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
+                     describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
+        if (evaluator.restarts < 5) {
+          std::fprintf(stderr, "dancerl launch: starting the evaluator again\n");
+          const int restarts = evaluator.restarts + 1;
+          auto again = spawn(evaluator.role, evaluator.args, evaluator.log, /*append=*/true);
+          if (again) {
+            evaluator = *again;
+            evaluator.restarts = restarts;
+          } else {
+            report(again.error());
+          }
+        }
+      }
       for (Child& c : children)
         if (reap(c, false) && c.role != "learner" && c.role != "evaluator" && !g_launch_stop.load() &&
             !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
@@ -308,8 +391,45 @@ int run_local(LaunchOptions o) {
       reap(c, true);
     }
   }
-  if (auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true}); store) print_table(*store, o.run);
-  std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(), code == 0 ? "done" : "FAILED", o.db.c_str(),
+  if (!(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0) &&
+      !g_launch_stop.load()) {
+    std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
+                 describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
+    if (code == 0) code = 1;
+  }
+  // The archive against what the learner reported: every iteration, each of its samples
+  // once, every evaluation scheduled (version 0 or the resumed one when due, every
+  // --eval-every, the last).
+  std::set<int64_t> scheduled;
+  if (code == 0 && !g_launch_stop.load()) {
+    for (int64_t v = saved_version; v <= o.iterations; ++v)
+      if ((o.eval_every > 0 && v % o.eval_every == 0) || v == o.iterations) scheduled.insert(v);
+  }
+  bool incomplete = false;
+  auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true});
+  if (!store) {
+    if (!learned.empty())
+      std::fprintf(stderr,
+                   "dancerl: error: %s: the archive does not match the learner's records: cannot "
+                   "read it: %s\n",
+                   o.db.c_str(), store.error().message.c_str());
+    incomplete = !learned.empty();
+  } else {
+    print_table(*store, o.run);
+    if (const std::string missing = missing_from_archive(*store, o.run, learned, scheduled);
+        !missing.empty()) {
+      std::fprintf(stderr,
+                   "dancerl: error: %s: the archive does not match the learner's records: %s\n",
+                   o.db.c_str(), missing.c_str());
+      incomplete = true;
+    }
+  }
+  if (incomplete && code == 0) code = 1;
+  std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(),
+              code == 0    ? "done"
+              : incomplete ? "ARCHIVE INCOMPLETE"
+                           : "FAILED",
+              o.db.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return code;
 }

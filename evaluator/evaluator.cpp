@@ -1,6 +1,7 @@
 #include "evaluator/evaluator.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -10,6 +11,7 @@
 #include <thread>
 
 #include "core/common/number.hpp"
+#include "evaluator/archive_writer.hpp"
 #include "evaluator/evaluation.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
@@ -64,9 +66,206 @@ struct RunState {
   std::optional<msg::Catalog> catalog;
   std::optional<wire::WireModel> model;  // newest weights
   uint32_t version = 0;
-  std::set<uint32_t> evaluated, queued;
+  uint64_t learner_id = 0;       // the learner whose weights are taken (0: none yet)
+  std::vector<msg::Task> tasks;  // of `version`
+  std::set<uint32_t> evaluated, queued, settled;  // settled: an iteration record was taken
   std::map<uint32_t, wire::WireModel> pending;  // versions waiting for the worker
 };
+
+// A sample row of (run_id, version) from a trajectory or an iteration record's accepted
+// sample (the two messages name their common fields alike).
+template <class Message>
+metrics_store::SampleRecord sample_of(const std::string& run_id, uint32_t version, const Message& m,
+                                      double received_unix_s) {
+  metrics_store::SampleRecord s;
+  s.run_id = run_id;
+  s.version = version;
+  s.task_id = m.task_id();
+  s.actor_id = m.actor_id();
+  s.track_id = m.track_id();
+  s.start_frame = m.start_frame();
+  s.seed = m.seed();
+  s.r_imit = m.r_imit();
+  s.r_anti = m.r_anti();
+  s.r_policy = m.r_policy();
+  s.failed = m.failed();
+  for (const msg::NamedValue& v : m.metrics()) s.metrics.emplace_back(v.name(), v.value());
+  s.sample_seconds = m.sample_seconds();
+  s.score_seconds = m.score_seconds();
+  s.received_unix_s = received_unix_s;
+  return s;
+}
+
+// The iteration record as a writer job: the run and its params, the iteration, and the
+// samples the learner used (the version's rows are settled to these).
+ArchiveJob iteration_job(const msg::Iteration& it) {
+  ArchiveJob job;
+  job.kind = ArchiveJob::Kind::kIteration;
+  job.run.run_id = it.run_id();
+  job.run.started_unix_s = it.time_unix_s();
+  for (const msg::NamedValue& p : it.params())
+    job.run.params.emplace_back(p.name(), shortest_number(p.value()));
+  metrics_store::IterationRecord& rec = job.iteration;
+  rec.run_id = it.run_id();
+  rec.version = it.version();
+  rec.samples = it.samples();
+  rec.skipped = it.skipped();
+  for (const msg::NamedValue& v : it.metrics())
+    if (std::isfinite(v.value())) rec.metrics.emplace_back(v.name(), v.value());
+  for (const msg::Count& c : it.dropped())
+    rec.dropped.emplace_back(c.name(), static_cast<int64_t>(c.value()));
+  rec.finished_unix_s = it.time_unix_s();
+  // A learner older than the accepted list sends none: the live rows then stay as they are.
+  if (it.accepted().size() == it.samples())
+    for (const msg::AcceptedSample& a : it.accepted())
+      job.samples.push_back(sample_of(it.run_id(), it.version(), a, a.received_unix_s()));
+  return job;
+}
+
+// What the topics bring, turned into writer jobs; one thread (the evaluator's loop).
+class Intake {
+ public:
+  Intake(const EvaluatorOptions& o, ArchiveWriter& writer) : o_(o), writer_(writer) {}
+
+  bool wanted(const std::string& run) const { return o_.run.empty() || run == o_.run; }
+
+  // False (and a conflict counted and said) when `learner_id` is not the run's learner.
+  bool same_learner(RunState& r, const std::string& run_id, uint64_t learner_id, const char* what) {
+    if (r.learner_id == 0) r.learner_id = learner_id;
+    if (learner_id == r.learner_id) return true;
+    ++report.conflicts;
+    if (conflicts_logged_.insert(learner_id).second)
+      std::fprintf(stderr,
+                   "dancerl evaluator: CONFLICT: a second learner (id %016llx) publishes %s under "
+                   "run '%s', whose "
+                   "learner is %016llx: refused (start runs with distinct --run ids; --secure "
+                   "keeps others out)\n",
+                   static_cast<unsigned long long>(learner_id), what, run_id.c_str(),
+                   static_cast<unsigned long long>(r.learner_id));
+    return false;
+  }
+
+  void on_catalog(msg::Catalog& c) {
+    if (!wanted(c.run_id())) return;
+    if (auto ok = wire::check_catalog(c); !ok) return log_once("catalog", ok.error().message);
+    runs[c.run_id()].catalog = std::move(c);
+  }
+
+  void on_weights(const msg::Weights& w) {
+    if (!wanted(w.run_id())) return;
+    RunState& r = runs[w.run_id()];
+    if (!same_learner(r, w.run_id(), w.learner_id(), "weights")) return;
+    auto model = wire::read_weights(w);
+    if (!model) return log_once("weights", model.error().message);
+    r.version = w.version();
+    r.tasks = w.tasks();
+    const bool last =
+        o_.exit_after_version >= 0 && w.version() == static_cast<uint32_t>(o_.exit_after_version);
+    // Queued by version as the weights arrive: the next version replaces them on the topic.
+    if (((o_.eval_every > 0 && w.version() % static_cast<uint32_t>(o_.eval_every) == 0) || last) &&
+        !r.evaluated.count(w.version()) && !r.queued.count(w.version())) {
+      r.pending.emplace(w.version(), *model);
+      r.queued.insert(w.version());
+    }
+    r.model = std::move(*model);
+  }
+
+  // A trajectory of the open version of the run's learner, for its task, is shown at once;
+  // the iteration record settles the version to what the learner used.
+  void on_trajectory(const msg::Trajectory& t) {
+    if (!wanted(t.run_id())) return;
+    RunState& r = runs[t.run_id()];
+    if (!r.model || !same_learner(r, t.run_id(), t.learner_id(), "trajectories")) return;
+    // The version launch stops at gets no update: its samples would never be settled.
+    const bool last =
+        o_.exit_after_version >= 0 && t.version() >= static_cast<uint32_t>(o_.exit_after_version);
+    if (last || t.version() != r.version || r.settled.count(t.version()) ||
+        t.task_id() >= r.tasks.size())
+      return;
+    const msg::Task& task = r.tasks[t.task_id()];
+    if (t.track_id() != task.track_id() || t.start_frame() != task.start_frame() ||
+        t.seed() != task.seed())
+      return;
+    if (auto refusal =
+            wire::check_trajectory(t, t.run_id(), r.model->config, r.model->sampler.steps)) {
+      ++report.refused;
+      return log_once("refused_" + refusal->kind,
+                      "refused a trajectory (" + refusal->kind + "): " + refusal->detail);
+    }
+    metrics_store::SampleRecord s = sample_of(t.run_id(), t.version(), t, wire::unix_now());
+    if (auto ok = metrics_store::check_sample(s); !ok)
+      return log_once("sample", ok.error().message);
+    for (auto& [key, a] : actors)
+      if (key.first == s.run_id && key.second == s.actor_id) ++a.samples;
+    batch.push_back(std::move(s));
+  }
+
+  void on_iteration(const msg::Iteration& it) {
+    if (!wanted(it.run_id())) return;
+    RunState& r = runs[it.run_id()];
+    if (!same_learner(r, it.run_id(), it.learner_id(), "iteration records")) return;
+    flush();  // live rows of the version go before the record settles it
+    r.settled.insert(it.version());
+    writer_.push(iteration_job(it));
+  }
+
+  void on_status(const msg::Status& st) {
+    if (st.run_id().empty() || !wanted(st.run_id())) return;
+    const std::string id = st.host() + ":" + std::to_string(st.pid());
+    metrics_store::ActorRecord& a = actors[{st.run_id(), id}];
+    const double now = static_cast<double>(st.time_ns()) * 1e-9;
+    if (a.actor_id.empty()) a.first_seen_unix_s = now;
+    a.run_id = st.run_id();
+    a.actor_id = id;
+    a.role = st.role();
+    a.host = st.host();
+    a.last_seen_unix_s = now;
+  }
+
+  void flush() {
+    if (batch.empty()) return;
+    ArchiveJob job;
+    job.kind = ArchiveJob::Kind::kSamples;
+    job.samples = std::move(batch);
+    batch.clear();
+    writer_.push(std::move(job));
+  }
+
+  void push_actors() {
+    ArchiveJob job;
+    job.kind = ArchiveJob::Kind::kActors;
+    for (const auto& [key, a] : actors) job.actors.push_back(a);
+    if (!job.actors.empty()) writer_.push(std::move(job));
+  }
+
+  void log_once(const std::string& kind, const std::string& message) {
+    if (logged_.insert(kind).second)
+      std::fprintf(stderr, "dancerl evaluator: %s (logged once)\n", message.c_str());
+  }
+
+  std::map<std::string, RunState> runs;
+  std::map<std::pair<std::string, std::string>, metrics_store::ActorRecord> actors;
+  std::vector<metrics_store::SampleRecord> batch;
+  EvaluatorReport report;
+
+ private:
+  const EvaluatorOptions& o_;
+  ArchiveWriter& writer_;
+  std::set<std::string> logged_;
+  std::set<uint64_t> conflicts_logged_;
+};
+
+// The report at exit: the writer's committed counts and what is missing.
+void finish_report(EvaluatorReport& report, const ArchiveWriter& writer) {
+  const ArchiveCounts c = writer.counts();
+  report.samples = c.samples;
+  report.iterations = c.iterations;
+  report.evaluations = c.evaluations;
+  report.unwritten = c.queued + c.refused;
+  report.lost = c.lost;
+  report.last_error = c.last_error;
+  report.complete = report.unwritten == 0 && report.lost == 0 && report.failed_evaluations == 0;
+}
 
 }  // namespace
 
@@ -86,7 +285,8 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   if (!catalog_reader) return std::unexpected(catalog_reader.error());
   auto weights_reader = bus::Reader<msg::WeightsPubSubType>::create(*participant, wire::kWeightsTopic, "weights_reader");
   if (!weights_reader) return std::unexpected(weights_reader.error());
-  auto trajectory_reader = bus::Reader<msg::TrajectoryPubSubType>::create(*participant, wire::kTrajectoriesTopic, "trajectory_reader");
+  auto trajectory_reader = bus::Reader<msg::TrajectoryPubSubType>::create(
+      *participant, wire::kTrajectoriesTopic, "trajectory_reader", /*best_effort=*/true);
   if (!trajectory_reader) return std::unexpected(trajectory_reader.error());
   auto iteration_reader = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
   if (!iteration_reader) return std::unexpected(iteration_reader.error());
@@ -95,17 +295,10 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
 
+  ArchiveWriter writer(std::move(*store), o.queue_capacity);
   EvaluationWorker worker(o.threads, {.windows_per_track = o.windows_per_track, .corpus_dir = o.corpus_dir},
                           truth ? &*truth : nullptr);
-  EvaluatorReport report;
-  std::map<std::string, RunState> runs;
-  std::map<std::pair<std::string, std::string>, metrics_store::ActorRecord> actors;
-  std::set<std::string> logged;
-  auto log_once = [&](const std::string& kind, const std::string& message) {
-    if (logged.insert(kind).second) std::fprintf(stderr, "dancerl evaluator: %s (logged once)\n", message.c_str());
-  };
-  auto wanted = [&](const std::string& run) { return o.run.empty() || run == o.run; };
-  std::vector<metrics_store::SampleRecord> batch;
+  Intake in(o, writer);
   auto last_flush = Clock::now();
   auto last_beat = Clock::now() - std::chrono::seconds(10);
   uint64_t seq = 0;
@@ -113,132 +306,46 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   std::optional<Clock::time_point> finish_at;  // a last second of reading, then exit
 
   while (!stop.load() && !finished) {
-    (*trajectory_reader)->wait(std::chrono::milliseconds(100));
+    (*iteration_reader)->wait(std::chrono::milliseconds(100));
     std::vector<msg::Catalog> catalogs;
     (*catalog_reader)->take(catalogs);
-    for (msg::Catalog& c : catalogs) {
-      if (!wanted(c.run_id())) continue;
-      if (auto ok = wire::check_catalog(c); !ok) {
-        log_once("catalog", ok.error().message);
-        continue;
-      }
-      runs[c.run_id()].catalog = std::move(c);
-    }
+    for (msg::Catalog& c : catalogs) in.on_catalog(c);
     std::vector<msg::Weights> weights;
     (*weights_reader)->take(weights);
-    for (const msg::Weights& w : weights) {
-      if (!wanted(w.run_id())) continue;
-      auto model = wire::read_weights(w);
-      if (!model) {
-        log_once("weights", model.error().message);
-        continue;
-      }
-      RunState& r = runs[w.run_id()];
-      r.version = w.version();
-      const bool last = o.exit_after_version >= 0 && w.version() == static_cast<uint32_t>(o.exit_after_version);
-      if (((o.eval_every > 0 && w.version() % static_cast<uint32_t>(o.eval_every) == 0) || last) &&
-          !r.evaluated.count(w.version()) && !r.queued.count(w.version())) {
-        r.pending.emplace(w.version(), *model);
-        r.queued.insert(w.version());
-      }
-      r.model = std::move(*model);
-    }
+    for (const msg::Weights& w : weights) in.on_weights(w);
     std::vector<msg::Trajectory> trajectories;
     (*trajectory_reader)->take(trajectories);
-    for (const msg::Trajectory& t : trajectories) {
-      if (!wanted(t.run_id())) continue;
-      metrics_store::SampleRecord s;
-      s.run_id = t.run_id();
-      s.version = t.version();
-      s.task_id = t.task_id();
-      s.actor_id = t.actor_id();
-      s.track_id = t.track_id();
-      s.start_frame = t.start_frame();
-      s.seed = t.seed();
-      s.r_imit = t.r_imit();
-      s.r_anti = t.r_anti();
-      s.r_policy = t.r_policy();
-      s.failed = t.failed();
-      for (const msg::NamedValue& v : t.metrics()) s.metrics.emplace_back(v.name(), v.value());
-      s.sample_seconds = t.sample_seconds();
-      s.score_seconds = t.score_seconds();
-      s.received_unix_s = wire::unix_now();
-      const RunState& r = runs[t.run_id()];
-      std::optional<wire::Refusal> refusal;
-      if (r.model) refusal = wire::check_trajectory(t, t.run_id(), r.model->config, r.model->sampler.steps);
-      s.accepted = !refusal.has_value();
-      if (refusal) {
-        s.refusal = refusal->kind;
-        ++report.refused;
-        log_once("refused_" + refusal->kind, "refused a trajectory (" + refusal->kind + "): " + refusal->detail);
-        // Non-finite values are not archived as numbers.
-        if (refusal->kind == "nan") s.r_imit = s.r_anti = s.r_policy = 0, s.metrics.clear();
-      }
-      batch.push_back(std::move(s));
-    }
+    for (const msg::Trajectory& t : trajectories) in.on_trajectory(t);
     std::vector<msg::Iteration> iterations;
     (*iteration_reader)->take(iterations);
-    for (const msg::Iteration& it : iterations) {
-      if (!wanted(it.run_id())) continue;
-      metrics_store::RunRecord run;
-      run.run_id = it.run_id();
-      run.started_unix_s = it.time_unix_s();
-      for (const msg::NamedValue& p : it.params()) run.params.emplace_back(p.name(), shortest_number(p.value()));
-      if (auto ok = store->put(run); !ok) log_once("db_run", ok.error().message);
-      metrics_store::IterationRecord rec;
-      rec.run_id = it.run_id();
-      rec.version = it.version();
-      rec.samples = it.samples();
-      rec.skipped = it.skipped();
-      for (const msg::NamedValue& v : it.metrics())
-        if (std::isfinite(v.value())) rec.metrics.emplace_back(v.name(), v.value());
-      for (const msg::Count& c : it.dropped()) rec.dropped.emplace_back(c.name(), static_cast<int64_t>(c.value()));
-      rec.finished_unix_s = it.time_unix_s();
-      if (auto ok = store->put(rec); !ok) log_once("db_iteration", ok.error().message);
-      else ++report.iterations;
-    }
+    for (const msg::Iteration& it : iterations) in.on_iteration(it);
     std::vector<msg::Status> statuses;
     (*status_reader)->take(statuses);
-    for (const msg::Status& st : statuses) {
-      if (st.run_id().empty() || !wanted(st.run_id())) continue;
-      const std::string id = st.host() + ":" + std::to_string(st.pid());
-      metrics_store::ActorRecord& a = actors[{st.run_id(), id}];
-      const double now = static_cast<double>(st.time_ns()) * 1e-9;
-      if (a.actor_id.empty()) a.first_seen_unix_s = now;
-      a.run_id = st.run_id();
-      a.actor_id = id;
-      a.role = st.role();
-      a.host = st.host();
-      a.last_seen_unix_s = now;
-    }
-    // Samples: one transaction every second (or 64 rows); actors: with them.
-    if (!batch.empty() && (batch.size() >= 64 || Clock::now() - last_flush > std::chrono::seconds(1))) {
-      for (const metrics_store::SampleRecord& s : batch)
-        for (auto& [key, a] : actors)
-          if (key.first == s.run_id && key.second == s.actor_id) ++a.samples;
-      if (auto ok = store->append(batch); !ok) log_once("db_samples", ok.error().message);
-      else report.samples += static_cast<int64_t>(batch.size());
-      batch.clear();
-    }
+    for (const msg::Status& st : statuses) in.on_status(st);
+    // Samples: one transaction every second (or 64 rows); processes with them.
+    if (in.batch.size() >= 64 || Clock::now() - last_flush > std::chrono::seconds(1)) in.flush();
     if (Clock::now() - last_flush > std::chrono::seconds(1)) {
-      for (const auto& [key, a] : actors)
-        if (auto ok = store->upsert(a); !ok) log_once("db_actor", ok.error().message);
+      in.push_actors();
       last_flush = Clock::now();
     }
     // Evaluations.
     if (auto done = worker.take()) {
       if (!*done) {
-        log_once("evaluation", "evaluation failed: " + done->error().message);
+        ++in.report.failed_evaluations;
+        std::fprintf(stderr, "dancerl evaluator: ARCHIVE INCOMPLETE: evaluation failed: %s\n",
+                     done->error().message.c_str());
       } else {
-        if (auto ok = store->put(**done); !ok) log_once("db_evaluation", ok.error().message);
-        ++report.evaluations;
-        runs[(*done)->run_id].evaluated.insert(static_cast<uint32_t>((*done)->version));
+        in.runs[(*done)->run_id].evaluated.insert(static_cast<uint32_t>((*done)->version));
         if (o.verbose) std::fprintf(stderr, "dancerl evaluator: evaluated v%lld of %s\n",
                                     static_cast<long long>((*done)->version), (*done)->run_id.c_str());
+        ArchiveJob job;
+        job.kind = ArchiveJob::Kind::kEvaluation;
+        job.evaluation = std::move(**done);
+        writer.push(std::move(job));
       }
     }
     if (!worker.busy())
-      for (auto& [run_id, r] : runs)
+      for (auto& [run_id, r] : in.runs)
         if (r.catalog && !r.pending.empty()) {
           auto first = r.pending.begin();
           worker.start(*r.catalog, std::move(first->second), run_id, first->first);
@@ -249,28 +356,44 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       // The newest weights taken of its run (-1 for none, or when it archives every run): a
       // learner holding its first version (--wait-for-evaluator) waits for this.
       int64_t holds = -1;
-      if (const auto r = runs.find(o.run); !o.run.empty() && r != runs.end() && r->second.model) holds = r->second.version;
+      if (const auto r = in.runs.find(o.run);
+          !o.run.empty() && r != in.runs.end() && r->second.model)
+        holds = r->second.version;
+      const ArchiveCounts c = writer.counts();
+      const char* state = c.retrying      ? "database failing"
+                          : worker.busy() ? "evaluating"
+                                          : "archiving";
       const msg::Status s =
-          wire::make_status(o.run, "evaluator", seq++, holds, worker.busy() ? "evaluating" : "archiving",
-                            {{"samples", static_cast<double>(report.samples)},
-                             {"iterations", static_cast<double>(report.iterations)},
-                             {"evaluations", static_cast<double>(report.evaluations)},
-                             {"refused", static_cast<double>(report.refused)}});
+          wire::make_status(o.run, "evaluator", seq++, holds, state,
+                            {{"samples", static_cast<double>(c.samples)},
+                             {"iterations", static_cast<double>(c.iterations)},
+                             {"evaluations", static_cast<double>(c.evaluations)},
+                             {"refused", static_cast<double>(in.report.refused)},
+                             {"queued", static_cast<double>(c.queued)},
+                             {"lost", static_cast<double>(c.lost)},
+                             {"db_failures", static_cast<double>(c.failures)},
+                             {"conflicts", static_cast<double>(in.report.conflicts)}});
       (void)(*status_writer)->write(s);
       last_beat = Clock::now();
     }
-    if (o.exit_after_version >= 0)
-      for (const auto& [run_id, r] : runs)
-        if (r.version >= static_cast<uint32_t>(o.exit_after_version) && !worker.busy() && r.pending.empty() &&
-            batch.empty() && r.evaluated.count(static_cast<uint32_t>(o.exit_after_version)) &&
-            !finish_at)
+    if (o.exit_after_version >= 0 && !finish_at)
+      for (const auto& [run_id, r] : in.runs)
+        if (r.version >= static_cast<uint32_t>(o.exit_after_version) && !worker.busy() &&
+            r.pending.empty() && in.batch.empty() &&
+            r.evaluated.count(static_cast<uint32_t>(o.exit_after_version)))
           finish_at = Clock::now() + std::chrono::seconds(1);
     if (finish_at && Clock::now() > *finish_at) finished = true;
   }
-  if (!batch.empty())
-    if (auto ok = store->append(batch); ok) report.samples += static_cast<int64_t>(batch.size());
-  for (const auto& [key, a] : actors) (void)store->upsert(a);
-  return report;
+  in.flush();
+  in.push_actors();
+  const auto ms = [](double s) {
+    return std::chrono::milliseconds(static_cast<int64_t>(s * 1000));
+  };
+  if (!writer.drain(ms(o.drain_s), ms(o.lock_wait_s)))
+    std::fprintf(stderr, "dancerl evaluator: gave up writing %s: %s\n", o.db.c_str(),
+                 writer.counts().last_error.c_str());
+  finish_report(in.report, writer);
+  return in.report;
 }
 
 }  // namespace dancerl::evaluator

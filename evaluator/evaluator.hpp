@@ -1,8 +1,16 @@
 #pragma once
 // `dancerl evaluator --db FILE`: the only writer of the metrics database. Archives every
-// trajectory (as a sample row), every iteration, every process seen on dancerl/status, and
-// every `eval_every` versions runs the fixed-seed evaluation (evaluation.hpp) on a thread
-// of its own, so the topics keep being read while it runs.
+// iteration with the samples the learner used for it (the iteration record carries them:
+// what the learner accepted is what the archive holds, once, even for trajectories the
+// evaluator never saw), every process seen on dancerl/status, and every `eval_every`
+// versions runs the fixed-seed evaluation (evaluation.hpp) on a thread of its own. The
+// trajectories it reads (best effort: an actor never waits for it) only show the samples of
+// the open version early. The topics are read by one thread and the file written by
+// another (archive_writer.hpp), so a locked or failing file never stops the reading.
+//
+// Weights, records and trajectories of one learner per run are taken (Weights::learner_id,
+// the first seen): a second learner publishing under the run's id is refused and counted as
+// a conflict, shown on the status topic.
 
 #include <atomic>
 #include <cstdint>
@@ -23,11 +31,19 @@ struct EvaluatorOptions {
   std::string corpus_dir = "corpus";  // ground truth for Div/FID ("" or missing: skipped)
   int exit_after_version = -1;        // exit once this version is evaluated and archived
   bool verbose = false;
+  size_t queue_capacity = 4096;       // records waiting for the file at most (archive_writer.hpp)
+  double drain_s = 15;                // at exit: how long a failing file (not a lock) is retried
+  double lock_wait_s = 600;           // at exit: how long a locked file is waited for
   bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
 };
 
+// Committed rows only. `complete` is false when anything the evaluator took was not written
+// (the queue was full, the file kept failing at exit) or an evaluation failed.
 struct EvaluatorReport {
   int64_t samples = 0, iterations = 0, evaluations = 0, refused = 0;
+  int64_t unwritten = 0, lost = 0, failed_evaluations = 0, conflicts = 0;
+  bool complete = true;
+  std::string last_error;  // of the file, when it failed
 };
 
 Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& options, const std::atomic<bool>& stop);

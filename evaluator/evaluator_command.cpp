@@ -29,6 +29,15 @@ void add_evaluator_commands(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "Evaluation threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   cmd->add_option("--corpus", o->corpus_dir, "Corpus whose test clips are the ground truth of Div/FID")->capture_default_str();
   cmd->add_option("--exit-after-version", o->exit_after_version, "Exit once this version is archived (and evaluated)");
+  cmd->add_option("--queue", o->queue_capacity,
+                  "Records that may wait for the database (a longer lock or "
+                  "failure loses what does not fit, and says so)")
+      ->check(CLI::Range(1, 1 << 24))
+      ->capture_default_str();
+  cmd->add_option("--lock-wait", o->lock_wait_s,
+                  "At exit: seconds to wait out a lock on the database")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
   add_security_options(cmd, o->security, "evaluator");
   on_run(cmd, [o] {
@@ -39,6 +48,22 @@ void add_evaluator_commands(CLI::App& app) {
     std::fprintf(stderr, "dancerl evaluator: %lld samples (%lld refused), %lld iterations, %lld evaluations archived\n",
                  static_cast<long long>(result->samples), static_cast<long long>(result->refused),
                  static_cast<long long>(result->iterations), static_cast<long long>(result->evaluations));
+    if (result->conflicts > 0)
+      std::fprintf(
+          stderr,
+          "dancerl evaluator: refused %lld messages of a second learner under the run's id\n",
+          static_cast<long long>(result->conflicts));
+    if (!result->complete) {
+      std::fprintf(stderr,
+                   "dancerl: error: %s: the archive is incomplete: %lld records not written, %lld "
+                   "lost to a full "
+                   "queue, %lld evaluations failed%s%s\n",
+                   o->db.c_str(), static_cast<long long>(result->unwritten),
+                   static_cast<long long>(result->lost),
+                   static_cast<long long>(result->failed_evaluations),
+                   result->last_error.empty() ? "" : "; last error: ", result->last_error.c_str());
+      return 3;
+    }
     return 0;
   });
 }

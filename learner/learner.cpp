@@ -15,6 +15,7 @@
 #include <mutex>
 #include <numeric>
 #include <optional>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -29,8 +30,6 @@
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
 #include "storage/corpus/manifest.hpp"
-
-#include <algorithm>
 
 namespace dancerl::learner {
 
@@ -144,6 +143,25 @@ std::vector<msg::Task> make_tasks(const Music& music, const LearnerOptions& o, u
     }
   }
   return tasks;
+}
+
+// What the iteration record says of a sample it used (the evaluator archives it from this).
+msg::AcceptedSample accepted_sample(const msg::Trajectory& t) {
+  msg::AcceptedSample a;
+  a.task_id(t.task_id());
+  a.actor_id(t.actor_id());
+  a.track_id(t.track_id());
+  a.start_frame(t.start_frame());
+  a.seed(t.seed());
+  a.r_imit(t.r_imit());
+  a.r_anti(t.r_anti());
+  a.r_policy(t.r_policy());
+  a.failed(t.failed());
+  a.metrics(t.metrics());
+  a.sample_seconds(t.sample_seconds());
+  a.score_seconds(t.score_seconds());
+  a.received_unix_s(wire::unix_now());
+  return a;
 }
 
 msg::NamedValue named(const std::string& name, double value) {
@@ -283,6 +301,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     rl.model.state.adam = nn::AdamState<float>::zeros(static_cast<Index>(rl.model.state.params.size()));
     rl.model.state.step = 0;
   }
+  // The identity of this learner on the topics (Weights::learner_id), kept in the state: a
+  // random draw that touches neither the model nor the run's seeds.
+  while (rl.learner_id == 0)
+    rl.learner_id = (static_cast<uint64_t>(std::random_device{}()) << 32) ^ std::random_device{}();
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(state_path).parent_path(), ec);
 
@@ -426,8 +448,9 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     const auto t_publish = Clock::now();
     const std::vector<msg::Task> tasks = make_tasks(*music, o, rl.seed, rl.version);
     wire_model.params = rl.model.state.params;
-    if (auto w = (*weights_writer)->write(wire::make_weights(o.run, rl.version, wire_model, tasks)); !w)
-      return std::unexpected(w.error());
+    msg::Weights weights = wire::make_weights(o.run, rl.version, wire_model, tasks);
+    weights.learner_id(rl.learner_id);
+    if (auto w = (*weights_writer)->write(weights); !w) return std::unexpected(w.error());
     msg::Progress progress;
     progress.run_id(o.run);
     progress.version(rl.version);
@@ -445,6 +468,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     std::vector<Sample> samples(tasks.size());
     std::vector<bool> have(tasks.size(), false);
     std::vector<NamedValues> sample_metrics(tasks.size());
+    std::vector<msg::AcceptedSample> accepted_samples(tasks.size());  // the iteration record's
     size_t accepted = 0;
     set_counters(accepted, tasks.size());
     std::vector<msg::Trajectory> incoming;
@@ -457,6 +481,11 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       for (const msg::Trajectory& t : incoming) {
         if (t.run_id() != o.run) {
           drop(dropped, t.actor_id(), "wrong_run", "run '" + t.run_id() + "' from " + t.actor_id());
+          continue;
+        }
+        if (t.learner_id() != rl.learner_id) {
+          drop(dropped, t.actor_id(), "wrong_learner",
+               "weights of another learner under run '" + o.run + "', from " + t.actor_id());
           continue;
         }
         if (t.version() != rl.version) {
@@ -510,6 +539,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
             rl.model, Matrix<float>(music->features.at(t.track_id()).middleRows(t.start_frame(), rl.model.config.frames)));
         s.r_imit = *r_imit;
         s.r_anti = *r_anti;
+        accepted_samples[t.task_id()] = accepted_sample(t);
         sample_metrics[t.task_id()] = std::move(metrics);
         have[t.task_id()] = true;
         ++accepted;
@@ -604,6 +634,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     for (const auto& [name, value] : params) settings.push_back(named(name, value));
     it.params(std::move(settings));
     it.time_unix_s(wire::unix_now());
+    it.learner_id(rl.learner_id);
+    it.accepted(std::move(accepted_samples));
     (void)(*iteration_writer)->write(it);
     save_last_iteration(state_path, it);
     // The record reaches the evaluator before the next version's weights reach the actors

@@ -133,15 +133,27 @@ class Reader {
  public:
   using Message = typename PubSubType::type;
 
+  // `best_effort`: the profile's QoS but best-effort reliability, for a reader that only
+  // watches (a reliable writer never waits for it, nor for it to die when it is stopped).
   static Result<std::unique_ptr<Reader>> create(std::shared_ptr<Participant> participant,
                                                 const std::string& topic_name,
-                                                const std::string& profile) {
+                                                const std::string& profile,
+                                                bool best_effort = false) {
     auto topic = participant->topic(topic_name,
                                     eprosima::fastdds::dds::TypeSupport(new PubSubType()));
     if (!topic) return std::unexpected(topic.error());
     std::unique_ptr<Reader> reader(new Reader(participant));
-    reader->reader_ = participant->subscriber()->create_datareader_with_profile(
-        *topic, profile, &reader->listener_, eprosima::fastdds::dds::StatusMask::data_available());
+    eprosima::fastdds::dds::Subscriber* subscriber = participant->subscriber();
+    const auto mask = eprosima::fastdds::dds::StatusMask::data_available();
+    eprosima::fastdds::dds::DataReaderQos qos;
+    if (!best_effort)
+      reader->reader_ =
+          subscriber->create_datareader_with_profile(*topic, profile, &reader->listener_, mask);
+    else if (subscriber->get_datareader_qos_from_profile(profile, qos) ==
+             ReturnCode_t::RETCODE_OK) {
+      qos.reliability().kind = eprosima::fastdds::dds::BEST_EFFORT_RELIABILITY_QOS;
+      reader->reader_ = subscriber->create_datareader(*topic, qos, &reader->listener_, mask);
+    }
     if (reader->reader_ == nullptr)
       return fail("cannot create a reader on " + topic_name + " with QoS profile '" + profile + "' (" +
                   participant->entity_failure_hint() + ")");

@@ -29,6 +29,7 @@ Connection::~Connection() {
 
 Error Connection::error(std::string_view what, int code) const {
   std::string message = path_ + ": " + std::string(what) + ": " + sqlite3_errmsg(db_);
+  last_failure_ = code & 0xff;
   switch (code & 0xff) {
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
@@ -43,6 +44,9 @@ Error Connection::error(std::string_view what, int code) const {
       break;
     case SQLITE_READONLY:
       message += " (opened read-only, or the file or its folder is not writable)";
+      break;
+    case SQLITE_FULL:
+      message += " (the disk holding it is full)";
       break;
     default:
       break;
@@ -74,6 +78,7 @@ Result<sqlite3_stmt*> Connection::prepare(const std::string& sql, std::string_vi
 }
 
 Status Connection::transaction(const std::function<Status()>& body, std::string_view what) {
+  last_failure_ = SQLITE_OK;
   if (auto begun = exec("BEGIN IMMEDIATE", what); !begun) return begun;
   Status result;
   try {

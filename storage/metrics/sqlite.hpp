@@ -45,6 +45,10 @@ class Connection {
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT; rolls back when it fails (or throws).
   Status transaction(const std::function<Status()>& body, std::string_view what);
 
+  // SQLite's primary result code of the last failure error() described (SQLITE_BUSY,
+  // SQLITE_FULL, ...), so a caller can tell a lock that will pass from a full disk.
+  int last_failure() const { return last_failure_; }
+
   sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }
   int busy_timeout_ms() const { return busy_timeout_ms_; }
@@ -56,6 +60,7 @@ class Connection {
   sqlite3* db_;
   std::string path_;
   int busy_timeout_ms_;
+  mutable int last_failure_ = SQLITE_OK;
   std::unordered_map<std::string, StatementPtr> statements_;
 };
 

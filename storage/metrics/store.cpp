@@ -95,6 +95,12 @@ Status check_schema(Connection& db, bool read_only) {
     return fail_file(db.path(), "metrics schema version " + std::to_string(*version) +
                                     "; this dancerl reads version " +
                                     std::to_string(kSchemaVersion));
+  // A damaged file can still answer the reads above and serve wrong rows later.
+  const auto check = read_text(db, "PRAGMA quick_check(1)", "checking the file");
+  if (!check) return std::unexpected(check.error());
+  if (*check != "ok")
+    return fail_file(db.path(), "damaged metrics database (quick_check: " + *check +
+                                    "): restore it or start a new database");
   return {};
 }
 
@@ -154,6 +160,32 @@ Status put_metrics(Connection& db, std::string_view run_id, std::string_view sou
   return {};
 }
 
+// One sample row and its metrics; a stored key is left as it is (the first copy wins).
+Status insert_sample(Connection& db, const SampleRecord& s) {
+  if (auto e = ensure_run(db, s.run_id); !e) return e;
+  const auto insert = db.prepare(
+      "INSERT INTO samples (run_id, version, task_id, actor_id, track_id, start_frame, "
+      "seed, accepted, refusal, failed, r_imit, r_anti, r_policy, sample_seconds, "
+      "score_seconds, received_unix_s) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+      "?, ?) ON CONFLICT (run_id, version, task_id, actor_id) DO NOTHING",
+      "writing a sample");
+  if (!insert) return std::unexpected(insert.error());
+  Query query(db, *insert, "writing a sample");
+  query.arg(s.run_id).arg(s.version).arg(s.task_id).arg(s.actor_id).arg(s.track_id);
+  query.arg(s.start_frame).arg(std::bit_cast<int64_t>(s.seed)).arg(s.accepted);
+  query.arg(s.refusal).arg(s.failed).arg(s.r_imit).arg(s.r_anti).arg(s.r_policy);
+  query.arg(s.sample_seconds).arg(s.score_seconds).arg(s.received_unix_s);
+  if (auto r = query.run(); !r) return r;
+  if (query.changes() == 0) return {};  // a replay: the first copy stays
+  const int64_t sample_id = sqlite3_last_insert_rowid(db.handle());
+  for (const auto& [key, value] : s.metrics)
+    if (auto r = run_sql(db, "INSERT INTO sample_metrics (sample_id, key, value) VALUES (?, ?, ?)",
+                         "writing a sample metric", sample_id, std::string_view(key), value);
+        !r)
+      return r;
+  return {};
+}
+
 }  // namespace
 
 Status check_sample(const SampleRecord& sample) {
@@ -167,6 +199,10 @@ MetricsStore::~MetricsStore() = default;
 
 const std::string& MetricsStore::path() const {
   return impl_->db->path();
+}
+
+int MetricsStore::last_failure() const {
+  return impl_->db->last_failure();
 }
 
 Result<MetricsStore> MetricsStore::open(const std::string& path, const OpenOptions& options) {
@@ -192,35 +228,60 @@ Status MetricsStore::append(std::span<const SampleRecord> samples) {
   Connection& db = *impl_->db;
   return db.transaction(
       [&]() -> Status {
-        for (const SampleRecord& s : samples) {
-          if (auto e = ensure_run(db, s.run_id); !e) return e;
-          const auto insert = db.prepare(
-              "INSERT INTO samples (run_id, version, task_id, actor_id, track_id, start_frame, "
-              "seed, accepted, refusal, failed, r_imit, r_anti, r_policy, sample_seconds, "
-              "score_seconds, received_unix_s) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
-              "?, ?) ON CONFLICT (run_id, version, task_id, actor_id) DO NOTHING",
-              "writing a sample");
-          if (!insert) return std::unexpected(insert.error());
-          Query query(db, *insert, "writing a sample");
-          query.arg(s.run_id).arg(s.version).arg(s.task_id).arg(s.actor_id).arg(s.track_id);
-          query.arg(s.start_frame).arg(std::bit_cast<int64_t>(s.seed)).arg(s.accepted);
-          query.arg(s.refusal).arg(s.failed).arg(s.r_imit).arg(s.r_anti).arg(s.r_policy);
-          query.arg(s.sample_seconds).arg(s.score_seconds).arg(s.received_unix_s);
-          if (auto r = query.run(); !r) return r;
-          if (query.changes() == 0) continue;  // a replay: the first copy stays
-          const int64_t sample_id = sqlite3_last_insert_rowid(db.handle());
-          for (const auto& [key, value] : s.metrics)
-            if (auto r =
-                    run_sql(db,
-                            "INSERT INTO sample_metrics (sample_id, key, value) "
-                            "VALUES (?, ?, ?)",
-                            "writing a sample metric", sample_id, std::string_view(key), value);
-                !r)
-              return r;
-        }
+        for (const SampleRecord& s : samples)
+          if (auto e = insert_sample(db, s); !e) return e;
         return {};
       },
       "writing " + std::to_string(samples.size()) + " samples");
+}
+
+Status MetricsStore::settle(std::string_view run_id, int64_t version,
+                            std::span<const SampleRecord> accepted) {
+  const std::string record =
+      "the samples of version " + std::to_string(version) + " of '" + std::string(run_id) + "'";
+  std::set<std::pair<int64_t, std::string>> keep;
+  for (size_t i = 0; i < accepted.size(); ++i) {
+    const SampleRecord& s = accepted[i];
+    if (auto c = check_sample(s, "sample " + std::to_string(i) + " of " + record); !c)
+      return fail_file(path(), c.error().message);
+    if (s.run_id != run_id || s.version != version)
+      return fail_file(path(), record + ": sample " + std::to_string(i) + " is of another version");
+    keep.emplace(s.task_id, s.actor_id);
+  }
+  Connection& db = *impl_->db;
+  return db.transaction(
+      [&]() -> Status {
+        if (auto e = ensure_run(db, run_id); !e) return e;
+        for (const SampleRecord& s : accepted)
+          if (auto e = insert_sample(db, s); !e) return e;
+        const auto rows = db.prepare(
+            "SELECT sample_id, task_id, actor_id FROM samples WHERE run_id = ? AND version = ?",
+            "reading a version's samples");
+        if (!rows) return std::unexpected(rows.error());
+        std::vector<int64_t> others;
+        {
+          Query query(db, *rows, "reading a version's samples");
+          query.arg(run_id).arg(version);
+          while (true) {
+            const auto row = query.step();
+            if (!row) return std::unexpected(row.error());
+            if (!*row) break;
+            if (!keep.count({query.int64(1), query.text(2)})) others.push_back(query.int64(0));
+          }
+        }
+        for (const int64_t id : others) {
+          if (auto e = run_sql(db, "DELETE FROM sample_metrics WHERE sample_id = ?",
+                               "removing a sample's metrics", id);
+              !e)
+            return e;
+          if (auto e =
+                  run_sql(db, "DELETE FROM samples WHERE sample_id = ?", "removing a sample", id);
+              !e)
+            return e;
+        }
+        return {};
+      },
+      "writing " + record);
 }
 
 Status MetricsStore::put(const RunRecord& run) {

@@ -66,7 +66,8 @@ Status check_sample(const SampleRecord& sample);
 class MetricsStore {
  public:
   // Opens (and unless read-only, creates) the database at `path`: creates the schema in an
-  // empty file, refuses a file of another schema version or another application, and sets
+  // empty file, refuses a file of another schema version or another application or one
+  // that PRAGMA quick_check finds damaged, and sets
   // WAL journal mode, synchronous=NORMAL (a power cut may lose the last commits, never
   // corrupt the file), foreign keys and the busy timeout.
   static Result<MetricsStore> open(const std::string& path, const OpenOptions& options = {});
@@ -82,6 +83,12 @@ class MetricsStore {
   // ids, empty or repeated metric keys): one bad record refuses the whole batch and its
   // error names the record's index.
   Status append(std::span<const SampleRecord> samples);
+  // The samples the learner used for the update of `version` (its iteration record's
+  // accepted samples): each is added unless its key is stored already, and every other
+  // sample row of (run_id, version) is removed, so a version holds exactly the learner's
+  // samples, one per task, whatever the evaluator had seen of the trajectories (missed ones,
+  // copies from a second actor, the work of a redone version). One transaction.
+  Status settle(std::string_view run_id, int64_t version, std::span<const SampleRecord> accepted);
   // The run and its params. The run's start time is the earliest one seen; params are
   // updated to the newest values (a resumed run may change them).
   Status put(const RunRecord& run);
@@ -122,6 +129,9 @@ class MetricsStore {
   Result<Counts> counts(std::string_view run_id = {}) const;
 
   const std::string& path() const;
+  // SQLite's primary result code of the last failed write (SQLITE_OK when it failed for
+  // another reason, e.g. a refused record): SQLITE_BUSY and SQLITE_LOCKED pass with time.
+  int last_failure() const;
 
  private:
   struct Impl;

@@ -50,6 +50,7 @@ msg::Trajectory valid(const msg::Weights& w, const msg::Task& task) {
   t.r_anti(0.05 * task.id());
   t.r_policy(0.1);
   t.checksum(wire::trajectory_checksum(t));
+  t.learner_id(w.learner_id());
   return t;
 }
 

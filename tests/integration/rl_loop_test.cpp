@@ -14,8 +14,7 @@
 #include <string>
 
 #include "storage/metrics/store.hpp"
-#include "tests/support/run_command.hpp"
-#include "tests/support/text_file.hpp"
+#include "tests/integration/tiny_run.hpp"
 
 namespace dancerl {
 namespace {
@@ -30,13 +29,8 @@ class RlLoop : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("dancerl_rl_loop_" + std::to_string(getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // 10 tracks: 2 per style, so every style has a train and a test track.
-    const auto corpus = run_dancerl("corpus make --out " + (dir_ / "corpus").string() + " --tracks 10 --dancers 2");
-    ASSERT_EQ(corpus.exit_code, 0) << corpus.output;
-    const auto base = run_dancerl("pretrain --corpus " + (dir_ / "corpus").string() + " --out " +
-                                  (dir_ / "tiny.ckpt").string() +
-                                  " --preset tiny --steps 20 --warmup 5 --validation-windows 0 --threads 1");
-    ASSERT_EQ(base.exit_code, 0) << base.output;
+    const std::string error = testing::make_tiny_assets(dir_);
+    ASSERT_TRUE(error.empty()) << error;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static fs::path dir_;

@@ -1,0 +1,195 @@
+// The metrics archive of a whole `launch local` run (real processes over real DDS, a tiny
+// model) under what users and machines do to it: the database locked by another process in
+// the middle of the run, the evaluator killed, the disk of the database full, a second
+// learner started under the run's id. Afterwards the archive holds every iteration and each
+// of the samples the learner used exactly once, or launch says what is missing and fails.
+
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/mount.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <regex>
+
+#include "tests/integration/tiny_run.hpp"
+
+namespace dancerl {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using testing::archive_rows;
+using testing::Background;
+using testing::read_text;
+using testing::wait_until;
+
+class ArchiveFaults : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("dancerl_archive_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    error_ = testing::make_tiny_assets(dir_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  void SetUp() override { ASSERT_TRUE(error_.empty()) << error_; }
+
+  // `launch local` of run `run` with the tiny model: 2 actors, 4 samples an iteration.
+  static std::string launch_args(const std::string& run, const std::string& db, int iterations,
+                                 int eval_every, int domain_offset) {
+    return "launch local --actors 2 --iterations " + std::to_string(iterations) +
+           " --samples-per-iter 4 --samples-per-track 2 --ddim-steps 4 --eval-windows 1 "
+           "--learner-threads 1"
+           " --eval-every " +
+           std::to_string(eval_every) + " --run " + run + " --base " +
+           (dir_ / "tiny.ckpt").string() + " --corpus " + (dir_ / "corpus").string() + " --db " +
+           db + " --domain " + std::to_string(120 + (getpid() + domain_offset) % 80);
+  }
+  // Iteration lines launch has printed so far.
+  static int iterations_printed(const std::string& output) {
+    int n = 0;
+    for (size_t at = output.find("iteration "); at != std::string::npos;
+         at = output.find("iteration ", at + 1))
+      if (at == 0 || output[at - 1] == '\n') ++n;
+    return n;
+  }
+  static std::string log(const std::string& run, const std::string& role) {
+    return read_text(dir_ / "runs" / run / (role + ".log"));
+  }
+
+  static fs::path dir_;
+  static std::string error_;
+};
+fs::path ArchiveFaults::dir_;
+std::string ArchiveFaults::error_;
+
+// Another process holds the database's write lock (BEGIN EXCLUSIVE) in the middle of the
+// run for DANCERL_TEST_LOCK_S seconds (default 8), and at least until two more iterations
+// were made under it.
+TEST_F(ArchiveFaults, LockedDatabaseMidRunLosesNothing) {
+  const char* lock_env = std::getenv("DANCERL_TEST_LOCK_S");
+  const double lock_s = lock_env != nullptr ? std::atof(lock_env) : 8.0;
+  const std::string db = (dir_ / "lock.db").string();
+  Background launch(dir_, launch_args("lock", db, 6, 2, 0), dir_ / "lock.out");
+  ASSERT_TRUE(wait_until([&] { return archive_rows(db, "lock").iterations >= 1; }, 120s))
+      << launch.output();
+
+  sqlite3* holder = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &holder), SQLITE_OK);
+  sqlite3_busy_timeout(holder, 10000);
+  ASSERT_EQ(sqlite3_exec(holder, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(holder);
+  const auto locked_at = std::chrono::steady_clock::now();
+  const int before = iterations_printed(launch.output());
+  const int archived_before = static_cast<int>(archive_rows(db, "lock").iterations);
+  wait_until(
+      [&] {
+        return std::chrono::steady_clock::now() - locked_at > std::chrono::duration<double>(lock_s);
+      },
+      3600s);
+  wait_until([&] { return iterations_printed(launch.output()) >= std::min(6, before + 2); }, 120s);
+  const int during = iterations_printed(launch.output()) - before;
+  const int archived_during =
+      static_cast<int>(archive_rows(db, "lock").iterations) - archived_before;
+  const double held_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - locked_at).count();
+  sqlite3_exec(holder, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(holder);
+  const int code = launch.wait();
+  std::printf("[archive] lock held %.1f s: %d iterations made under it, %d archived under it\n",
+              held_s, during, archived_during);
+
+  ASSERT_EQ(code, 0) << launch.output() << log("lock", "evaluator");
+  EXPECT_GE(during, 1) << "no iteration was made while the database was locked";
+  EXPECT_EQ(archived_during, 0) << "rows were written through the lock";
+  const std::string evaluator = log("lock", "evaluator");
+  EXPECT_NE(evaluator.find("retrying"), std::string::npos) << evaluator;
+  EXPECT_NE(evaluator.find("written again"), std::string::npos) << evaluator;
+  const testing::ArchiveRows a = archive_rows(db, "lock");
+  testing::expect_complete(a, 6, 4);
+  EXPECT_EQ(a.evaluated, (std::set<int64_t>{0, 2, 4, 6}));
+  for (const char* actor : {"actor0", "actor1"})
+    EXPECT_NE(log("lock", actor).find(" 0 failed writes"), std::string::npos) << log("lock", actor);
+}
+
+// kill -9 of the evaluator after version 0 was evaluated: launch says so at once, starts it
+// again, and the restarted evaluator archives from the learner's records what it missed.
+TEST_F(ArchiveFaults, EvaluatorKilledIsRestartedAndFillsIn) {
+  const std::string db = (dir_ / "kill.db").string();
+  Background launch(dir_, launch_args("kill", db, 5, 100, 20), dir_ / "kill.out");
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto a = archive_rows(db, "kill");
+        return a.iterations >= 1 && a.evaluated.count(0);
+      },
+      120s))
+      << launch.output();
+  const pid_t evaluator = testing::find_process("evaluator", db);
+  ASSERT_GT(evaluator, 0);
+  ASSERT_EQ(kill(evaluator, SIGKILL), 0);
+  const int code = launch.wait();
+  const std::string out = launch.output();
+  ASSERT_EQ(code, 0) << out << log("kill", "evaluator");
+  EXPECT_NE(out.find("the evaluator killed by"), std::string::npos) << out;
+  EXPECT_NE(out.find("starting the evaluator again"), std::string::npos) << out;
+  const testing::ArchiveRows a = archive_rows(db, "kill");
+  testing::expect_complete(a, 5, 4);
+  EXPECT_EQ(a.evaluated, (std::set<int64_t>{0, 5}));
+}
+
+// The database on a tmpfs that fills in the middle of the run (needs root to mount).
+TEST_F(ArchiveFaults, FullDiskIsSaidAndNoCounterClaimsAMissingRow) {
+  if (geteuid() != 0) GTEST_SKIP() << "mounting a tmpfs needs root";
+  const fs::path mnt = dir_ / "small";
+  fs::create_directories(mnt);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs: " << std::strerror(errno);
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { umount2(at.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  const std::string db = (mnt / "full.db").string();
+  Background launch(dir_, launch_args("full", db, 6, 2, 40), dir_ / "full.out");
+  ASSERT_TRUE(wait_until([&] { return archive_rows(db, "full").iterations >= 1; }, 120s))
+      << launch.output();
+  // Fill what is left.
+  {
+    std::ofstream filler(mnt / "filler", std::ios::binary);
+    const std::string block(4096, 'x');
+    while (filler.write(block.data(), static_cast<std::streamsize>(block.size()))) filler.flush();
+  }
+  const int code = launch.wait();
+  fs::remove(mnt / "filler");  // the reads below need no space, but SQLite's shared memory file may
+  const std::string out = launch.output();
+  const std::string evaluator = log("full", "evaluator");
+  EXPECT_NE(code, 0) << out;
+  EXPECT_NE(out.find("the archive does not match the learner's records: missing"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(evaluator.find("the archive is incomplete"), std::string::npos) << evaluator;
+  EXPECT_NE(evaluator.find("full"), std::string::npos) << evaluator;
+  // The evaluator's counts are of rows in the file.
+  const std::regex summary(
+      R"((\d+) samples \(\d+ refused\), (\d+) iterations, (\d+) evaluations archived)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(evaluator, m, summary)) << evaluator;
+  const testing::ArchiveRows a = archive_rows(db, "full");
+  ASSERT_GE(a.iterations, 1);
+  EXPECT_LT(a.iterations, 6);
+  EXPECT_EQ(std::stoll(m[2]), a.iterations);
+  EXPECT_EQ(std::stoll(m[3]), a.evaluations);
+  EXPECT_LE(std::stoll(m[1]), a.samples);
+  std::printf(
+      "[archive] full disk: %lld of 6 iterations, %lld samples, %lld evaluations in the file; the "
+      "evaluator counted %s / %s / %s\n",
+      static_cast<long long>(a.iterations), static_cast<long long>(a.samples),
+      static_cast<long long>(a.evaluations), m[2].str().c_str(), m[1].str().c_str(),
+      m[3].str().c_str());
+}
+
+}  // namespace
+}  // namespace dancerl
