@@ -48,6 +48,7 @@ class Connection {
   // SQLite's primary result code of the last failure error() described (SQLITE_BUSY,
   // SQLITE_FULL, ...), so a caller can tell a lock that will pass from a full disk.
   int last_failure() const { return last_failure_; }
+  void forget_failure() { last_failure_ = SQLITE_OK; }
 
   sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }

@@ -220,6 +220,7 @@ Result<MetricsStore> MetricsStore::open(const std::string& path, const OpenOptio
 }
 
 Status MetricsStore::append(std::span<const SampleRecord> samples) {
+  impl_->db->forget_failure();
   for (size_t i = 0; i < samples.size(); ++i)
     if (auto c = check_sample(samples[i], "sample " + std::to_string(i) + " of the batch"); !c)
       return fail_file(path(), "refused a batch of " + std::to_string(samples.size()) +
@@ -237,6 +238,7 @@ Status MetricsStore::append(std::span<const SampleRecord> samples) {
 
 Status MetricsStore::settle(std::string_view run_id, int64_t version,
                             std::span<const SampleRecord> accepted) {
+  impl_->db->forget_failure();
   const std::string record =
       "the samples of version " + std::to_string(version) + " of '" + std::string(run_id) + "'";
   std::set<std::pair<int64_t, std::string>> keep;
@@ -285,6 +287,7 @@ Status MetricsStore::settle(std::string_view run_id, int64_t version,
 }
 
 Status MetricsStore::put(const RunRecord& run) {
+  impl_->db->forget_failure();
   if (auto c = check_id(run.run_id, "run_id", "run record"); !c)
     return fail_file(path(), c.error().message);
   std::set<std::string_view> seen;
@@ -317,6 +320,7 @@ Status MetricsStore::put(const RunRecord& run) {
 }
 
 Status MetricsStore::put(const IterationRecord& it) {
+  impl_->db->forget_failure();
   const std::string record = "iteration " + std::to_string(it.version) + " of '" + it.run_id + "'";
   if (auto c = check_id(it.run_id, "run_id", record); !c)
     return fail_file(path(), c.error().message);
@@ -361,6 +365,7 @@ Status MetricsStore::put(const IterationRecord& it) {
 }
 
 Status MetricsStore::put(const EvaluationRecord& ev) {
+  impl_->db->forget_failure();
   const std::string record = "evaluation " + std::to_string(ev.version) + " of '" + ev.run_id + "'";
   if (auto c = check_id(ev.run_id, "run_id", record); !c)
     return fail_file(path(), c.error().message);
@@ -385,6 +390,7 @@ Status MetricsStore::put(const EvaluationRecord& ev) {
 }
 
 Status MetricsStore::upsert(const ActorRecord& a) {
+  impl_->db->forget_failure();
   const std::string record = "actor '" + a.actor_id + "' of '" + a.run_id + "'";
   if (auto c = check_id(a.run_id, "run_id", record); !c)
     return fail_file(path(), c.error().message);

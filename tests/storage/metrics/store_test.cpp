@@ -386,3 +386,83 @@ TEST(MetricsStore, ReadOnlyNeverCreatesOrWrites) {
 
 }  // namespace
 }  // namespace dancerl::metrics_store
+
+namespace dancerl::metrics_store {
+namespace {
+
+using testing::make_sample;
+using testing::TempDir;
+
+// settle(): a version's rows become exactly the learner's samples, whatever was seen before.
+TEST(MetricsStoreSettle, AVersionHoldsExactlyTheLearnersSamples) {
+  TempDir dir;
+  auto store = MetricsStore::open(dir.file("m.db"));
+  ASSERT_TRUE(store);
+  const std::vector<SampleRecord> seen = {
+      make_sample("run", 3, 0, "h:1", 0.5), make_sample("run", 3, 0, "h:2", 0.7),
+      make_sample("run", 3, 1, "h:1", 0.6), make_sample("run", 4, 0, "h:1", 0.9)};
+  ASSERT_TRUE(store->append(seen));
+  // The learner used task 0 of h:2 (h:1's copy came second) and task 2, never seen here.
+  const std::vector<SampleRecord> used = {make_sample("run", 3, 0, "h:2", 0.7),
+                                          make_sample("run", 3, 2, "h:3", 0.2)};
+  for (int replay = 0; replay < 2; ++replay) {
+    ASSERT_TRUE(store->settle("run", 3, used)) << replay;
+    const auto samples = store->samples("run");
+    ASSERT_TRUE(samples);
+    ASSERT_EQ(samples->size(), 3u);  // v3: (0, h:2), (2, h:3); v4 untouched
+    EXPECT_EQ((*samples)[0].actor_id, "h:2");
+    EXPECT_DOUBLE_EQ((*samples)[0].r_imit, 0.7);
+    EXPECT_EQ((*samples)[1].task_id, 2);
+    EXPECT_EQ((*samples)[1].metrics.size(), 2u);
+    EXPECT_EQ((*samples)[2].version, 4);
+    EXPECT_EQ(store->counts()->sample_metrics, 6) << "metrics of removed rows remain";
+  }
+  const SampleRecord other = make_sample("run", 5, 0, "h:1", 0.1);
+  EXPECT_FALSE(store->settle("run", 3, std::span(&other, 1)));  // another version's sample
+}
+
+TEST(MetricsStoreSettle, ALockIsToldApartFromOtherFailures) {
+  TempDir dir;
+  const std::string path = dir.file("m.db");
+  auto store = MetricsStore::open(path, {.busy_timeout_ms = 20});
+  ASSERT_TRUE(store);
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const SampleRecord s = make_sample("run", 0, 1, "h:1", 0.5);
+  EXPECT_FALSE(store->settle("run", 0, std::span(&s, 1)));
+  EXPECT_EQ(store->last_failure(), SQLITE_BUSY);
+  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+  SampleRecord bad = s;
+  bad.actor_id.clear();
+  EXPECT_FALSE(store->append(std::span(&bad, 1)));
+  EXPECT_EQ(store->last_failure(), SQLITE_OK);  // refused, not a failure of the file
+}
+
+// A file whose pages are damaged is refused when opened (PRAGMA quick_check), read-only too.
+TEST(MetricsStoreSettle, ADamagedFileIsRefusedOnOpen) {
+  TempDir dir;
+  const std::string path = dir.file("m.db");
+  {
+    auto store = MetricsStore::open(path);
+    ASSERT_TRUE(store);
+    std::vector<SampleRecord> batch;
+    for (int i = 0; i < 300; ++i) batch.push_back(make_sample("run", i / 10, i, "h:1", 0.5));
+    ASSERT_TRUE(store->append(batch));
+  }
+  {
+    std::fstream file(path, std::ios::binary | std::ios::in | std::ios::out);
+    file.seekp(5 * 4096);  // pages of the samples' rows, past the schema
+    for (int i = 0; i < 4 * 4096; ++i) file.put(static_cast<char>((i * 31) % 256));
+  }
+  for (bool read_only : {true, false}) {
+    const auto store = MetricsStore::open(path, {.read_only = read_only});
+    ASSERT_FALSE(store) << read_only;
+    EXPECT_NE(store.error().message.find(path), std::string::npos) << store.error().message;
+    EXPECT_NE(store.error().message.find("damaged"), std::string::npos) << store.error().message;
+  }
+}
+
+}  // namespace
+}  // namespace dancerl::metrics_store
