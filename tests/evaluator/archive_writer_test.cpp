@@ -26,6 +26,25 @@ struct TempFile {
   std::string db() const { return (dir / "m.db").string(); }
 };
 
+// BEGIN EXCLUSIVE on a connection of its own (another process's lock) until release().
+class Lock {
+ public:
+  explicit Lock(const std::string& path) {
+    EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db_, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  }
+  ~Lock() { release(); }
+  void release() {
+    if (db_ == nullptr) return;
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    sqlite3_close(db_);
+    db_ = nullptr;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
 ArchiveJob iteration(int64_t version, int samples) {
   ArchiveJob job;
   job.kind = ArchiveJob::Kind::kIteration;
@@ -49,9 +68,7 @@ TEST(ArchiveWriter, ARecordWaitsThroughALockAndIsWrittenOnce) {
   TempFile f;
   auto store = metrics_store::MetricsStore::open(f.db(), {.busy_timeout_ms = 20});
   ASSERT_TRUE(store);
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(f.db().c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  Lock lock(f.db());
   ArchiveWriter writer(std::move(*store), 16);
   ASSERT_TRUE(writer.push(iteration(0, 3)));
   ASSERT_TRUE(writer.push(iteration(1, 2)));
@@ -63,8 +80,7 @@ TEST(ArchiveWriter, ARecordWaitsThroughALockAndIsWrittenOnce) {
   EXPECT_TRUE(c.retrying);
   EXPECT_GT(c.failures, 0);
   EXPECT_NE(c.last_error.find("database is locked"), std::string::npos) << c.last_error;
-  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
+  lock.release();
   EXPECT_TRUE(writer.drain(10s, 10s));
   c = writer.counts();
   EXPECT_EQ(c.iterations, 2);
@@ -81,16 +97,13 @@ TEST(ArchiveWriter, AFullQueueRefusesAndCountsWhatItCannotHold) {
   TempFile f;
   auto store = metrics_store::MetricsStore::open(f.db(), {.busy_timeout_ms = 20});
   ASSERT_TRUE(store);
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(f.db().c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  Lock lock(f.db());
   ArchiveWriter writer(std::move(*store), 2);
   EXPECT_TRUE(writer.push(iteration(0, 1)));
   EXPECT_TRUE(writer.push(iteration(1, 1)));
   EXPECT_FALSE(writer.push(iteration(2, 1)));
   EXPECT_EQ(writer.counts().lost, 1);
-  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
+  lock.release();
   EXPECT_TRUE(writer.drain(10s, 10s));
   EXPECT_EQ(writer.counts().iterations, 2);
 }

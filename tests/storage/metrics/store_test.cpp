@@ -297,6 +297,9 @@ TEST(MetricsStore, ALockedDatabaseIsAClearErrorNotAHang) {
   EXPECT_NE(locked.error().message.find(path), std::string::npos) << locked.error().message;
   EXPECT_NE(locked.error().message.find("database is locked"), std::string::npos)
       << locked.error().message;
+  EXPECT_EQ(store->last_failure(), SQLITE_BUSY);  // a lock, which passes with time
+  EXPECT_FALSE(store->settle("run", 0, std::span(&s, 1)));
+  EXPECT_EQ(store->last_failure(), SQLITE_BUSY);
   EXPECT_TRUE(store->counts());  // readers are not blocked by a writer (WAL)
   sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
   sqlite3_close(other);
@@ -419,24 +422,6 @@ TEST(MetricsStoreSettle, AVersionHoldsExactlyTheLearnersSamples) {
   }
   const SampleRecord other = make_sample("run", 5, 0, "h:1", 0.1);
   EXPECT_FALSE(store->settle("run", 3, std::span(&other, 1)));  // another version's sample
-}
-
-TEST(MetricsStoreSettle, ALockIsToldApartFromOtherFailures) {
-  TempDir dir;
-  const std::string path = dir.file("m.db");
-  auto store = MetricsStore::open(path, {.busy_timeout_ms = 20});
-  ASSERT_TRUE(store);
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
-  const SampleRecord s = make_sample("run", 0, 1, "h:1", 0.5);
-  EXPECT_FALSE(store->settle("run", 0, std::span(&s, 1)));
-  EXPECT_EQ(store->last_failure(), SQLITE_BUSY);
-  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
-  SampleRecord bad = s;
-  bad.actor_id.clear();
-  EXPECT_FALSE(store->append(std::span(&bad, 1)));
   EXPECT_EQ(store->last_failure(), SQLITE_OK);  // refused, not a failure of the file
 }
 
