@@ -22,10 +22,14 @@ const TopicSpec& spec(const std::string& topic) {
   return topic_specs().front();  // not reached: every topic used here is in the table
 }
 
+// `best_effort` for the topics the monitor only counts, whose writers keep every sample
+// for a reliable reader (trajectories: keep all) or resend to it: a monitor that is stopped
+// (Ctrl-Z) must not hold the run's writers.
 template <class PubSubType>
 Result<std::unique_ptr<bus::Reader<PubSubType>>> reader(const std::shared_ptr<bus::Participant>& p,
-                                                        const std::string& topic) {
-  return bus::Reader<PubSubType>::create(p, topic, spec(topic).reader_profile);
+                                                        const std::string& topic,
+                                                        bool best_effort = false) {
+  return bus::Reader<PubSubType>::create(p, topic, spec(topic).reader_profile, best_effort);
 }
 
 }  // namespace
@@ -85,13 +89,14 @@ Result<std::unique_ptr<Listener>> Listener::create(const ListenOptions& o, doubl
   auto catalog = reader<msg::CatalogPubSubType>(p, wire::kCatalogTopic);
   if (!catalog) return std::unexpected(catalog.error());
   impl->catalog = std::move(*catalog);
-  auto weights = reader<msg::WeightsPubSubType>(p, wire::kWeightsTopic);
+  auto weights = reader<msg::WeightsPubSubType>(p, wire::kWeightsTopic, /*best_effort=*/true);
   if (!weights) return std::unexpected(weights.error());
   impl->weights = std::move(*weights);
-  auto progress = reader<msg::ProgressPubSubType>(p, wire::kProgressTopic);
+  auto progress = reader<msg::ProgressPubSubType>(p, wire::kProgressTopic, /*best_effort=*/true);
   if (!progress) return std::unexpected(progress.error());
   impl->progress = std::move(*progress);
-  auto trajectories = reader<msg::TrajectoryPubSubType>(p, wire::kTrajectoriesTopic);
+  auto trajectories =
+      reader<msg::TrajectoryPubSubType>(p, wire::kTrajectoriesTopic, /*best_effort=*/true);
   if (!trajectories) return std::unexpected(trajectories.error());
   impl->trajectories = std::move(*trajectories);
   auto iterations = reader<msg::IterationPubSubType>(p, wire::kIterationsTopic);
@@ -123,6 +128,7 @@ void Listener::poll(Tracker& tracker, double now_s) {
       tracker.invalid(wire::kWeightsTopic, "checksum");
     else
       s.newest_weights = std::max<int64_t>(s.newest_weights, m.version());
+    tracker.on_learner(m.run_id(), m.learner_id());
   });
   s.drain(*s.progress, wire::kProgressTopic, tracker, now_s, [&](const msg::Progress& m) {
     for (const uint32_t id : m.done())
@@ -137,8 +143,10 @@ void Listener::poll(Tracker& tracker, double now_s) {
       tracker.invalid(wire::kTrajectoriesTopic, "checksum");
     tracker.on_trajectory(m, now_s);
   });
-  s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s,
-          [&](const msg::Iteration& m) { tracker.on_iteration(m); });
+  s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s, [&](const msg::Iteration& m) {
+    tracker.on_iteration(m);
+    tracker.on_learner(m.run_id(), m.learner_id());
+  });
   if (s.status_writer && now_s - s.last_beat_s >= 1.0) {
     (void)s.status_writer->write(
         wire::make_status("", "monitor", s.seq++, s.newest_weights, "watching",

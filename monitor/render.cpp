@@ -55,7 +55,19 @@ std::string render_text(const Snapshot& s, const RenderHeader& h) {
       << format(", listening %.1f s, rates over %.1f s\n", h.listened_s, s.window_s);
   out << "participants: " << s.participants.size() << (by_role.empty() ? "" : " (" + by_role + ")")
       << ", " << s.stale << " stale; invalid: " << s.invalid_seen << " seen by the monitor, "
-      << s.invalid_reported << " malformed dropped by the roles\n\n";
+      << s.invalid_reported << " malformed dropped by the roles\n";
+  for (const auto& [run_id, ids] : s.conflicts) {
+    std::string listed;
+    for (const uint64_t id : ids)
+      listed +=
+          (listed.empty() ? "" : ", ") + format("%016llx", static_cast<unsigned long long>(id));
+    out << "CONFLICT: run " << run_id
+        << ": a second learner publishes under its id (learners seen: "
+        << (listed.empty() ? "-" : listed)
+        << "); the actors and the evaluator keep the first and refused " << s.conflicts_refused
+        << " messages of another (use distinct --run ids; --secure keeps others out)\n";
+  }
+  out << "\n";
 
   out << format("%-10s %-16s %8s %-12s %8s %9s  %s\n", "ROLE", "HOST", "PID", "RUN", "WEIGHTS",
                 "HEARTBEAT", "STATE");
@@ -171,6 +183,7 @@ nlohmann::json to_json(const Snapshot& s, const RenderHeader& h) {
                            {"total_messages", t.total_messages},
                            {"invalid", t.invalid}});
   j["stale"] = s.stale;
+  j["conflicts"] = {{"runs", s.conflicts}, {"refused", s.conflicts_refused}};
   j["invalid"] = {
       {"seen", s.invalid_seen}, {"by_kind", s.invalid_by_kind}, {"reported", s.invalid_reported}};
   return j;

@@ -91,6 +91,10 @@ void Tracker::on_progress(const msg::Progress& progress) {
     progress_[progress.run_id()] = progress;
 }
 
+void Tracker::on_learner(const std::string& run_id, uint64_t learner_id) {
+  if (learner_id != 0) learners_[run_id].insert(learner_id);
+}
+
 void Tracker::on_iteration(const msg::Iteration& iteration) {
   auto it = iterations_.find(iteration.run_id());
   if (it == iterations_.end() || iteration.version() >= it->second.version())
@@ -188,8 +192,16 @@ Snapshot Tracker::snapshot(double now_s) const {
     } else if (s.role() == "evaluator") {
       snap.invalid_reported += counter_or_zero(s, "refused");
     }
+    if (const int64_t refused = counter_or_zero(s, "conflicts"); refused > 0) {
+      snap.conflicts_refused += refused;
+      snap.conflicts[s.run_id()];  // a second learner of this run, whether or not its weights were
+                                   // seen here
+    }
     snap.participants.push_back(std::move(v));
   }
+  for (const auto& [run_id, ids] : learners_)
+    if (ids.size() > 1 || snap.conflicts.count(run_id))
+      snap.conflicts[run_id].assign(ids.begin(), ids.end());
   std::sort(snap.participants.begin(), snap.participants.end(), [](const auto& a, const auto& b) {
     return std::tie(a.role, a.host, a.pid) < std::tie(b.role, b.host, b.pid);
   });

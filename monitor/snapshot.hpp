@@ -22,6 +22,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,11 @@ struct Snapshot {
   int64_t invalid_seen = 0;                        // messages failing the monitor's checks
   std::map<std::string, int64_t> invalid_by_kind;  // "trajectories/checksum" -> n
   int64_t invalid_reported = 0;                    // malformed data the roles report dropping
+  // Runs whose weights or records came from more than one learner (Weights::learner_id), or
+  // whose actors or evaluator refused a second learner's: run -> the learner ids seen here.
+  // `conflicts_refused`: what they say they refused (their "conflicts" counters).
+  std::map<std::string, std::vector<uint64_t>> conflicts;
+  int64_t conflicts_refused = 0;
 };
 
 class Tracker {
@@ -114,6 +120,8 @@ class Tracker {
   void on_trajectory(const msg::Trajectory& trajectory, double now_s);
   void on_progress(const msg::Progress& progress);
   void on_iteration(const msg::Iteration& iteration);
+  // A learner id seen publishing weights or records of `run_id` (0: a learner without one).
+  void on_learner(const std::string& run_id, uint64_t learner_id);
 
   Snapshot snapshot(double now_s) const;
   const MonitorConfig& config() const { return config_; }
@@ -146,6 +154,7 @@ class Tracker {
   std::map<std::string, int64_t> invalid_by_kind_;
   std::map<std::string, msg::Progress> progress_;     // newest by run id
   std::map<std::string, msg::Iteration> iterations_;  // newest by run id
+  std::map<std::string, std::set<uint64_t>> learners_;  // run id -> learner ids seen
 };
 
 // Drop reasons that mean malformed data (not the normal stale / duplicate of a busy run).

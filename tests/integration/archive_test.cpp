@@ -191,5 +191,71 @@ TEST_F(ArchiveFaults, FullDiskIsSaidAndNoCounterClaimsAMissingRow) {
       m[3].str().c_str());
 }
 
+// The sample rows of a run as (version, task) -> what was measured, for comparing runs.
+std::map<std::pair<int64_t, int64_t>, std::vector<double>> measured(const std::string& db,
+                                                                    const std::string& run) {
+  std::map<std::pair<int64_t, int64_t>, std::vector<double>> rows;
+  auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
+  if (!store) return rows;
+  const auto samples = store->samples(run);
+  if (!samples) return rows;
+  for (const auto& s : *samples) {
+    std::vector<double>& v = rows[{s.version, s.task_id}];
+    v = {s.r_imit, s.r_anti, s.r_policy, s.failed ? 1.0 : 0.0};
+    for (const auto& [name, value] : s.metrics) v.push_back(value);
+  }
+  return rows;
+}
+
+// A second learner started under the run's id while it runs (same base, seed and settings,
+// a state file of its own): actors and the evaluator keep the first learner's weights, the
+// monitor shows the conflict, and the run's rows equal those of an undisturbed run.
+TEST_F(ArchiveFaults, SecondLearnerUnderTheRunIdIsRefused) {
+  const std::string calm_db = (dir_ / "calm.db").string(), twin_db = (dir_ / "twin.db").string();
+  Background calm(dir_, launch_args("twin", calm_db, 6, 100, 60), dir_ / "calm.out");
+  ASSERT_EQ(calm.wait(), 0) << calm.output();
+  fs::rename(dir_ / "runs" / "twin", dir_ / "runs" / "twin-calm");
+  const int domain = 120 + (getpid() + 60) % 80;
+  Background launch(dir_, launch_args("twin", twin_db, 6, 100, 60), dir_ / "twin.out");
+  ASSERT_TRUE(wait_until([&] { return archive_rows(twin_db, "twin").iterations >= 1; }, 120s))
+      << launch.output();
+  Background impostor(
+      dir_,
+      "learner --run twin --base " + (dir_ / "tiny.ckpt").string() + " --corpus " +
+          (dir_ / "corpus").string() + " --domain " + std::to_string(domain) + " --state " +
+          (dir_ / "impostor" / "learner.state").string() +
+          " --samples-per-iter 4 --samples-per-track 2 --ddim-steps 4 --threads 1 --iterations 50",
+      dir_ / "impostor.out");
+  // Once its weights are out, the actors refuse them.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        return log("twin", "actor0").find("CONFLICT") != std::string::npos ||
+               log("twin", "actor1").find("CONFLICT") != std::string::npos;
+      },
+      60s))
+      << impostor.output();
+  const auto monitor =
+      testing::run_dancerl("monitor --domain " + std::to_string(domain) + " --once --listen 4");
+  const int code = launch.wait();
+  const pid_t impostor_pid = testing::find_process("learner", "impostor");
+  if (impostor_pid > 0) kill(impostor_pid, SIGTERM);
+  impostor.wait();
+  ASSERT_EQ(code, 0) << launch.output() << log("twin", "evaluator");
+  const size_t shown = monitor.output.find("CONFLICT: run twin");
+  EXPECT_NE(shown, std::string::npos) << monitor.output;
+  if (shown != std::string::npos)
+    std::printf("[archive] the monitor: %s\n",
+                monitor.output.substr(shown, monitor.output.find('\n', shown) - shown).c_str());
+  bool actor_refused = false;
+  for (const char* actor : {"actor0", "actor1"})
+    actor_refused |= log("twin", actor).find("CONFLICT") != std::string::npos;
+  EXPECT_TRUE(actor_refused) << log("twin", "actor0") << log("twin", "actor1");
+  EXPECT_NE(log("twin", "evaluator").find("CONFLICT"), std::string::npos)
+      << log("twin", "evaluator");
+  const auto undisturbed = measured(calm_db, "twin"), disturbed = measured(twin_db, "twin");
+  EXPECT_EQ(undisturbed.size(), 24u);
+  EXPECT_EQ(disturbed, undisturbed) << "the run's rows differ from an undisturbed run's";
+}
+
 }  // namespace
 }  // namespace dancerl

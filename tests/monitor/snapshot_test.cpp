@@ -203,6 +203,31 @@ TEST(Snapshot, TrajectoriesReceivedPerActorAndInvalidByKind) {
   EXPECT_EQ(s.invalid_by_kind.at("dancerl/trajectories/checksum"), 1);
 }
 
+// Two learner ids on one run's weights, and what the actors say they refused of the second.
+TEST(Snapshot, ASecondLearnerUnderARunIdIsAConflict) {
+  Tracker t({.window_s = 10, .stale_after_s = 5}, 100.0);
+  t.on_learner("r1", 0xaa);
+  t.on_learner("r1", 0xaa);
+  t.on_learner("r2", 0xcc);
+  EXPECT_TRUE(t.snapshot(101.0).conflicts.empty());
+  t.on_learner("r1", 0xbb);
+  t.on_status(status("actor", "a", 9, 100.0, 3, {{"conflicts", 2}}), 100.0);
+  t.on_status(status("evaluator", "b", 8, 100.0, 3, {{"conflicts", 1}}), 100.0);
+  const Snapshot s = t.snapshot(101.0);
+  ASSERT_EQ(s.conflicts.size(), 1u);
+  EXPECT_EQ(s.conflicts.at("r1"), (std::vector<uint64_t>{0xaa, 0xbb}));
+  EXPECT_EQ(s.conflicts_refused, 3);
+  const std::string text = render_text(s, {.domain = 211, .listened_s = 1.0});
+  EXPECT_NE(
+      text.find(
+          "CONFLICT: run r1: a second learner publishes under its id (learners seen: "
+          "00000000000000aa, 00000000000000bb); the actors and the evaluator keep the first and "
+          "refused 3 messages"),
+      std::string::npos)
+      << text;
+  EXPECT_EQ(to_json(s, {.domain = 211})["conflicts"]["refused"], 3);
+}
+
 TEST(Render, JsonHasEveryFigureAndNullForUnknownRates) {
   Tracker t({.window_s = 10, .stale_after_s = 5}, 100.0);
   t.add_topic("dancerl/status");
