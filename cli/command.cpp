@@ -1,6 +1,11 @@
 #include "cli/command.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <string>
 
@@ -32,6 +37,62 @@ int exit_code() { return g_exit_code; }
 int report(const Error& error) {
   std::fprintf(stderr, "dancerl: error: %s\n", error.message.c_str());
   return 1;
+}
+
+Status check_readable_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return fail_file(path, std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) return fail_file(path, "is a directory, not a file");
+  if (!S_ISREG(st.st_mode))
+    return fail_file(path, "not a regular file (a FIFO, socket or device is not read)");
+  if (::access(path.c_str(), R_OK) != 0)
+    return fail_file(path, std::string("cannot be read: ") + std::strerror(errno));
+  if (st.st_size == 0) return fail_file(path, "empty file");
+  return {};
+}
+
+Status check_readable_dir(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return fail_file(path, std::strerror(errno));
+  if (!S_ISDIR(st.st_mode)) return fail_file(path, "not a directory");
+  if (::access(path.c_str(), R_OK | X_OK) != 0)
+    return fail_file(path, std::string("cannot be read: ") + std::strerror(errno));
+  return {};
+}
+
+CLI::Validator readable_file() {
+  return CLI::Validator(
+      [](std::string& path) {
+        const Status ok = check_readable_file(path);
+        return ok ? std::string() : ok.error().message;
+      },
+      "FILE", "readable file");
+}
+
+CLI::Validator readable_dir() {
+  return CLI::Validator(
+      [](std::string& path) {
+        const Status ok = check_readable_dir(path);
+        return ok ? std::string() : ok.error().message;
+      },
+      "DIR", "readable folder");
+}
+
+int parse_and_run(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string message = e.what();
+    if (const size_t end = message.find('\n'); end != std::string::npos) message.resize(end);
+    return report(Error{message + " (dancerl --help)"});
+  }
+  return exit_code();
 }
 
 }  // namespace dancerl::cli

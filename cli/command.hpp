@@ -30,4 +30,18 @@ int exit_code();
 // Prints "dancerl: error: <message>" on stderr and returns 1, for `return report(e);`.
 int report(const Error& error);
 
+// A file a command reads: there, readable, a regular file (a directory, FIFO or device is
+// refused before it is opened: reading a FIFO would wait forever) and not empty. The error is
+// "PATH: what is wrong".
+Status check_readable_file(const std::string& path);
+// A folder a command reads: there and a directory.
+Status check_readable_dir(const std::string& path);
+// The two as CLI11 checks of an option or positional (`->check(readable_file())`).
+CLI::Validator readable_file();
+CLI::Validator readable_dir();
+
+// Parses the command line and runs the command; a parse error is one line "dancerl: error:
+// ..." with exit code 1, as every other error (help and --version print and exit 0).
+int parse_and_run(CLI::App& app, int argc, char** argv);
+
 }  // namespace dancerl::cli

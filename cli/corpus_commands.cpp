@@ -108,7 +108,7 @@ void add_corpus_commands(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   CLI::App* info = corpus_cmd->add_subcommand("info", "Counts per style, split and artifact");
-  info->add_option("DIR", *dir, "Corpus folder")->required();
+  info->add_option("DIR", *dir, "Corpus folder")->required()->check(readable_dir());
   info->add_flag("--json", *json, "Print JSON");
   on_run(info, [dir, json] { return run_info(*dir, *json); });
 }

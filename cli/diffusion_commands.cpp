@@ -90,12 +90,14 @@ void add_diffusion_commands(CLI::App& app) {
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* cmd = app.add_subcommand(
       "generate", "Generate a dance for a piece of music with a trained diffusion model");
-  cmd->add_option("--ckpt", o->checkpoint, "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
+  cmd->add_option(
+         "--ckpt", o->checkpoint,
+         "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(readable_file());
   cmd->add_option("--music", o->music, "Music file (WAV, FLAC, ...)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(readable_file());
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();

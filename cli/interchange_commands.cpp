@@ -145,9 +145,12 @@ void add_corpus_add(CLI::App& app) {
       "Add a clip (.motion, or .bvh imported as by `dancerl import`) and its music to a "
       "corpus folder (created when it has no manifest.json)");
   cmd->add_option("DIR", args->dir, "Corpus folder")->required();
-  cmd->add_option("CLIP", args->clip_path, "A .motion or .bvh file")->required();
+  cmd->add_option("CLIP", args->clip_path, "A .motion or .bvh file")
+      ->required()
+      ->check(readable_file());
   cmd->add_option("--music", args->music, "The clip's music (WAV or anything libsndfile reads)")
-      ->required();
+      ->required()
+      ->check(readable_file());
   cmd->add_option("--id", args->id, "Clip and track id (default: the clip file's stem)");
   cmd->add_option("--dancer", args->dancer, "Dancer name")->capture_default_str();
   cmd->add_option("--style", args->style, "Music style")->capture_default_str();
@@ -164,9 +167,12 @@ void add_interchange_commands(CLI::App& app) {
       "export",
       "Export a .motion clip to BVH (.bvh) or glTF 2.0 binary (.glb), y up, metres, "
       "with its music and video beside it");
-  export_cmd->add_option("MOTION", ex->motion_path, "a .motion file")->required();
+  export_cmd->add_option("MOTION", ex->motion_path, "a .motion file")
+      ->required()
+      ->check(readable_file());
   export_cmd->add_option("--out", ex->out, "FILE.bvh or FILE.glb")->required();
-  export_cmd->add_option("--music", ex->music, "a WAV copied beside the output as FILE.wav");
+  export_cmd->add_option("--music", ex->music, "a WAV copied beside the output as FILE.wav")
+      ->check(readable_file());
   export_cmd->add_flag("--with-video", ex->with_video,
                        "also render FILE.mp4 beside it (with the music)");
   export_cmd->add_option("--body-height", ex->body_height_m, "height of the exported skeleton (m)")
@@ -178,7 +184,7 @@ void add_interchange_commands(CLI::App& app) {
   CLI::App* import_cmd = app.add_subcommand(
       "import",
       "Import a BVH (SMPL-24 names, or CMU / Mixamo mocap names) into a .motion at 30 fps");
-  import_cmd->add_option("FILE", im->bvh_path, "a .bvh file")->required();
+  import_cmd->add_option("FILE", im->bvh_path, "a .bvh file")->required()->check(readable_file());
   import_cmd->add_option("--out", im->out, "the .motion to write")->required();
   import_cmd->add_option("--scale", im->scale,
                          "metres per file unit (default: detected from the hip height)");

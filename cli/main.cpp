@@ -13,6 +13,5 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "dancerl 0.1.0");
   dancerl::cli::add_all_commands(app);
-  CLI11_PARSE(app, argc, argv);
-  return dancerl::cli::exit_code();
+  return dancerl::cli::parse_and_run(app, argc, argv);
 }

@@ -306,7 +306,9 @@ void add_metrics_commands(CLI::App& app) {
       Format format() const { return json ? Format::kJson : csv ? Format::kCsv : Format::kTable; }
     };
     auto args = std::make_shared<Args>();
-    query->add_option("--db", args->db, "the metrics database (SQLite)")->required();
+    query->add_option("--db", args->db, "the metrics database (SQLite)")
+        ->required()
+        ->check(readable_file());
     auto* csv = query->add_flag("--csv", args->csv, "print CSV");
     query->add_flag("--json", args->json, "print JSON")->excludes(csv);
 
@@ -336,7 +338,9 @@ void add_metrics_commands(CLI::App& app) {
     auto* plot_cmd =
         app.add_subcommand("plot", "Draw metrics over versions into a PNG (one panel per metric)");
     auto args = std::make_shared<PlotArgs>();
-    plot_cmd->add_option("--db", args->db, "the metrics database (SQLite)")->required();
+    plot_cmd->add_option("--db", args->db, "the metrics database (SQLite)")
+        ->required()
+        ->check(readable_file());
     plot_cmd
         ->add_option("--metric", args->metrics,
                      "a metric, as for `dancerl query curve` (repeat for more panels)")

@@ -55,11 +55,15 @@ void add_model_commands(CLI::App& app) {
   model->require_subcommand(1);
   auto a = std::make_shared<ModelArgs>();
   CLI::App* info = model->add_subcommand("info", "Config, size, step and what state a model file holds");
-  info->add_option("FILE", a->in, "a dancerl pretrain checkpoint or a learner state")->required();
+  info->add_option("FILE", a->in, "a dancerl pretrain checkpoint or a learner state")
+      ->required()
+      ->check(readable_file());
   on_run(info, [a] { return run_info(*a); });
   CLI::App* exp = model->add_subcommand(
       "export", "Write the weights it samples with (the EMA when there is one) as a weights-only checkpoint");
-  exp->add_option("FILE", a->in, "a dancerl pretrain checkpoint or a learner state")->required();
+  exp->add_option("FILE", a->in, "a dancerl pretrain checkpoint or a learner state")
+      ->required()
+      ->check(readable_file());
   exp->add_option("--out", a->out, "the weights-only checkpoint to write")->required();
   exp->add_flag("--force", a->force, "replace --out if it exists");
   on_run(exp, [a] { return run_export(*a); });

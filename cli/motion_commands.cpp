@@ -85,7 +85,7 @@ void add_motion_commands(CLI::App& app) {
         "info", "Frames, fps, duration and root travel of a .motion file (checks its checksum)");
     auto file = std::make_shared<std::string>();
     auto json = std::make_shared<bool>(false);
-    info->add_option("FILE", *file, "a .motion file")->required();
+    info->add_option("FILE", *file, "a .motion file")->required()->check(readable_file());
     info->add_flag("--json", *json, "print one JSON object");
     on_run(info, [file, json] {
       const auto m = motion::read_motion(*file);
@@ -106,7 +106,8 @@ void add_motion_commands(CLI::App& app) {
     auto args = std::make_shared<Args>();
     import
         ->add_option("NPZ", args->npz, "an npz with poses (N x 72/156/165), trans, mocap_framerate")
-        ->required();
+        ->required()
+        ->check(readable_file());
     import->add_option("--out", args->out, "the .motion file to write")->required();
     import->add_option("--up", args->up, "the file's up axis: z (AMASS) or y (SMPL, AIST++)")
         ->check(CLI::IsMember({"y", "z"}))

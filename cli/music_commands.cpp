@@ -105,7 +105,9 @@ void add_music_commands(CLI::App& app) {
     auto file = std::make_shared<std::string>();
     auto json = std::make_shared<bool>(false);
     auto csv = std::make_shared<bool>(false);
-    features->add_option("FILE", *file, "an audio file (WAV, FLAC, ...)")->required();
+    features->add_option("FILE", *file, "an audio file (WAV, FLAC, ...)")
+        ->required()
+        ->check(readable_file());
     auto* json_flag = features->add_flag(
         "--json", *json,
         "one JSON object: sample_rate, fps, frames, tempo_bpm, beat_times_s, columns, data "
@@ -127,7 +129,9 @@ void add_music_commands(CLI::App& app) {
     auto* beats = music_cmd->add_subcommand("beats", "Tempo and beat times of an audio file");
     auto file = std::make_shared<std::string>();
     auto json = std::make_shared<bool>(false);
-    beats->add_option("FILE", *file, "an audio file (WAV, FLAC, ...)")->required();
+    beats->add_option("FILE", *file, "an audio file (WAV, FLAC, ...)")
+        ->required()
+        ->check(readable_file());
     beats->add_flag("--json", *json, "one JSON object: tempo_bpm, beat_times_s, beat_frames");
     on_run(beats, [file, json] {
       const auto f = music::load_music_features(*file);

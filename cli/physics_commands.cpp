@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/command.hpp"
+#include "core/common/binary_io.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/imitator.hpp"
@@ -16,21 +17,10 @@
 namespace dancerl::cli {
 namespace {
 
-// Write to a temporary file, then rename: never a half-written file.
+// Write to a temporary file, then rename: never a half-written file, and a failure names
+// the reason (write_file_atomic).
 Status write_text(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return fail_file(path, "cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) return fail_file(path, "write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return fail_file(path, "cannot rename the temporary file into place");
-  }
-  return {};
+  return write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
 }
 
 struct ModelArgs {
@@ -92,7 +82,9 @@ void add_physics_commands(CLI::App& app) {
       bool json = false;
     };
     auto args = std::make_shared<Args>();
-    imitate->add_option("MOTION", args->motion, "a .motion file (the reference)")->required();
+    imitate->add_option("MOTION", args->motion, "a .motion file (the reference)")
+        ->required()
+        ->check(readable_file());
     imitate->add_option("--out", args->out, "write the imitated motion to this .motion file");
     imitate->add_option("--fmax", args->force_max_bw, "residual force bound (x body weight)")
         ->check(CLI::Range(0.0, 10.0))

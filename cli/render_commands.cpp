@@ -15,6 +15,7 @@
 #include "cli/command.hpp"
 #include "core/metrics/penetration.hpp"
 #include "core/motion/motion_file.hpp"
+#include "core/music/audio.hpp"
 #include "core/physics/score.hpp"
 #include "core/render/video.hpp"
 
@@ -122,6 +123,9 @@ int run_render(const RenderArgs& args) {
   render::VideoOptions video;
   if (args.seconds > 0) video.seconds = args.seconds;
   video.music_path = args.music;
+  // The music decoded first: a damaged file is refused, not muxed as far as it goes.
+  if (!args.music.empty())
+    if (const auto music = music::decode_audio(args.music); !music) return report(music.error());
   const auto written = render::write_video(tracks, options, args.out, video);
   if (!written) return report(written.error());
   if (!written->warning.empty())
@@ -144,10 +148,13 @@ void add_render_commands(CLI::App& app) {
       "following the dancer, 30 fps; a video (.mp4/.avi) or, with --frame, a still "
       "(.png/.jpg)");
   auto args = std::make_shared<RenderArgs>();
-  cmd->add_option("MOTION", args->motion_path, "a .motion file")->required();
+  cmd->add_option("MOTION", args->motion_path, "a .motion file")
+      ->required()
+      ->check(readable_file());
   cmd->add_option("--out", args->out, "the video (.mp4 mp4v, .avi MJPG) or still (.png, .jpg)")
       ->required();
-  cmd->add_option("--music", args->music, "a WAV muxed into the video with ffmpeg");
+  cmd->add_option("--music", args->music, "a WAV muxed into the video with ffmpeg")
+      ->check(readable_file());
   cmd->add_option("--width", args->width, "image width in pixels (even, 16..4096)")
       ->capture_default_str();
   cmd->add_option("--height", args->height, "image height in pixels (even, 16..4096)")
@@ -165,7 +172,8 @@ void add_render_commands(CLI::App& app) {
                 "draw the simulated humanoid's imitation beside the reference (right)");
   cmd->add_option("--beside", args->beside,
                   "a second .motion drawn on the right (the shorter clip holds its last frame)")
-      ->excludes("--imitated");
+      ->excludes("--imitated")
+      ->check(readable_file());
   cmd->add_flag("!--no-highlight", args->highlight, "do not paint penetrating body parts red");
   on_run(cmd, [args] { return run_render(*args); });
 }

@@ -144,10 +144,11 @@ void add_score_commands(CLI::App& app) {
       "Imitate a .motion on the simulated humanoid; print r_imit (eq. 5), r_anti (eq. 6), "
       "r_policy (eq. 1) and the per-motion metrics (penetration, PFC, BAS, magnitude, ...)");
   auto args = std::make_shared<ScoreArgs>();
-  cmd->add_option("MOTION", args->motion, "a .motion file")->required();
+  cmd->add_option("MOTION", args->motion, "a .motion file")->required()->check(readable_file());
   cmd->add_flag("--json", args->json, "print one JSON object");
   cmd->add_option("--music", args->music,
-                  "the clip's music (for BAS): a corpus track's exact beats, else tracked");
+                  "the clip's music (for BAS): a corpus track's exact beats, else tracked")
+      ->check(readable_file());
   cmd->add_option("--beats-from-music", args->beats_music,
                   "track the beats of this audio file (for BAS)");
   cmd->add_option("--start", args->start, "score from this frame (the music is shifted too)");

@@ -37,9 +37,13 @@ Status write_file_atomic(const std::string& path, std::span<const std::byte> byt
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  const bool synced = ::fsync(fd) == 0;
+  const int sync_error = errno;
+  const bool closed = ::close(fd) == 0;
+  if (!synced || !closed) {
+    const std::string why = std::strerror(synced ? errno : sync_error);
     ::unlink(tmp.c_str());
-    return fail_file(path, "cannot flush to disk");
+    return fail_file(path, "cannot flush to disk (" + why + ")");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);

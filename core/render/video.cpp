@@ -1,6 +1,7 @@
 #include "core/render/video.hpp"
 
 #include <spawn.h>
+#include <sys/statvfs.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -46,6 +47,51 @@ Status rename_into(const std::string& from, const std::string& to) {
     return fail_file(to, "cannot write: " + ec.message());
   }
   return {};
+}
+
+// Why a file just written may be broken when the writer (OpenCV) said nothing: a full disk
+// ("No space left on device") is the usual cause; "" when the folder has room.
+std::string disk_reason(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  struct statvfs st {};
+  if (::statvfs(parent.empty() ? "." : parent.c_str(), &st) != 0) return std::strerror(errno);
+  const unsigned long long free_bytes = static_cast<unsigned long long>(st.f_bavail) * st.f_frsize;
+  return free_bytes < (1ULL << 20) ? std::strerror(ENOSPC) : "";
+}
+
+// A written file read back: a video that opens and holds `frames` frames of width x height
+// (frames < 0: any number), or (frames 0) an image of that size. Else the error names `path` and
+// the reason; `file` is removed.
+Status check_written(const std::string& file, const std::string& path, int frames, int width,
+                     int height) {
+  bool ok = false;
+  std::string what;
+  try {
+    if (frames != 0) {
+      cv::VideoCapture capture(file, cv::CAP_FFMPEG);
+      cv::Mat first;
+      const int count =
+          capture.isOpened() ? static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT)) : 0;
+      ok = capture.isOpened() && capture.read(first) && first.cols == width &&
+           first.rows == height &&
+           (frames < 0 ||
+            std::abs(count - frames) <= 1);  // a container may count one frame more or less
+      what = capture.isOpened() ? "the video has " + std::to_string(count) + " of " +
+                                      std::to_string(frames) + " frames"
+                                : "the video cannot be read back";
+    } else {
+      const cv::Mat image = cv::imread(file);
+      ok = image.cols == width && image.rows == height;
+      what = "the image cannot be read back";
+    }
+  } catch (const cv::Exception& e) {
+    what = std::string("reading it back failed: ") + e.what();
+  }
+  if (ok) return {};
+  std::error_code ec;
+  fs::remove(file, ec);
+  const std::string reason = disk_reason(path);
+  return fail_file(path, "write failed: " + what + (reason.empty() ? "" : " (" + reason + ")"));
 }
 
 std::string size_text(int width, int height) {
@@ -206,8 +252,12 @@ Status write_still(const std::string& path, const cv::Mat& image) {
   if (!written) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    return fail_file(path, "cannot write the image (is the folder there and writable?)");
+    const std::string reason = disk_reason(path);
+    return fail_file(path, "cannot write the image (" +
+                               (reason.empty() ? "is the folder there and writable?" : reason) +
+                               ")");
   }
+  if (auto ok = check_written(tmp, path, 0, image.cols, image.rows); !ok) return ok;
   return rename_into(tmp, path);
 }
 
@@ -269,8 +319,14 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
   std::error_code ec;
   if (!fs::is_regular_file(silent, ec) || fs::file_size(silent, ec) == 0) {
     fs::remove(silent, ec);
-    return fail_file(path, "the video writer produced no file");
+    const std::string reason = disk_reason(path);
+    return fail_file(
+        path, "the video writer produced no file" + (reason.empty() ? "" : " (" + reason + ")"));
   }
+  // OpenCV's writer reports no failure of its own (a full disk leaves an MP4 without its
+  // index): the file is read back before it counts.
+  if (auto ok = check_written(silent, path, frames, options.width, options.height); !ok)
+    return std::unexpected(ok.error());
 
   if (video.music_path.empty()) {
     if (auto ok = rename_into(silent, path); !ok) return std::unexpected(ok.error());
@@ -285,6 +341,11 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
                   video.music_path, "-c:v", "copy", "-c:a", "aac", "-shortest", muxed},
                  missing);
   if (status == 0) {
+    // -shortest ends the video with the music: its frames are not counted.
+    if (auto ok = check_written(muxed, path, -1, options.width, options.height); !ok) {
+      fs::remove(silent, ec);
+      return std::unexpected(ok.error());
+    }
     fs::remove(silent, ec);
     if (auto ok = rename_into(muxed, path); !ok) return std::unexpected(ok.error());
     report.music_muxed = true;
