@@ -293,8 +293,10 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
     if (!writer.isOpened()) {
       std::error_code ec;
       fs::remove(silent, ec);
-      return fail_file(path,
-                       "cannot open the video for writing (is the folder there and writable?)");
+      const std::string reason = disk_reason(path);
+      return fail_file(path, "cannot open the video for writing (" +
+                                 (reason.empty() ? "is the folder there and writable?" : reason) +
+                                 ")");
     }
     FrameRenderer renderer(options);
     TrackCamera camera(options);

@@ -154,7 +154,7 @@ TEST_F(CliFiles, EveryWriterOnAFullDiskFailsNamingTheFileAndLeavesNothing) {
       {"render " + motion_.string() + " --frame 3 --width 64 --height 48 --out @",
        mnt / "still.png"},
       {"export " + motion_.string() + " --out @", mnt / "clip.bvh"},
-      {"export " + motion_.string() + " --out @", mnt / "clip.gltf"},
+      {"export " + motion_.string() + " --out @", mnt / "clip.glb"},
       {"physics mjcf --out @", mnt / "humanoid.xml"},
       {"generate --ckpt " + (dir_ / "tiny.ckpt").string() + " --music " + wav_.string() +
            " --seconds 5 --out @",
