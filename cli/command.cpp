@@ -41,7 +41,8 @@ int report(const Error& error) {
 
 Status check_readable_file(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) return fail_file(path, std::strerror(errno));
+  if (::stat(path.c_str(), &st) != 0)
+    return fail_file(path, std::string("cannot open: ") + std::strerror(errno));
   if (S_ISDIR(st.st_mode)) return fail_file(path, "is a directory, not a file");
   if (!S_ISREG(st.st_mode))
     return fail_file(path, "not a regular file (a FIFO, socket or device is not read)");
@@ -53,7 +54,8 @@ Status check_readable_file(const std::string& path) {
 
 Status check_readable_dir(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) return fail_file(path, std::strerror(errno));
+  if (::stat(path.c_str(), &st) != 0)
+    return fail_file(path, std::string("cannot open: ") + std::strerror(errno));
   if (!S_ISDIR(st.st_mode)) return fail_file(path, "not a directory");
   if (::access(path.c_str(), R_OK | X_OK) != 0)
     return fail_file(path, std::string("cannot be read: ") + std::strerror(errno));

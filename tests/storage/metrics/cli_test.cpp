@@ -110,7 +110,7 @@ TEST_F(MetricsCli, ErrorsNameWhatWasWrong) {
   EXPECT_NE(r.output.find("no run 'zz' (runs: a, b)"), std::string::npos) << r.output;
   r = run("query --db " + dir_.file("absent.db") + " runs");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("absent.db: No such file or directory"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("absent.db: cannot open"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir_.file("absent.db")));
   r = run("query --db " + db_ + " curve bogus.x");
   EXPECT_EQ(r.exit_code, 1);
