@@ -62,22 +62,32 @@ Status check_readable_dir(const std::string& path) {
   return {};
 }
 
-CLI::Validator readable_file() {
+// The message of the last check that failed, so that a parse error it caused is printed as
+// the check said it ("PATH: what is wrong"), without CLI11's option name before it.
+static std::string g_check_failure;
+
+// A check for CLI11. A path that is not there passes: each command's own loader says so in
+// its words ("no such file", "cannot open", with what it expected).
+static CLI::Validator path_check(Status (*check)(const std::string&), const char* kind,
+                                 const char* name) {
   return CLI::Validator(
-      [](std::string& path) {
-        const Status ok = check_readable_file(path);
-        return ok ? std::string() : ok.error().message;
+      [check](std::string& path) {
+        struct stat st {};
+        if (::stat(path.c_str(), &st) != 0 && errno == ENOENT) return std::string();
+        const Status ok = check(path);
+        if (ok) return std::string();
+        g_check_failure = ok.error().message;
+        return ok.error().message;
       },
-      "FILE", "readable file");
+      kind, name);
+}
+
+CLI::Validator readable_file() {
+  return path_check(check_readable_file, "FILE", "readable file");
 }
 
 CLI::Validator readable_dir() {
-  return CLI::Validator(
-      [](std::string& path) {
-        const Status ok = check_readable_dir(path);
-        return ok ? std::string() : ok.error().message;
-      },
-      "DIR", "readable folder");
+  return path_check(check_readable_dir, "DIR", "readable folder");
 }
 
 int parse_and_run(CLI::App& app, int argc, char** argv) {
@@ -89,6 +99,11 @@ int parse_and_run(CLI::App& app, int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::ValidationError& e) {
+    const std::string message = e.what();
+    if (!g_check_failure.empty() && message.ends_with(g_check_failure))
+      return report(Error{g_check_failure});
+    return report(Error{message + " (dancerl --help)"});
   } catch (const CLI::ParseError& e) {
     std::string message = e.what();
     if (const size_t end = message.find('\n'); end != std::string::npos) message.resize(end);

@@ -378,9 +378,9 @@ TEST(PolicyGradient, ANonFiniteAdvantageSkipsTheStepAndKeepsTheWeights) {
   EXPECT_TRUE(params == b.params);
 }
 
-// States written before the magnitude tracker (format 2: three trackers) and before the contact
-// tracker (format 1: two) still load, without those statistics; an unknown format is refused
-// by number.
+// States written before the learner id (format 3), the magnitude tracker (format 2: three
+// trackers) and the contact tracker (format 1: two) still load, without those; an unknown
+// format is refused by number.
 TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
   const std::string path = ::testing::TempDir() + "/dancerl_rl_state_v1_" + std::to_string(getpid());
   RlState s;
@@ -401,11 +401,14 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     v.insert(v.end(), c, c + 4);
     return v;
   };
+  // Format 3 is format 4 without the learner id (u64).
   auto as_format = [&](uint32_t format) {
     const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
-    return with_format_and_crc(std::vector<std::byte>(bytes->begin(), bytes->end() - 4 - 4 * trackers_cut), format);
+    const long cut = (format >= 4 ? 0 : 8) + 4 * trackers_cut;
+    return with_format_and_crc(std::vector<std::byte>(bytes->begin(), bytes->end() - 4 - cut),
+                               format);
   };
-  for (const uint32_t format : {1u, 2u}) {
+  for (const uint32_t format : {1u, 2u, 3u}) {
     ASSERT_TRUE(write_file_atomic(path, as_format(format)).has_value());
     const auto old = load_rl_state(path);
     ASSERT_TRUE(old.has_value()) << "format " << format << ": " << old.error().message;
@@ -413,6 +416,7 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     EXPECT_EQ(old->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
     EXPECT_TRUE(old->contact_buffers.empty());
     EXPECT_TRUE(old->magnitude_buffers.empty());
+    EXPECT_EQ(old->learner_id, 0u);  // a resumed learner draws one
   }
   // A format-2 file read as format 3 lacks the last tracker.
   {
@@ -448,6 +452,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   s.anti_buffers["t01"] = {3.0};
   s.contact_buffers["t02"] = {-0.125, -0.5};
   s.magnitude_buffers["t03"] = {0.375};
+  s.learner_id = 0xfedcba9876543210ULL;
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   const auto loaded = load_rl_state(path);
   ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
@@ -459,6 +464,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   EXPECT_EQ(loaded->anti_buffers.at("t01"), s.anti_buffers.at("t01"));
   EXPECT_EQ(loaded->contact_buffers, s.contact_buffers);
   EXPECT_EQ(loaded->magnitude_buffers, s.magnitude_buffers);
+  EXPECT_EQ(loaded->learner_id, s.learner_id);
 
   auto bytes = read_file_bytes(path);
   ASSERT_TRUE(bytes.has_value());
