@@ -172,6 +172,21 @@ TEST_F(RlLoop, ResumedRunDoesNotRepublishARecordNewerThanItsState) {
   EXPECT_NE(redone.output.find("from version 2"), std::string::npos) << redone.output;
   EXPECT_NE(redone.output.find("iteration 3/3"), std::string::npos) << redone.output;
   EXPECT_EQ(redone.output.find("iteration 4/"), std::string::npos) << redone.output;
+  // --resume appends to the roles' logs: the learner's holds all three starts.
+  const std::string learner_log = read_text(dir_ / "runs" / "rstale" / "learner.log");
+  size_t starts = 0;
+  for (size_t at = learner_log.find("dancerl learner: run rstale"); at != std::string::npos;
+       at = learner_log.find("dancerl learner: run rstale", at + 1))
+    ++starts;
+  EXPECT_EQ(starts, 3u) << learner_log;
+  // The redone version 2 holds one sample per task, the redone learner's.
+  auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  const auto samples = store->samples("rstale");
+  ASSERT_TRUE(samples.has_value());
+  std::map<int64_t, int> rows;
+  for (const metrics_store::SampleRecord& s : *samples) ++rows[s.version];
+  for (int64_t v = 0; v < 4; ++v) EXPECT_EQ(rows[v], 2) << "sample rows of version " << v;
 }
 
 }  // namespace
