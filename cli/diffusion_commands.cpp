@@ -70,8 +70,10 @@ void add_diffusion_commands(CLI::App& app) {
          "--ckpt", o->checkpoint,
          "Model: a dancerl pretrain checkpoint or a learner state (runs/RUN/learner.state)")
       ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--music", o->music, "Music file (WAV, FLAC, OGG, MP3)")->required();
+      ->check(readable_file());
+  cmd->add_option("--music", o->music, "Music file (WAV, FLAC, OGG, MP3)")
+      ->required()
+      ->check(readable_file());
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();

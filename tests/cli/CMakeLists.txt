@@ -5,3 +5,8 @@ dancerl_test(cli_dance_tests SOURCES dance_test.cpp music_input_test.cpp song.cp
   DEPS dancerl_music dancerl_corpus dancerl_motion nlohmann_json::nlohmann_json
   PROPERTIES TIMEOUT 600)
 add_dependencies(cli_dance_tests dancerl)
+
+# Tests of cli/: every command that reads or writes a file, run as the real binary against
+# bad inputs and a full disk (seconds: a small corpus and a tiny model are made first).
+dancerl_test(cli_file_tests SOURCES files_test.cpp DEPS SQLite::SQLite3)
+add_dependencies(cli_file_tests dancerl)

@@ -14,8 +14,7 @@
 #include <string>
 
 #include "storage/metrics/store.hpp"
-#include "tests/support/run_command.hpp"
-#include "tests/support/text_file.hpp"
+#include "tests/integration/tiny_run.hpp"
 
 namespace dancerl {
 namespace {
@@ -30,13 +29,8 @@ class RlLoop : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("dancerl_rl_loop_" + std::to_string(getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // 10 tracks: 2 per style, so every style has a train and a test track.
-    const auto corpus = run_dancerl("corpus make --out " + (dir_ / "corpus").string() + " --tracks 10 --dancers 2");
-    ASSERT_EQ(corpus.exit_code, 0) << corpus.output;
-    const auto base = run_dancerl("pretrain --corpus " + (dir_ / "corpus").string() + " --out " +
-                                  (dir_ / "tiny.ckpt").string() +
-                                  " --preset tiny --steps 20 --warmup 5 --validation-windows 0 --threads 1");
-    ASSERT_EQ(base.exit_code, 0) << base.output;
+    const std::string error = testing::make_tiny_assets(dir_);
+    ASSERT_TRUE(error.empty()) << error;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static fs::path dir_;
@@ -189,6 +183,21 @@ TEST_F(RlLoop, ResumedRunDoesNotRepublishARecordNewerThanItsState) {
   EXPECT_NE(redone.output.find("from version 2"), std::string::npos) << redone.output;
   EXPECT_NE(redone.output.find("iteration 3/3"), std::string::npos) << redone.output;
   EXPECT_EQ(redone.output.find("iteration 4/"), std::string::npos) << redone.output;
+  // --resume appends to the roles' logs: the learner's holds all three starts.
+  const std::string learner_log = read_text(dir_ / "runs" / "rstale" / "learner.log");
+  size_t starts = 0;
+  for (size_t at = learner_log.find("dancerl learner: run rstale"); at != std::string::npos;
+       at = learner_log.find("dancerl learner: run rstale", at + 1))
+    ++starts;
+  EXPECT_EQ(starts, 3u) << learner_log;
+  // The redone version 2 holds one sample per task, the redone learner's.
+  auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  const auto samples = store->samples("rstale");
+  ASSERT_TRUE(samples.has_value());
+  std::map<int64_t, int> rows;
+  for (const metrics_store::SampleRecord& s : *samples) ++rows[s.version];
+  for (int64_t v = 0; v < 4; ++v) EXPECT_EQ(rows[v], 2) << "sample rows of version " << v;
 }
 
 }  // namespace
