@@ -147,16 +147,16 @@ std::string sqlite(const fs::path& db, const std::string& sql) {
   return out;
 }
 
-// A finished run's database: every version 0..kIterations-1 once, in order, each update
+// A finished run's database: every version 0..versions-1 once, in order, each update
 // made of `per_iter` samples, each of its tasks archived, no row twice, a sound file.
 void expect_complete_run(const fs::path& db, const std::string& run,
-                         int per_iter = kSamplesPerIter) {
+                         int per_iter = kSamplesPerIter, int versions = kIterations) {
   auto store = metrics_store::MetricsStore::open(db.string(), {.read_only = true});
   ASSERT_TRUE(store) << store.error().message;
   const auto iterations = store->iterations(run);
   ASSERT_TRUE(iterations);
-  ASSERT_EQ(iterations->size(), static_cast<size_t>(kIterations));
-  for (int v = 0; v < kIterations; ++v) {
+  ASSERT_EQ(iterations->size(), static_cast<size_t>(versions));
+  for (int v = 0; v < versions; ++v) {
     const auto& it = (*iterations)[static_cast<size_t>(v)];
     EXPECT_EQ(it.version, v);
     EXPECT_EQ(it.samples, per_iter) << "version " << v << ": the learner's count";
@@ -172,7 +172,7 @@ void expect_complete_run(const fs::path& db, const std::string& run,
     tasks[s.version].insert(s.task_id);
     actors.insert(s.actor_id);
   }
-  for (int v = 0; v < kIterations; ++v)
+  for (int v = 0; v < versions; ++v)
     EXPECT_EQ(tasks[v].size(), static_cast<size_t>(per_iter)) << "distinct tasks of version " << v;
   EXPECT_GE(actors.size(), 2u) << "actors that delivered samples";
   EXPECT_EQ(sqlite(db, "PRAGMA integrity_check"), "ok");
@@ -288,8 +288,12 @@ TEST(Slurm, SecuredJobGivesEveryRoleTheCertificates) {
   ASSERT_EQ(made.exit_code, 0) << made.output;
   const std::string run = "slurmsec";
   const fs::path dir = cluster.dir() / "runs" / run;
-  const auto launched =
-      run_dancerl(launch_args(cluster, assets(cluster), run, {{"--secure", certs.string()}}));
+  // Long enough (8 iterations of 8 samples) for the monitor to find every role while it runs.
+  constexpr int kSecuredIterations = 8, kSecuredPerIter = 8;
+  const auto launched = run_dancerl(launch_args(cluster, assets(cluster), run,
+                                                {{"--secure", certs.string()},
+                                                 {"--iterations", std::to_string(kSecuredIterations)},
+                                                 {"--samples-per-iter", std::to_string(kSecuredPerIter)}}));
   ASSERT_EQ(launched.exit_code, 0) << launched.output;
   const std::string id = job_id(launched.output);
   ASSERT_FALSE(id.empty()) << launched.output;
@@ -301,11 +305,11 @@ TEST(Slurm, SecuredJobGivesEveryRoleTheCertificates) {
   EXPECT_TRUE(monitor_roles("", run).empty()) << "a monitor without --secure saw the job's roles";
   ASSERT_TRUE(completed(cluster, id, dir, 120s));
   EXPECT_EQ(cluster.job(id).at("ExitCode"), "0:0");
-  expect_complete_run(dir / "metrics.db", run);
+  expect_complete_run(dir / "metrics.db", run, kSecuredPerIter, kSecuredIterations);
   std::printf(
       "[slurm] secured job %s: %d iterations COMPLETED; a monitor with --secure saw the "
       "learner and 2 actors, one without none\n",
-      id.c_str(), kIterations);
+      id.c_str(), kSecuredIterations);
 }
 
 // The update lines ("v1 -> v2: ...") of a learner log, by version.
@@ -341,27 +345,31 @@ TEST(Slurm, JobPreemptedMidIterationResumesAndFinishesEveryIterationOnce) {
   const std::string id = job_id(launched.output);
   ASSERT_FALSE(id.empty()) << launched.output;
 
-  // Mid-iteration v: start `start` runs, v-1's update is archived and a first sample of v.
+  // Mid-iteration v: start `start` runs and its learner has made v-1's update ("v(v-1) -> vv"
+  // in its log since the last stop) but not v's: it is collecting v. Read from the learner's
+  // log, not the database: the evaluator archives an open version's samples only best
+  // effort, and settles them when the iteration's record comes.
   auto mid_iteration = [&](int v, int start) {
     const std::string started = "start " + std::to_string(start) + ": run ";
-    const std::string sql =
-        "SELECT (SELECT count(*) FROM iterations WHERE version = " + std::to_string(v - 1) +
-        ") > 0 AND (SELECT count(*) FROM samples WHERE version = " + std::to_string(v) + ") > 0";
     return poll_until(
         [&] {
-          return read_text(dir / ("slurm-" + id + ".out")).find(started) != std::string::npos &&
-                 fs::exists(db) && sqlite(db, sql) == "1";
+          if (read_text(dir / ("slurm-" + id + ".out")).find(started) == std::string::npos) return false;
+          const std::string log = read_text(dir / "learner.log");
+          const size_t stopped = log.rfind("(stopped; --resume continues)");
+          const std::string current = stopped == std::string::npos ? log : log.substr(stopped);
+          return current.find("-> v" + std::to_string(v)) != std::string::npos &&
+                 current.find("-> v" + std::to_string(v + 1)) == std::string::npos;
         },
         90s);
   };
-  ASSERT_TRUE(mid_iteration(1, 1)) << "no sample of v1 in 90 s; learner.log:\n"
+  ASSERT_TRUE(mid_iteration(1, 1)) << "v1 not collected in 90 s; learner.log:\n"
                                    << read_text(dir / "learner.log");
   const double first_unix = unix_now();
   const auto t_first = std::chrono::steady_clock::now();
   const auto warned = run_shell("scancel --batch --signal=TERM " + id + " 2>&1");
   ASSERT_EQ(warned.exit_code, 0) << warned.output;
   ASSERT_TRUE(mid_iteration(2, 2))
-      << "no sample of v2 after the first requeue; slurm-" << id << ".out:\n"
+      << "v2 not collected after the first requeue; slurm-" << id << ".out:\n"
       << read_text(dir / ("slurm-" + id + ".out")) << "\nlearner.log:\n"
       << read_text(dir / "learner.log");
   const double restart_s = seconds_since(t_first);
