@@ -2,8 +2,9 @@
 // 2 actors (`dancerl actor --job policy`), tiny networks, 3 PPO iterations. The rollouts'
 // seeds come from the tasks, so the run must end with exactly the policy the serial trainer
 // (`dancerl policy train`) makes from the same settings: a rollout lost, used twice or
-// collected with other weights would change it. The second test kills one actor with
-// SIGKILL in the middle of the run and expects the same policy again.
+// collected with other weights would change it; an evaluator archives the PPO curves. The
+// second test kills one actor with SIGKILL in the middle of the run and expects the same
+// policy again.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -92,8 +93,21 @@ void run_job(const fs::path& dir, const std::string& corpus, int domain, bool ki
 
 TEST_F(PolicyJob, TwoActorsOverDdsMakeTheSerialTrainersPolicy) {
   const fs::path run = dir_ / "dds";
-  run_job(run, corpus_, 120 + (getpid() + 20) % 80, false);
+  const int domain = 120 + (getpid() + 20) % 80;
+  // An evaluator archives the run's PPO curves from dancerl/iterations.
+  fs::create_directories(run);
+  const std::string db = (run / "metrics.db").string();
+  const int evaluator = start("evaluator --run job --eval-every 0 --db " + db + " --domain " + std::to_string(domain),
+                              run / "evaluator.log");
+  run_job(run, corpus_, domain, false);
   EXPECT_EQ(read_text(run / "runs/job/policy.model"), read_text(dir_ / "serial/policy.model"));
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  kill(evaluator, SIGINT);
+  for (int i = 0; i < 100 && kill(evaluator, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto curve = run_dancerl("query --db " + db + " curve iter.mean_r_goal --csv");
+  ASSERT_EQ(curve.exit_code, 0) << curve.output << read_text(run / "evaluator.log");
+  for (const char* row : {"job,0,", "job,1,", "job,2,"})
+    EXPECT_NE(curve.output.find(row), std::string::npos) << row << " in\n" << curve.output;
 }
 
 TEST_F(PolicyJob, ActorKilledMidRunLosesNothingAndCountsNothingTwice) {
