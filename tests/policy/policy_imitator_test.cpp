@@ -113,3 +113,25 @@ TEST(EnvConfigFromLayout, RoundTripsAndRefusesOthers) {
 
 }  // namespace
 }  // namespace dancerl::policy
+
+namespace dancerl::policy {
+namespace {
+
+// The shipped policy (models/policy-small.model) fits this build's environment and stands a
+// standing reference up: a change to the observation or the action that it no longer fits
+// fails here rather than in a user's `score --imitator`.
+TEST(ShippedPolicy, LoadsAndTracksAStandingBody) {
+  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small.model";
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  auto imitator = PolicyImitator::load(path, skeleton);
+  ASSERT_TRUE(imitator) << imitator.error().message;
+  auto imitation = (*imitator)->imitate(physics::testing::standing(60, skeleton));
+  ASSERT_TRUE(imitation) << imitation.error().message;
+  EXPECT_FALSE(imitation->failed);
+  double worst = 0;
+  for (double d : imitation->body_distance_m) worst = std::max(worst, d);
+  EXPECT_LT(worst, 0.05);
+}
+
+}  // namespace
+}  // namespace dancerl::policy
