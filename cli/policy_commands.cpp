@@ -1,13 +1,16 @@
 // `dancerl policy train`: trains the imitation policy (PPO with AMP's motion prior) on the
 // corpus's clean training clips in one process, resumable bit for bit; `dancerl policy
 // eval`: the held-out tracking evaluation of a policy file against the PD tracker;
-// `dancerl policy info`: what a policy file holds.
+// `dancerl policy plot`: a run's training curve as a PNG.
 
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <memory>
 #include <string>
 
@@ -22,6 +25,7 @@
 #include "core/policy/policy_imitator.hpp"
 #include "core/policy/serial_trainer.hpp"
 #include "storage/corpus/references.hpp"
+#include "storage/metrics/plot.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -246,6 +250,76 @@ int run_eval(const EvalArgs& args) {
   return 0;
 }
 
+// The columns of curve.csv by header name; every row's values (empty cells: NaN).
+Result<std::map<std::string, std::vector<double>>> read_curve(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return fail_file(path, "cannot open");
+  std::string line;
+  if (!std::getline(in, line)) return fail_file(path, "empty");
+  auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::stringstream ss(text);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (!text.empty() && text.back() == ',') cells.emplace_back();
+    return cells;
+  };
+  const std::vector<std::string> names = split(line);
+  std::map<std::string, std::vector<double>> columns;
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() != names.size())
+      return fail_file(path, "row " + std::to_string(row) + " has " + std::to_string(cells.size()) +
+                                 " cells, the header " + std::to_string(names.size()));
+    for (size_t i = 0; i < names.size(); ++i) {
+      char* end = nullptr;
+      const double v = cells[i].empty() ? std::nan("") : std::strtod(cells[i].c_str(), &end);
+      if (!cells[i].empty() && (end == cells[i].c_str() || *end != '\0'))
+        return fail_file(path, "row " + std::to_string(row) + ": '" + cells[i] + "' is not a number");
+      columns[names[i]].push_back(v);
+    }
+  }
+  if (!columns.count("iteration") || columns["iteration"].empty())
+    return fail_file(path, "not a curve.csv of dancerl policy train (no iteration rows)");
+  return columns;
+}
+
+struct PlotArgs {
+  std::string curve;
+  std::string out = "curve.png";
+};
+
+// The training curve: r_G per step, and the held-out evaluation's r_imit, falls and body
+// error against the iteration (after it: iteration + 1).
+int run_plot(const PlotArgs& args) {
+  auto columns = read_curve(args.curve);
+  if (!columns) return report(columns.error());
+  const std::vector<std::pair<std::string, std::string>> panels_of = {
+      {"mean_r_goal", "training r_G per step"},
+      {"eval_r_imit", "held-out r_imit (eq. 5)"},
+      {"eval_falls", "held-out falls"},
+      {"eval_body_error_cm", "held-out body error (cm)"}};
+  std::vector<metrics_store::PlotPanel> panels;
+  const std::vector<double>& iteration = (*columns)["iteration"];
+  for (const auto& [column, title] : panels_of) {
+    if (!columns->count(column)) return report(Error{args.curve + ": no column '" + column + "'"});
+    metrics_store::PlotSeries series{.label = "policy"};
+    const std::vector<double>& values = (*columns)[column];
+    for (size_t i = 0; i < iteration.size(); ++i)
+      if (std::isfinite(values[i]))
+        series.points.push_back({static_cast<int64_t>(iteration[i]) + 1, values[i], 1});
+    panels.push_back({title, {series}});
+  }
+  auto image = metrics_store::draw_plot(panels, {.width = 960, .height = 960,
+                                                 .title = "imitation policy: " + args.curve,
+                                                 .x_label = "iteration"});
+  if (!image) return report(image.error());
+  if (auto w = metrics_store::write_png(args.out, *image); !w) return report(w.error());
+  std::printf("%s: %zu iterations plotted\n", args.out.c_str(), iteration.size());
+  return 0;
+}
+
 }  // namespace
 
 void add_policy_commands(CLI::App& app) {
@@ -312,6 +386,12 @@ void add_policy_commands(CLI::App& app) {
       ->check(CLI::Range(1, kMaxThreads))
       ->capture_default_str();
   on_run(eval, [eval_args] { return run_eval(*eval_args); });
+
+  auto plot_args = std::make_shared<PlotArgs>();
+  auto* plot = policy_cmd->add_subcommand("plot", "The training curve of a run as a PNG (from its curve.csv)");
+  plot->add_option("CURVE", plot_args->curve, "a run's curve.csv (dancerl policy train)")->required();
+  plot->add_option("--out", plot_args->out, "the PNG")->capture_default_str();
+  on_run(plot, [plot_args] { return run_plot(*plot_args); });
 }
 
 }  // namespace dancerl::cli
