@@ -50,7 +50,13 @@ const Matrix<T>& GaussianPolicy<T>::mean(nn::ParamsView<T> params, const Matrix<
 template <class T>
 Matrix<T> GaussianPolicy<T>::sample(nn::ParamsView<T> params, const Matrix<T>& obs, Rng& rng,
                                     Workspace& ws) const {
-  Matrix<T> a = mean(params, obs, ws);
+  return sample_around(params, mean(params, obs, ws), rng);
+}
+
+template <class T>
+Matrix<T> GaussianPolicy<T>::sample_around(nn::ParamsView<T> params, const Matrix<T>& mu,
+                                           Rng& rng) const {
+  Matrix<T> a = mu;
   const auto log_std = nn::row_view(params, log_std_);
   for (Index r = 0; r < a.rows(); ++r)
     for (Index j = 0; j < a.cols(); ++j)
@@ -61,7 +67,12 @@ Matrix<T> GaussianPolicy<T>::sample(nn::ParamsView<T> params, const Matrix<T>& o
 template <class T>
 Vector<T> GaussianPolicy<T>::log_prob(nn::ParamsView<T> params, const Matrix<T>& obs,
                                       const Matrix<T>& actions, Workspace& ws) const {
-  const Matrix<T>& mu = mean(params, obs, ws);
+  return log_prob_around(params, mean(params, obs, ws), actions);
+}
+
+template <class T>
+Vector<T> GaussianPolicy<T>::log_prob_around(nn::ParamsView<T> params, const Matrix<T>& mu,
+                                             const Matrix<T>& actions) const {
   DANCERL_NN_CHECK(actions.rows() == mu.rows() && actions.cols() == mu.cols(),
                    "log_prob: actions shape");
   const auto log_std = nn::row_view(params, log_std_);

@@ -54,6 +54,11 @@ class GaussianPolicy {
   // a = mu + sigma o eps, eps drawn row by row from rng (rows x A).
   Matrix<T> sample(nn::ParamsView<T> params, const Matrix<T>& obs, Rng& rng, Workspace& ws) const;
   // (rows) log pi(a | s) summed over action dimensions.
+  // The same two from a mean already computed (mean(): one forward pass serves an actor's
+  // sample and its log-probability).
+  Matrix<T> sample_around(nn::ParamsView<T> params, const Matrix<T>& mean, Rng& rng) const;
+  Vector<T> log_prob_around(nn::ParamsView<T> params, const Matrix<T>& mean,
+                            const Matrix<T>& actions) const;
   Vector<T> log_prob(nn::ParamsView<T> params, const Matrix<T>& obs, const Matrix<T>& actions,
                      Workspace& ws) const;
   T entropy(nn::ParamsView<T> params) const;

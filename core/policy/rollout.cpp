@@ -9,7 +9,9 @@ namespace dancerl::policy {
 
 namespace {
 
-bool all_finite(const Matrix<float>& m) { return m.allFinite(); }
+bool all_finite(const Matrix<float>& m) {
+  return m.allFinite();
+}
 
 bool all_finite(const std::vector<float>& v) {
   for (float x : v)
@@ -120,11 +122,10 @@ Result<Rollout> collect_rollout(physics::TrackingEnv& env, const ActingPolicy& p
     for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
     r.observations.row(t) = raw.row(0);
     const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
-    if (config.deterministic)
-      action = policy.network.mean(params, normalized, ws);
-    else
-      action = policy.network.sample(params, normalized, rng, ws);
-    r.log_probs[t] = policy.network.log_prob(params, normalized, action, ws)(0);
+    // One forward pass gives the mean, the action and its log-probability.
+    const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
+    action = config.deterministic ? mean : policy.network.sample_around(params, mean, rng);
+    r.log_probs[t] = policy.network.log_prob_around(params, mean, action)(0);
     r.actions.row(t) = action.row(0);
     const auto& before = env.amp_features();
     for (Index j = 0; j < f; ++j) r.features(t, j) = static_cast<float>(before[j]);
@@ -154,7 +155,8 @@ Result<Rollout> collect_rollout(physics::TrackingEnv& env, const ActingPolicy& p
   }
   r.final_observations.resize(static_cast<Index>(finals.size()), o);
   for (size_t i = 0; i < finals.size(); ++i)
-    for (Index j = 0; j < o; ++j) r.final_observations(static_cast<Index>(i), j) = static_cast<float>(finals[i][j]);
+    for (Index j = 0; j < o; ++j)
+      r.final_observations(static_cast<Index>(i), j) = static_cast<float>(finals[i][j]);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
