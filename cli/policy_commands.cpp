@@ -4,14 +4,14 @@
 // `dancerl policy plot`: a run's training curve as a PNG.
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <cmath>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "cli/command.hpp"
@@ -35,7 +35,9 @@ using nn::Index;
 using nn::Matrix;
 
 std::atomic<bool> g_policy_stop{false};
-extern "C" void on_policy_signal(int) { g_policy_stop.store(true); }
+extern "C" void on_policy_signal(int) {
+  g_policy_stop.store(true);
+}
 
 struct TrainArgs {
   std::string corpus = "corpus";
@@ -66,18 +68,13 @@ struct Corpora {
 Result<Corpora> load_corpora(const std::string& dir, int eval_windows) {
   auto corpus = corpus::load_corpus(dir);
   if (!corpus) return std::unexpected(corpus.error());
-  auto train = corpus::load_clip_motions(*corpus, corpus::Split::kTrain);
+  auto train = corpus::load_references(*corpus, corpus::Split::kTrain);
   if (!train) return std::unexpected(train.error());
-  auto test = corpus::load_clip_motions(*corpus, corpus::Split::kTest);
+  auto test = corpus::load_references(*corpus, corpus::Split::kTest);
   if (!test) return std::unexpected(test.error());
   Corpora c;
-  for (auto& clip : *train) {
-    c.train.ids.push_back(clip.id);
-    c.train.clips.push_back(std::move(clip.motion));
-  }
-  std::vector<motion::Motion> clips;
-  for (auto& clip : *test) clips.push_back(std::move(clip.motion));
-  auto windows = policy::evaluation_windows(clips, 150, 150);
+  c.train = std::move(*train);
+  auto windows = policy::evaluation_windows(test->clips, 150, 150);
   // A fixed, evenly spread subset: every k-th window.
   const size_t n = std::min(windows.size(), static_cast<size_t>(std::max(1, eval_windows)));
   for (size_t i = 0; i < n; ++i) c.held_out.push_back(windows[i * windows.size() / n]);
@@ -93,22 +90,25 @@ void write_csv_header(std::ofstream& csv) {
 
 std::string progress_detail(const policy::IterationStats& s, double steps_per_s) {
   char line[320];
-  std::snprintf(line, sizeof line,
-                "r_G %.3f r_S %.3f ep_len %.0f falls %d kl %.4f clip %.2f D %+.2f/%+.2f %.0f steps/s",
-                s.mean_goal_reward, s.mean_style_reward, s.mean_episode_length, s.falls,
-                s.ppo.approx_kl, s.ppo.clip_fraction, s.disc ? s.disc->real_mean : 0.0,
-                s.disc ? s.disc->fake_mean : 0.0, steps_per_s);
+  std::snprintf(
+      line, sizeof line,
+      "r_G %.3f r_S %.3f ep_len %.0f falls %d kl %.4f clip %.2f D %+.2f/%+.2f %.0f steps/s",
+      s.mean_goal_reward, s.mean_style_reward, s.mean_episode_length, s.falls, s.ppo.approx_kl,
+      s.ppo.clip_fraction, s.disc ? s.disc->real_mean : 0.0, s.disc ? s.disc->fake_mean : 0.0,
+      steps_per_s);
   return line;
 }
 
 // A new run's state, or the saved one with --resume (checked against the environment).
 Result<control::TrainingState> start_state(const TrainArgs& args, const std::string& state_path,
                                            const physics::TrackingEnvConfig& env_config,
-                                           const policy::ReferenceSet& train, const Matrix<float>& real) {
+                                           const policy::ReferenceSet& train,
+                                           const Matrix<float>& real) {
   if (args.resume) {
     auto state = control::load_training_state(state_path);
     if (!state) return state;
-    if (auto s = policy::check_state_environment(*state, env_config, train.height_m, state_path); !s)
+    if (auto s = policy::check_state_environment(*state, env_config, train.height_m, state_path);
+        !s)
       return std::unexpected(s.error());
     return state;
   }
@@ -121,7 +121,8 @@ Result<control::TrainingState> start_state(const TrainArgs& args, const std::str
   if (!state || args.init.empty()) return state;
   auto model = control::load_policy_model(args.init);
   if (!model) return std::unexpected(model.error());
-  if (auto s = policy::start_from_model(*state, *model, args.init); !s) return std::unexpected(s.error());
+  if (auto s = policy::start_from_model(*state, *model, args.init); !s)
+    return std::unexpected(s.error());
   return state;
 }
 
@@ -137,7 +138,8 @@ int run_train(const TrainArgs& args) {
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});
-  const std::string state_path = args.out + "/policy.state", model_path = args.out + "/policy.model";
+  const std::string state_path = args.out + "/policy.state",
+                    model_path = args.out + "/policy.model";
   auto state = start_state(args, state_path, env_config, corpora->train, *real);
   if (!state) return report(state.error());
   const std::string csv_path = args.out + "/curve.csv";
@@ -160,12 +162,14 @@ int run_train(const TrainArgs& args) {
   policy::RunInfo totals = policy::run_info_from_bytes(state->extra);
   if (totals.run_id.empty()) totals.run_id = fs::path(args.out).filename().string();
   const int64_t first = state->iteration;
-  std::printf("policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
-              "iteration %lld -> %d, %d x %d steps per iteration\n",
-              corpora->train.size(), static_cast<long long>(real->rows()), corpora->held_out.size(),
-              static_cast<long long>(first), args.iterations, args.rollouts, args.steps);
+  std::printf(
+      "policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
+      "iteration %lld -> %d, %d x %d steps per iteration\n",
+      corpora->train.size(), static_cast<long long>(real->rows()), corpora->held_out.size(),
+      static_cast<long long>(first), args.iterations, args.rollouts, args.steps);
   std::fflush(stdout);
-  Progress progress("policy", static_cast<size_t>(std::max<int64_t>(1, args.iterations - first)), 0.0);
+  Progress progress("policy", static_cast<size_t>(std::max<int64_t>(1, args.iterations - first)),
+                    0.0);
   auto save = [&](const control::TrainingState& s) -> Status {
     if (auto w = control::save_training_state(state_path, s); !w) return w;
     return control::save_policy_model(model_path, s.policy_model());
@@ -177,16 +181,19 @@ int run_train(const TrainArgs& args) {
     st.extra = policy::run_info_to_bytes(totals);
     std::string eval_cols = ",,,";
     if (args.eval_every > 0 && st.iteration % args.eval_every == 0) {
-      auto imitator = policy::PolicyImitator::create(st.policy_model(), skeleton, env_config, model_path);
+      auto imitator =
+          policy::PolicyImitator::create(st.policy_model(), skeleton, env_config, model_path);
       if (!imitator) return std::unexpected(imitator.error());
       auto e = policy::evaluate_tracking(**imitator, corpora->held_out, skeleton, args.threads);
       if (!e) return std::unexpected(e.error());
       char cols[96];
-      std::snprintf(cols, sizeof cols, ",%.5f,%d,%.3f", e->mean_r_imit, e->falls, e->mean_body_error_cm);
+      std::snprintf(cols, sizeof cols, ",%.5f,%d,%.3f", e->mean_r_imit, e->falls,
+                    e->mean_body_error_cm);
       eval_cols = cols;
-      std::printf("\nheld-out after iteration %lld: r_imit %.4f, falls %d of %d, body error %.2f cm\n",
-                  static_cast<long long>(st.iteration), e->mean_r_imit, e->falls, e->windows,
-                  e->mean_body_error_cm);
+      std::printf(
+          "\nheld-out after iteration %lld: r_imit %.4f, falls %d of %d, body error %.2f cm\n",
+          static_cast<long long>(st.iteration), e->mean_r_imit, e->falls, e->windows,
+          e->mean_body_error_cm);
       std::fflush(stdout);
     }
     const double sps = s.steps / std::max(1e-9, wall);
@@ -203,8 +210,8 @@ int run_train(const TrainArgs& args) {
     if (args.checkpoint_every > 0 && st.iteration % args.checkpoint_every == 0) return save(st);
     return {};
   };
-  auto trained = policy::train_serial(options, *state, env_config, corpora->train, *real, g_policy_stop,
-                                      observe);
+  auto trained = policy::train_serial(options, *state, env_config, corpora->train, *real,
+                                      g_policy_stop, observe);
   if (auto s = save(*state); !s) return report(s.error());
   if (!trained) return report(trained.error());
   progress.finish(g_policy_stop.load() ? "stopped" : "");
@@ -229,7 +236,8 @@ int run_eval(const EvalArgs& args) {
     std::printf("  %-28s r_imit %.4f  falls %3d of %d  body error %6.2f cm  (%.1f s)\n", name,
                 e.mean_r_imit, e.falls, e.windows, e.mean_body_error_cm, e.seconds);
   };
-  std::printf("held-out tracking, %zu windows of 5 s (test split, clean clips):\n", corpora->held_out.size());
+  std::printf("held-out tracking, %zu windows of 5 s (test split, clean clips):\n",
+              corpora->held_out.size());
   if (!args.model.empty()) {
     auto imitator = policy::PolicyImitator::load(args.model, skeleton);
     if (!imitator) return report(imitator.error());
@@ -276,7 +284,8 @@ Result<std::map<std::string, std::vector<double>>> read_curve(const std::string&
       char* end = nullptr;
       const double v = cells[i].empty() ? std::nan("") : std::strtod(cells[i].c_str(), &end);
       if (!cells[i].empty() && (end == cells[i].c_str() || *end != '\0'))
-        return fail_file(path, "row " + std::to_string(row) + ": '" + cells[i] + "' is not a number");
+        return fail_file(path,
+                         "row " + std::to_string(row) + ": '" + cells[i] + "' is not a number");
       columns[names[i]].push_back(v);
     }
   }
@@ -311,7 +320,8 @@ int run_plot(const PlotArgs& args) {
         series.points.push_back({static_cast<int64_t>(iteration[i]) + 1, values[i], 1});
     panels.push_back({title, {series}});
   }
-  auto image = metrics_store::draw_plot(panels, {.width = 960, .height = 960,
+  auto image = metrics_store::draw_plot(panels, {.width = 960,
+                                                 .height = 960,
                                                  .title = "imitation policy: " + args.curve,
                                                  .x_label = "iteration"});
   if (!image) return report(image.error());
@@ -332,13 +342,17 @@ void add_policy_commands(CLI::App& app) {
   train->add_option("--corpus", train_args->corpus, "corpus folder")->capture_default_str();
   train->add_option("--out", train_args->out, "run folder: policy.state, policy.model, curve.csv")
       ->capture_default_str();
-  train->add_option("--iterations", train_args->iterations, "train until this many iterations in all")
+  train
+      ->add_option("--iterations", train_args->iterations,
+                   "train until this many iterations in all")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
-  train->add_flag("--resume", train_args->resume, "continue the run of --out from its policy.state");
-  train->add_option("--init", train_args->init,
-                    "a new run that starts from this policy file's weights and normalizer (fresh "
-                    "value function, discriminator and optimizer)")
+  train->add_flag("--resume", train_args->resume,
+                  "continue the run of --out from its policy.state");
+  train
+      ->add_option("--init", train_args->init,
+                   "a new run that starts from this policy file's weights and normalizer (fresh "
+                   "value function, discriminator and optimizer)")
       ->excludes("--resume");
   train->add_option("--rollouts", train_args->rollouts, "rollouts per iteration")
       ->check(CLI::Range(1, 4096))
@@ -346,32 +360,43 @@ void add_policy_commands(CLI::App& app) {
   train->add_option("--steps", train_args->steps, "environment steps per rollout")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  train->add_option("--episode-steps", train_args->episode_steps, "an episode is cut after this many steps")
+  train
+      ->add_option("--episode-steps", train_args->episode_steps,
+                   "an episode is cut after this many steps")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   train->add_option("--threads", train_args->threads, "rollout threads")
       ->check(CLI::Range(1, kMaxThreads))
       ->capture_default_str();
   train->add_option("--seed", train_args->seed, "seed of a new run")->capture_default_str();
-  train->add_option("--checkpoint-every", train_args->checkpoint_every, "save the state every N iterations")
+  train
+      ->add_option("--checkpoint-every", train_args->checkpoint_every,
+                   "save the state every N iterations")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  train->add_option("--eval-every", train_args->eval_every, "held-out tracking evaluation every N (0: never)")
+  train
+      ->add_option("--eval-every", train_args->eval_every,
+                   "held-out tracking evaluation every N (0: never)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   train->add_option("--eval-windows", train_args->eval_windows, "held-out 5 s windows evaluated")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  train->add_option("--style-weight", train_args->style_weight, "w_S of AMP's r = (1 - w_S) r_G + w_S r_S")
+  train
+      ->add_option("--style-weight", train_args->style_weight,
+                   "w_S of AMP's r = (1 - w_S) r_G + w_S r_S")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   train->add_option("--lr", train_args->policy_lr, "the policy's Adam learning rate")
       ->check(CLI::Range(1e-8, 1e-1))
       ->capture_default_str();
-  train->add_flag("--no-amp", train_args->no_amp, "PPO on the imitation reward alone (no discriminator)");
-  train->add_flag("--tiny", train_args->tiny, "tiny networks and minibatches (tests; as policy-learner --tiny)");
-  train->add_flag("--no-root-pd", train_args->no_root_pd,
-                  "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
+  train->add_flag("--no-amp", train_args->no_amp,
+                  "PPO on the imitation reward alone (no discriminator)");
+  train->add_flag("--tiny", train_args->tiny,
+                  "tiny networks and minibatches (tests; as policy-learner --tiny)");
+  train->add_flag(
+      "--no-root-pd", train_args->no_root_pd,
+      "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
   on_run(train, [train_args] { return run_train(*train_args); });
 
   auto eval_args = std::make_shared<EvalArgs>();
@@ -388,8 +413,10 @@ void add_policy_commands(CLI::App& app) {
   on_run(eval, [eval_args] { return run_eval(*eval_args); });
 
   auto plot_args = std::make_shared<PlotArgs>();
-  auto* plot = policy_cmd->add_subcommand("plot", "The training curve of a run as a PNG (from its curve.csv)");
-  plot->add_option("CURVE", plot_args->curve, "a run's curve.csv (dancerl policy train)")->required();
+  auto* plot = policy_cmd->add_subcommand(
+      "plot", "The training curve of a run as a PNG (from its curve.csv)");
+  plot->add_option("CURVE", plot_args->curve, "a run's curve.csv (dancerl policy train)")
+      ->required();
   plot->add_option("--out", plot_args->out, "the PNG")->capture_default_str();
   on_run(plot, [plot_args] { return run_plot(*plot_args); });
 }

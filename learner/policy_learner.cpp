@@ -29,14 +29,7 @@ using nn::Matrix;
 Result<policy::ReferenceSet> load_training_clips(const std::string& dir) {
   auto corpus = corpus::load_corpus(dir);
   if (!corpus) return std::unexpected(corpus.error());
-  auto clips = corpus::load_clip_motions(*corpus, corpus::Split::kTrain);
-  if (!clips) return std::unexpected(clips.error());
-  policy::ReferenceSet set;
-  for (auto& clip : *clips) {
-    set.ids.push_back(clip.id);
-    set.clips.push_back(std::move(clip.motion));
-  }
-  return set;
+  return corpus::load_references(*corpus, corpus::Split::kTrain);
 }
 
 policy::NetworkConfig networks_of(const PolicyLearnerOptions& o) {
@@ -49,7 +42,8 @@ policy::NetworkConfig networks_of(const PolicyLearnerOptions& o) {
 // The run's state: a new one, or the saved one (its run and environment checked).
 Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const std::string& path,
                                            const physics::TrackingEnvConfig& env_config,
-                                           const policy::ReferenceSet& clips, const Matrix<float>& real) {
+                                           const policy::ReferenceSet& clips,
+                                           const Matrix<float>& real) {
   if (o.resume) {
     auto state = control::load_training_state(path);
     if (!state) return state;
@@ -61,12 +55,14 @@ Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const 
     return state;
   }
   if (fs::exists(path))
-    return fail_file(path, "exists: pass --resume to continue run '" + o.run + "', or choose another --run");
+    return fail_file(
+        path, "exists: pass --resume to continue run '" + o.run + "', or choose another --run");
   auto state = policy::new_training_state(networks_of(o), env_config, clips, real, o.seed);
   if (!state) return state;
   // The learner's identity: the run, the seed and when it started, kept by --resume.
   const policy::RunInfo info{.run_id = o.run,
-                             .learner_id = wire::process_id() + "@" + std::to_string(static_cast<int64_t>(wire::unix_now()))};
+                             .learner_id = wire::process_id() + "@" +
+                                           std::to_string(static_cast<int64_t>(wire::unix_now()))};
   state->extra = policy::run_info_to_bytes(info);
   return state;
 }
@@ -112,17 +108,23 @@ class Collector {
  public:
   Collector(const std::string& run, const std::string& learner_id, uint32_t version,
             const wire::PolicyWork& work, const wire::RolloutShape& shape)
-      : run_(run), learner_id_(learner_id), version_(version), work_(work), shape_(shape),
+      : run_(run),
+        learner_id_(learner_id),
+        version_(version),
+        work_(work),
+        shape_(shape),
         slots_(work.tasks.size()) {}
 
   // Takes one message; true when it was accepted.
   bool offer(const msg::Rollout& m) {
     if (m.run_id() != run_) return drop("run", "run '" + m.run_id() + "'");
-    if (m.learner_id() != learner_id_) return drop("learner", "made with weights of learner '" + m.learner_id() + "'");
+    if (m.learner_id() != learner_id_)
+      return drop("learner", "made with weights of learner '" + m.learner_id() + "'");
     if (m.version() != version_) return drop("stale", "version " + std::to_string(m.version()));
     if (m.task_id() >= slots_.size()) return drop("task", "task " + std::to_string(m.task_id()));
     if (slots_[m.task_id()]) return drop("duplicate", "task " + std::to_string(m.task_id()));
-    if (m.seed() != work_.tasks[m.task_id()].seed()) return drop("seed", "task " + std::to_string(m.task_id()));
+    if (m.seed() != work_.tasks[m.task_id()].seed())
+      return drop("seed", "task " + std::to_string(m.task_id()));
     wire::Refusal refusal;
     auto r = wire::read_rollout(m, run_, shape_, refusal);
     if (!r) return drop(refusal.kind, refusal.detail);
@@ -149,8 +151,10 @@ class Collector {
  private:
   bool drop(const std::string& kind, const std::string& detail) {
     if (++dropped_[kind] == 1)
-      std::fprintf(stderr, "dancerl policy-learner: dropped a rollout (%s): %s (logged once per kind and version)\n",
-                   kind.c_str(), detail.c_str());
+      std::fprintf(
+          stderr,
+          "dancerl policy-learner: dropped a rollout (%s): %s (logged once per kind and version)\n",
+          kind.c_str(), detail.c_str());
     return false;
   }
 
@@ -175,20 +179,27 @@ struct Bus {
 
 Result<Bus> open_bus(const PolicyLearnerOptions& o) {
   Bus b;
-  auto p = bus::Participant::create({.domain = o.domain, .name = "dancerl policy-learner", .security = o.security});
+  auto p = bus::Participant::create(
+      {.domain = o.domain, .name = "dancerl policy-learner", .security = o.security});
   if (!p) return std::unexpected(p.error());
   b.participant = *p;
-  auto motions = bus::Writer<msg::MotionCatalogPubSubType>::create(b.participant, wire::kMotionsTopic, "catalog_writer");
+  auto motions = bus::Writer<msg::MotionCatalogPubSubType>::create(
+      b.participant, wire::kMotionsTopic, "catalog_writer");
   if (!motions) return std::unexpected(motions.error());
-  auto weights = bus::Writer<msg::PolicyWeightsPubSubType>::create(b.participant, wire::kPolicyWeightsTopic, "weights_writer");
+  auto weights = bus::Writer<msg::PolicyWeightsPubSubType>::create(
+      b.participant, wire::kPolicyWeightsTopic, "weights_writer");
   if (!weights) return std::unexpected(weights.error());
-  auto progress = bus::Writer<msg::ProgressPubSubType>::create(b.participant, wire::kPolicyProgressTopic, "progress_writer");
+  auto progress = bus::Writer<msg::ProgressPubSubType>::create(
+      b.participant, wire::kPolicyProgressTopic, "progress_writer");
   if (!progress) return std::unexpected(progress.error());
-  auto iterations = bus::Writer<msg::IterationPubSubType>::create(b.participant, wire::kIterationsTopic, "iteration_writer");
+  auto iterations = bus::Writer<msg::IterationPubSubType>::create(
+      b.participant, wire::kIterationsTopic, "iteration_writer");
   if (!iterations) return std::unexpected(iterations.error());
-  auto status = bus::Writer<msg::StatusPubSubType>::create(b.participant, wire::kStatusTopic, "status_writer");
+  auto status = bus::Writer<msg::StatusPubSubType>::create(b.participant, wire::kStatusTopic,
+                                                           "status_writer");
   if (!status) return std::unexpected(status.error());
-  auto rollouts = bus::Reader<msg::RolloutPubSubType>::create(b.participant, wire::kRolloutsTopic, "trajectory_reader");
+  auto rollouts = bus::Reader<msg::RolloutPubSubType>::create(b.participant, wire::kRolloutsTopic,
+                                                              "trajectory_reader");
   if (!rollouts) return std::unexpected(rollouts.error());
   b.motions = std::move(*motions);
   b.weights = std::move(*weights);
@@ -212,7 +223,8 @@ msg::Progress progress_message(const std::string& run, uint32_t version, size_t 
 // Heartbeats on dancerl/status from their own thread (an update takes seconds).
 class Heart {
  public:
-  Heart(bus::Writer<msg::StatusPubSubType>& writer, std::string run) : writer_(writer), run_(std::move(run)) {
+  Heart(bus::Writer<msg::StatusPubSubType>& writer, std::string run)
+      : writer_(writer), run_(std::move(run)) {
     thread_ = std::thread([this] {
       uint64_t seq = 0;
       while (beating_.load()) {
@@ -223,7 +235,8 @@ class Heart {
         }
         (void)writer_.write(wire::make_status(run_, "learner", seq++, version_.load(),
                                               updating_.load() ? "updating" : "collecting", now));
-        for (int i = 0; i < 10 && beating_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        for (int i = 0; i < 10 && beating_.load(); ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
     });
   }
@@ -250,12 +263,14 @@ class Heart {
 
 }  // namespace
 
-Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, const std::atomic<bool>& stop,
+Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
+                                               const std::atomic<bool>& stop,
                                                const PolicyIterationCallback& on_iteration) {
   if (o.run.empty()) return fail("policy-learner: --run is required");
   if (o.rollouts_per_iteration < 1 || o.steps < 1 || o.episode_steps < 1)
     return fail("policy-learner: rollouts, steps and episode steps must be positive");
-  if (!(o.style_weight >= 0 && o.style_weight <= 1)) return fail("policy-learner: --style-weight must be in [0, 1]");
+  if (!(o.style_weight >= 0 && o.style_weight <= 1))
+    return fail("policy-learner: --style-weight must be in [0, 1]");
   const std::string state_path =
       o.state.empty() ? (fs::path("runs") / o.run / "policy.state").string() : o.state;
   const std::string model_path = (fs::path(state_path).parent_path() / "policy.model").string();
@@ -278,7 +293,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, co
 
   auto bus = open_bus(o);
   if (!bus) return std::unexpected(bus.error());
-  if (auto w = bus->motions->write(wire::make_motion_catalog(o.run, *clips)); !w) return std::unexpected(w.error());
+  if (auto w = bus->motions->write(wire::make_motion_catalog(o.run, *clips)); !w)
+    return std::unexpected(w.error());
   Heart heart(*bus->status, o.run);
 
   policy::TrainerConfig trainer;
@@ -289,8 +305,10 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, co
   const std::vector<std::pair<std::string, double>> params = {
       {"rollouts_per_iteration", static_cast<double>(o.rollouts_per_iteration)},
       {"steps", static_cast<double>(o.steps)},
-      {"episode_steps", static_cast<double>(o.episode_steps)}, {"lr", o.learning_rate},
-      {"style_weight", trainer.style_weight}, {"root_pd", o.root_pd ? 1.0 : 0.0},
+      {"episode_steps", static_cast<double>(o.episode_steps)},
+      {"lr", o.learning_rate},
+      {"style_weight", trainer.style_weight},
+      {"root_pd", o.root_pd ? 1.0 : 0.0},
       {"seed", static_cast<double>(state->rng.seed)}};
   PolicyLearnerReport report;
   while ((o.iterations == 0 || state->iteration < o.iterations) && !stop.load()) {
@@ -307,7 +325,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, co
       t.seed(policy::rollout_seed(state->rng.seed, state->iteration, static_cast<uint32_t>(k)));
       work.tasks.push_back(t);
     }
-    if (auto w = bus->weights->write(wire::make_policy_weights(o.run, work)); !w) return std::unexpected(w.error());
+    if (auto w = bus->weights->write(wire::make_policy_weights(o.run, work)); !w)
+      return std::unexpected(w.error());
     const wire::RolloutShape shape{state->policy_config.observations, state->policy_config.actions,
                                    state->discriminator_config ? state->discriminator_config->in / 2
                                                                : physics::kAmpFeatureSize,
@@ -315,15 +334,18 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, co
     Collector collector(o.run, info.learner_id, version, work, shape);
     (void)bus->progress->write(progress_message(o.run, version, work.tasks.size(), {}));
     while (!collector.complete() && !stop.load()) {
-      heart.set(version, false, {{"collected", static_cast<double>(collector.accepted())},
-                                 {"needed", static_cast<double>(work.tasks.size())},
-                                 {"iterations", static_cast<double>(report.iterations)}});
+      heart.set(version, false,
+                {{"collected", static_cast<double>(collector.accepted())},
+                 {"needed", static_cast<double>(work.tasks.size())},
+                 {"iterations", static_cast<double>(report.iterations)}});
       bus->rollouts->wait(std::chrono::milliseconds(200));
       std::vector<msg::Rollout> messages;
       bus->rollouts->take(messages);
       bool accepted = false;
       for (const msg::Rollout& m : messages) accepted = collector.offer(m) || accepted;
-      if (accepted) (void)bus->progress->write(progress_message(o.run, version, work.tasks.size(), collector.done()));
+      if (accepted)
+        (void)bus->progress->write(
+            progress_message(o.run, version, work.tasks.size(), collector.done()));
     }
     for (const auto& [kind, n] : collector.dropped()) report.dropped += n;
     if (!collector.complete()) break;  // stopped while collecting: the version is redone on resume
@@ -331,7 +353,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o, co
     const std::vector<policy::Rollout> rollouts = collector.take();
     auto stats = policy::train_iteration(trainer, *state, rollouts, *real);
     if (!stats) return std::unexpected(stats.error());
-    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     info.steps += stats->steps;
     info.wall_s += stats->wall_seconds;
     report.accepted += static_cast<int64_t>(rollouts.size());

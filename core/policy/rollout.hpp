@@ -13,26 +13,17 @@
 #include <vector>
 
 #include "core/common/error.hpp"
-#include "core/motion/motion.hpp"
 #include "core/control/policy.hpp"
 #include "core/control/policy_file.hpp"
+#include "core/motion/motion.hpp"
 #include "core/nn/tensor.hpp"
 #include "core/physics/tracking_env.hpp"
+#include "core/policy/references.hpp"
 
 namespace dancerl::policy {
 
 using nn::Index;
 using nn::Matrix;
-
-// The reference clips a policy learns to track (a corpus split's clean clips), all at the
-// same frame rate and on one skeleton.
-struct ReferenceSet {
-  std::vector<std::string> ids;
-  std::vector<motion::Motion> clips;
-  double height_m = 1.70;  // the skeleton's standing height
-
-  size_t size() const { return clips.size(); }
-};
 
 // The reference clips prepared once for the environments of one humanoid (resetting onto a
 // prepared clip costs 0.1 ms; preparing it, ~5 us a frame).
@@ -76,9 +67,9 @@ struct Rollout {
 };
 
 struct RolloutConfig {
-  int steps = 1024;              // environment steps per rollout (T)
-  int max_episode_steps = 300;   // an episode is cut after this many (10 s at 30 fps)
-  bool deterministic = false;    // the mean action instead of a sample (evaluation)
+  int steps = 1024;             // environment steps per rollout (T)
+  int max_episode_steps = 300;  // an episode is cut after this many (10 s at 30 fps)
+  bool deterministic = false;   // the mean action instead of a sample (evaluation)
 };
 
 // The policy a version carries, ready to act: the model and its network.
