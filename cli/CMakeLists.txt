@@ -1,7 +1,8 @@
 dancerl_library(dancerl_cli SOURCES command.cpp DEPS CLI11::CLI11 dancerl_common)
 
-# cli/<topic>_commands.cpp hold the subcommands of the core libraries (music, motion,
-# render, ...); the roles' commands live in their own folders (actor/, learner/, ...).
+# cli/<topic>_commands.cpp hold every subcommand: of the core libraries (music, motion,
+# render, ...) and of the roles (actor, learner, evaluator), which expose plain functions and
+# an options struct each; cli/ alone knows CLI11.
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_commands.cpp)
 add_executable(dancerl main.cpp commands.cpp ${command_sources})
 target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS})

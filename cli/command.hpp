@@ -1,7 +1,8 @@
 #pragma once
-// How a folder adds its subcommand to the one `dancerl` executable: it builds a CLI11
-// subcommand and gives it a body with on_run(). The dispatcher (cli/main.cpp) only parses
-// and routes; each role's main lives in its own folder.
+// How a command file of cli/ adds its subcommand to the one `dancerl` executable: it builds
+// a CLI11 subcommand and gives it a body with on_run(). The dispatcher (cli/main.cpp) only
+// parses and routes; a role's work lives in its own folder behind a plain function and an
+// options struct (actor::run_actor, learner::run_learner, ...).
 
 #include <CLI/CLI.hpp>
 #include <functional>

@@ -11,12 +11,12 @@ void add_physics_commands(CLI::App& app);  // cli/physics_commands.cpp
 void add_policy_commands(CLI::App& app);   // cli/policy_commands.cpp
 void add_score_commands(CLI::App& app);  // cli/score_commands.cpp
 void add_diffusion_commands(CLI::App& app);  // cli/diffusion_commands.cpp
-void add_pretrain_commands(CLI::App& app);  // learner/pretrain_command.cpp
+void add_pretrain_commands(CLI::App& app);  // cli/pretrain_commands.cpp
 void add_metrics_commands(CLI::App& app);  // cli/metrics_commands.cpp (query, plot)
-void add_learner_commands(CLI::App& app);  // learner/learner_command.cpp
+void add_learner_commands(CLI::App& app);  // cli/learner_commands.cpp
 void add_policy_learner_commands(CLI::App& app);  // cli/policy_learner_commands.cpp
-void add_actor_commands(CLI::App& app);  // actor/actor_command.cpp
-void add_evaluator_commands(CLI::App& app);  // evaluator/evaluator_command.cpp
+void add_actor_commands(CLI::App& app);  // cli/actor_commands.cpp
+void add_evaluator_commands(CLI::App& app);  // cli/evaluator_commands.cpp
 void add_launch_commands(CLI::App& app);  // cli/launch_commands.cpp
 void add_model_commands(CLI::App& app);  // cli/model_commands.cpp
 void add_monitor_commands(CLI::App& app);  // cli/monitor_commands.cpp (monitor, topics)
