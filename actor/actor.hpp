@@ -26,6 +26,7 @@ struct ActorOptions {
   // training (policy_actor.hpp, run_policy_actor).
   std::string job = "finetune";
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")
+  bool operator==(const ActorOptions&) const = default;  // a flag round trip (cli/) compares
 };
 
 struct ActorReport {

@@ -7,7 +7,7 @@
 #include "actor/actor.hpp"
 #include "actor/policy_actor.hpp"
 #include "cli/command.hpp"
-#include "cli/security_options.hpp"
+#include "cli/role_options.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -22,16 +22,7 @@ void add_actor_commands(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "actor", "The actor role: samples dances from the newest weights, scores them in MuJoCo, "
                "publishes trajectories (needs nothing but this binary)");
-  cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Sampler threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
-  cmd->add_option("--run", o->run, "Work only for this run id");
-  cmd->add_option("--max-samples", o->max_samples, "Exit after publishing this many (0: never)")->capture_default_str();
-  cmd->add_option("--exit-idle", o->exit_idle_s, "Exit after this many seconds without new weights (0: never)")->capture_default_str();
-  cmd->add_flag("-v,--verbose", o->verbose, "One line per sample");
-  cmd->add_option("--job", o->job, "finetune: sample and score dances; policy: rollouts for the imitation policy")
-      ->check(CLI::IsMember({"finetune", "policy"}))
-      ->capture_default_str();
-  add_security_options(cmd, o->security, "actor");
+  actor_options().declare(cmd, *o);
   on_run(cmd, [o] {
     std::signal(SIGINT, on_actor_signal);
     std::signal(SIGTERM, on_actor_signal);

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "cli/command.hpp"
-#include "cli/security_options.hpp"
+#include "cli/role_options.hpp"
 #include "evaluator/evaluator.hpp"
 
 namespace dancerl::cli {
@@ -21,25 +21,7 @@ void add_evaluator_commands(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "evaluator", "The evaluator role: archives samples, iterations and processes in SQLite "
                    "and evaluates held-out music every few versions");
-  cmd->add_option("--db", o->db, "SQLite database file (created if missing)")->required();
-  cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
-  cmd->add_option("--run", o->run, "Archive only this run id");
-  cmd->add_option("--eval-every", o->eval_every, "Versions between evaluations (0: never)")->capture_default_str();
-  cmd->add_option("--windows-per-track", o->windows_per_track, "Evaluation windows per test track")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Evaluation threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
-  cmd->add_option("--corpus", o->corpus_dir, "Corpus whose test clips are the ground truth of Div/FID")->capture_default_str();
-  cmd->add_option("--exit-after-version", o->exit_after_version, "Exit once this version is archived (and evaluated)");
-  cmd->add_option("--queue", o->queue_capacity,
-                  "Records that may wait for the database (a longer lock or "
-                  "failure loses what does not fit, and says so)")
-      ->check(CLI::Range(1, 1 << 24))
-      ->capture_default_str();
-  cmd->add_option("--lock-wait", o->lock_wait_s,
-                  "At exit: seconds to wait out a lock on the database")
-      ->check(CLI::Range(0.0, 86400.0))
-      ->capture_default_str();
-  cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
-  add_security_options(cmd, o->security, "evaluator");
+  evaluator_options().declare(cmd, *o);
   on_run(cmd, [o] {
     std::signal(SIGINT, on_evaluator_signal);
     std::signal(SIGTERM, on_evaluator_signal);

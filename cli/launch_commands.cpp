@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/role_options.hpp"
 #include "core/common/number.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
@@ -45,8 +46,10 @@ namespace {
 // How long the learner holds its first version (0, or the saved one on --resume) for the
 // evaluator (whose start-up loads the SQLite store and the corpus's held-out windows) before
 // it goes on without it.
-constexpr const char* kEvaluatorWaitS = "30";
+constexpr double kEvaluatorWaitS = 30;
 
+// What `launch local` is told: its own flags, and the roles' options it passes on to its
+// children (the learner's training flags declared from the learner's table, role_options.hpp).
 struct LaunchOptions {
   int actors = 2;
   int iterations = 20;  // versions in all: with --resume, the saved ones count
@@ -56,23 +59,10 @@ struct LaunchOptions {
   std::string run;
   std::string db;
   int domain = -1;  // -1: derived from the process id (runs on one machine do not mix)
-  int samples_per_iter = 16;
-  int samples_per_track = 4;
-  double lr = 1e-5;
-  double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
-  double contact_weight = 0;   // learner::LearnerOptions::contact_weight
-  double magnitude_weight = 0; // learner::LearnerOptions::magnitude_weight
-  std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
-  std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
-  bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
-  bool rank_advantages = false;          // learner::LearnerOptions::rank_advantages
-  int skip_final_steps = 0;              // learner::LearnerOptions::skip_final_steps
-  uint64_t seed = 1;                     // learner::LearnerOptions::seed (tasks, windows, sampling seeds)
-  int eval_every = 5;
-  int eval_windows = 4;  // held-out windows per test track in each evaluation
-  int actor_threads = 1;
-  int learner_threads = 2;
-  int ddim_steps = 50;
+  // --learner-threads, --actor-threads, --eval-every and --eval-windows set these.
+  learner::LearnerOptions learner;
+  actor::ActorOptions actor;
+  evaluator::EvaluatorOptions evaluator;
   // --secure DIR: every role gets it and uses its own identity there; this process is "launch".
   bus::SecurityOptions security{.identity = "launch"};
 };
@@ -216,10 +206,43 @@ std::string missing_from_archive(const metrics_store::MetricsStore& store, const
   return out;
 }
 
+// What each child is told: the roles' options of `o`, with the run, corpus, domain, database
+// and security folder of the launch, the learner's state file and the iterations still to do
+// after `saved_version`.
+struct ChildOptions {
+  evaluator::EvaluatorOptions evaluator;
+  learner::LearnerOptions learner;
+  actor::ActorOptions actor;
+};
+ChildOptions child_options(const LaunchOptions& o, const std::string& state_path,
+                           uint32_t saved_version) {
+  ChildOptions c{o.evaluator, o.learner, o.actor};
+  c.evaluator.db = o.db;
+  c.evaluator.domain = o.domain;
+  c.evaluator.run = o.run;
+  c.evaluator.corpus_dir = o.corpus;
+  c.evaluator.exit_after_version = o.iterations;
+  c.evaluator.security.dir = o.security.dir;
+  c.learner.run = o.run;
+  c.learner.corpus_dir = o.corpus;
+  c.learner.domain = o.domain;
+  c.learner.state = state_path;
+  c.learner.iterations = o.iterations - static_cast<int>(saved_version);
+  c.learner.wait_for_evaluator_s = kEvaluatorWaitS;
+  c.learner.resume = o.resume;
+  if (!o.resume) c.learner.base = o.base;  // a resumed learner starts from its state file
+  c.learner.security.dir = o.security.dir;
+  c.actor.domain = o.domain;
+  c.actor.run = o.run;
+  c.actor.security.dir = o.security.dir;
+  return c;
+}
+
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
   if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
-  if (auto ok = learner::check_skip_final_steps(o.skip_final_steps, o.ddim_steps); !ok)
+  if (auto ok = learner::check_skip_final_steps(o.learner.skip_final_steps, o.learner.ddim_steps);
+      !ok)
     return report(Error{"launch: " + ok.error().message});
   std::vector<std::string> needed;
   if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
@@ -265,7 +288,6 @@ int run_local(LaunchOptions o) {
 
   std::vector<Child> children;
   auto start = [&](const std::string& role, std::vector<std::string> args) -> bool {
-    if (o.security.enabled()) args.insert(args.end(), {"--secure", o.security.dir});
     auto c = spawn(role, args, (dir / (role + ".log")).string(), o.resume);
     if (!c) {
       report(c.error());
@@ -274,34 +296,16 @@ int run_local(LaunchOptions o) {
     children.push_back(*c);
     return true;
   };
-  bool ok = start("evaluator", {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
-                                o.corpus, "--eval-every", std::to_string(o.eval_every),
-                                "--exit-after-version", std::to_string(o.iterations),
-                                "--windows-per-track", std::to_string(o.eval_windows)});
-  std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
-                                           "--domain", domain, "--state", state_path,
-                                           "--samples-per-iter", std::to_string(o.samples_per_iter),
-                                           "--samples-per-track", std::to_string(o.samples_per_track),
-                                           "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
-                                           "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
-                                           "--magnitude-weight", shortest_number(o.magnitude_weight),
-                                           "--anti-freezing", o.anti_freezing,
-                                           "--imitation", o.imitation, "--seed", std::to_string(o.seed),
-                                           "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
-                                           "--threads", std::to_string(o.learner_threads),
-                                           "--ddim-steps", std::to_string(o.ddim_steps),
-                                           "--skip-final-steps", std::to_string(o.skip_final_steps),
-                                           "--wait-for-evaluator", kEvaluatorWaitS};
-  if (o.resume)
-    learner_args.push_back("--resume");
-  else
-    learner_args.insert(learner_args.end(), {"--base", o.base});
-  if (o.shuffle_advantages) learner_args.push_back("--shuffle-advantages");
-  if (o.rank_advantages) learner_args.push_back("--rank-advantages");
-  ok = ok && start("learner", learner_args);
+  // Each child gets its role's options struct as arguments (role_options.hpp).
+  auto command = [](const char* role, std::vector<std::string> args) {
+    args.insert(args.begin(), role);
+    return args;
+  };
+  const ChildOptions child = child_options(o, state_path, saved_version);
+  bool ok = start("evaluator", command("evaluator", evaluator_options().argv(child.evaluator)));
+  ok = ok && start("learner", command("learner", learner_options().argv(child.learner)));
   for (int i = 0; ok && i < o.actors; ++i)
-    ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
-                                             std::to_string(o.actor_threads)});
+    ok = start("actor" + std::to_string(i), command("actor", actor_options().argv(child.actor)));
   auto stop_all = [&](int sig) {
     for (Child& c : children)
       if (c.running) kill(c.pid, sig);
@@ -403,7 +407,8 @@ int run_local(LaunchOptions o) {
   std::set<int64_t> scheduled;
   if (code == 0 && !g_launch_stop.load()) {
     for (int64_t v = saved_version; v <= o.iterations; ++v)
-      if ((o.eval_every > 0 && v % o.eval_every == 0) || v == o.iterations) scheduled.insert(v);
+      if ((o.evaluator.eval_every > 0 && v % o.evaluator.eval_every == 0) || v == o.iterations)
+        scheduled.insert(v);
   }
   bool incomplete = false;
   auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true});
@@ -455,43 +460,20 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--run", o->run, "Run id (default local-<date>-<time>)");
   local->add_option("--db", o->db, "Metrics database (default runs/RUN/metrics.db)");
   local->add_option("--domain", o->domain, "DDS domain (default 100 + pid % 100)");
-  local->add_option("--samples-per-iter", o->samples_per_iter, "Trajectories per update")->capture_default_str();
-  local->add_option("--samples-per-track", o->samples_per_track, "Samples of each track per iteration")->capture_default_str();
-  local->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
-  local->add_option("--alpha", o->alpha, "Weight of the imitation advantage")->capture_default_str();
-  local->add_option("--beta", o->beta, "Weight of the anti-freezing advantage (0: none)")->capture_default_str();
-  local->add_option("--contact-weight", o->contact_weight,
-                    "The learner's weight of a third advantage beyond the paper, from minus the simulation's "
-                    "self-contact force (0: the paper's method)")
+  learner_options().declare(local, o->learner, learner_training_flags());
+  local
+      ->add_option("--eval-every", o->evaluator.eval_every, "Versions between held-out evaluations")
       ->capture_default_str();
-  local->add_option("--magnitude-weight", o->magnitude_weight,
-                    "The learner's weight of a further anti-freezing advantage beyond the paper, from the "
-                    "magnitude of motion (beside --anti-freezing's; 0: the paper's method)")
+  local
+      ->add_option("--eval-windows", o->evaluator.windows_per_track,
+                   "Held-out windows per test track in an evaluation")
       ->capture_default_str();
-  local->add_option("--anti-freezing", o->anti_freezing,
-                    "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")
-      ->check(CLI::IsMember(learner::anti_freezing_sources()))
+  local->add_option("--actor-threads", o->actor.threads, "Threads per actor")
+      ->check(CLI::Range(1, cli::kMaxThreads))
       ->capture_default_str();
-  local->add_option("--imitation", o->imitation,
-                    "The learner's imitation reward: r_imit (eq. 5) or, for experiments, penetration or self_contact")
-      ->check(CLI::IsMember(learner::imitation_sources()))
+  local->add_option("--learner-threads", o->learner.threads, "Learner threads")
+      ->check(CLI::Range(1, cli::kMaxThreads))
       ->capture_default_str();
-  local->add_option("--seed", o->seed, "The learner's seed: which windows and sampling seeds each iteration draws "
-                                      "(another seed repeats a run with other draws)")
-      ->capture_default_str();
-  local->add_flag("--shuffle-advantages", o->shuffle_advantages,
-                  "The learner permutes the advantages within each track (a diagnostic null run)");
-  local->add_flag("--rank-advantages", o->rank_advantages,
-                  "The learner normalizes the ranks of each track's rewards instead of the rewards (beyond the paper)");
-  local->add_option("--skip-final-steps", o->skip_final_steps,
-                    "The learner's gradient leaves out each chain's last K denoising steps, mostly noise "
-                    "(beyond the paper; 0: every step)")
-      ->capture_default_str();
-  local->add_option("--eval-every", o->eval_every, "Versions between held-out evaluations")->capture_default_str();
-  local->add_option("--eval-windows", o->eval_windows, "Held-out windows per test track in an evaluation")->capture_default_str();
-  local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
-  local->add_option("--learner-threads", o->learner_threads, "Learner threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
-  local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
   local->add_option("--secure", o->security.dir,
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
   on_run(local, [o] { return run_local(*o); });

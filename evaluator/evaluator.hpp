@@ -35,6 +35,7 @@ struct EvaluatorOptions {
   double drain_s = 15;                // at exit: how long a failing file (not a lock) is retried
   double lock_wait_s = 600;           // at exit: how long a locked file is waited for
   bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
+  bool operator==(const EvaluatorOptions&) const = default;  // a flag round trip (cli/) compares
 };
 
 // Committed rows only. `complete` is false when anything the evaluator took was not written

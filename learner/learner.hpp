@@ -94,6 +94,7 @@ struct LearnerOptions {
   uint64_t seed = 1;
   std::string preset;      // optional: the base must be this preset
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "learner")
+  bool operator==(const LearnerOptions&) const = default;  // a flag round trip (cli/) compares
 };
 
 struct IterationSummary {

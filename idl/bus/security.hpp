@@ -21,6 +21,7 @@ struct SecurityOptions {
   std::string dir;       // empty: an unsecured participant (no DDS-Security)
   std::string identity;  // the subfolder of dir with this participant's identity (e.g. "actor")
   bool enabled() const { return !dir.empty(); }
+  bool operator==(const SecurityOptions&) const = default;
 };
 
 // The Fast DDS participant properties (name, value) of a checked security folder, or the

@@ -10,3 +10,6 @@ add_dependencies(cli_dance_tests dancerl)
 # bad inputs and a full disk (seconds: a small corpus and a tiny model are made first).
 dancerl_test(cli_file_tests SOURCES files_test.cpp DEPS SQLite::SQLite3)
 add_dependencies(cli_file_tests dancerl)
+
+# cli/role_options: the roles' flags, each a struct field turned into an argument and back.
+dancerl_test(cli_option_tests SOURCES role_options_test.cpp DEPS dancerl_role_options)
