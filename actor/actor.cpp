@@ -299,39 +299,27 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
       ++report.stale;
       continue;
     }
-    msg::Trajectory t;
-    t.run_id(current->run_id);
-    t.version(current->version);
-    t.actor_id(actor_id);
-    t.task_id(task.id());
-    t.track_id(task.track_id());
-    t.start_frame(task.start_frame());
-    t.seed(task.seed());
-    t.steps(chain.steps());
-    t.frames(config.frames);
-    t.channels(config.motion_channels);
-    std::vector<float> latents;
-    latents.reserve(static_cast<size_t>(chain.steps() + 1) * static_cast<size_t>(chain.latents[0].size()));
-    for (const Matrix<float>& x : chain.latents) latents.insert(latents.end(), x.data(), x.data() + x.size());
-    t.latents(std::move(latents));
-    t.log_probs(chain.log_probs);
-    t.r_imit(score->r_imit);
-    t.r_anti(score->r_anti);
-    t.r_policy(score->r_policy);
-    t.failed(score->failed);
-    std::vector<msg::NamedValue> metrics;
-    for (const auto& [name, value] : score->metrics) {
-      msg::NamedValue v;
-      v.name(name);
-      v.value(value);
-      metrics.push_back(v);
-    }
-    t.metrics(std::move(metrics));
-    t.sample_seconds(sample_s);
-    t.score_seconds(score_s);
-    t.publish_seconds(report.published > 0 ? report.publish_s / static_cast<double>(report.published) : 0.0);
-    t.checksum(wire::trajectory_checksum(t));
-    t.learner_id(learners[current->run_id]);
+    wire::TrajectoryData d;
+    d.run_id = current->run_id;
+    d.version = current->version;
+    d.learner_id = learners[current->run_id];
+    d.actor_id = actor_id;
+    d.task_id = task.id();
+    d.track_id = task.track_id();
+    d.start_frame = task.start_frame();
+    d.seed = task.seed();
+    d.latents = chain.latents;
+    d.log_probs = chain.log_probs;
+    d.r_imit = score->r_imit;
+    d.r_anti = score->r_anti;
+    d.r_policy = score->r_policy;
+    d.failed = score->failed;
+    d.metrics = score->metrics;
+    d.sample_seconds = sample_s;
+    d.score_seconds = score_s;
+    d.publish_seconds =
+        report.published > 0 ? report.publish_s / static_cast<double>(report.published) : 0.0;
+    const msg::Trajectory t = wire::make_trajectory(d);
     const auto t_publish = Clock::now();
     if (auto written = (*trajectory_writer)->write(t); !written) {
       ++report.failed_writes;

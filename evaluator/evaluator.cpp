@@ -73,25 +73,24 @@ struct RunState {
 };
 
 // A sample row of (run_id, version) from a trajectory or an iteration record's accepted
-// sample (the two messages name their common fields alike).
-template <class Message>
-metrics_store::SampleRecord sample_of(const std::string& run_id, uint32_t version, const Message& m,
-                                      double received_unix_s) {
+// sample (wire::read_trajectory, wire::read_accepted_sample).
+metrics_store::SampleRecord sample_of(const std::string& run_id, uint32_t version,
+                                      const wire::TrajectoryData& d, double received_unix_s) {
   metrics_store::SampleRecord s;
   s.run_id = run_id;
   s.version = version;
-  s.task_id = m.task_id();
-  s.actor_id = m.actor_id();
-  s.track_id = m.track_id();
-  s.start_frame = m.start_frame();
-  s.seed = m.seed();
-  s.r_imit = m.r_imit();
-  s.r_anti = m.r_anti();
-  s.r_policy = m.r_policy();
-  s.failed = m.failed();
-  for (const msg::NamedValue& v : m.metrics()) s.metrics.emplace_back(v.name(), v.value());
-  s.sample_seconds = m.sample_seconds();
-  s.score_seconds = m.score_seconds();
+  s.task_id = d.task_id;
+  s.actor_id = d.actor_id;
+  s.track_id = d.track_id;
+  s.start_frame = d.start_frame;
+  s.seed = d.seed;
+  s.r_imit = d.r_imit;
+  s.r_anti = d.r_anti;
+  s.r_policy = d.r_policy;
+  s.failed = d.failed;
+  s.metrics = d.metrics;
+  s.sample_seconds = d.sample_seconds;
+  s.score_seconds = d.score_seconds;
   s.received_unix_s = received_unix_s;
   return s;
 }
@@ -118,7 +117,8 @@ ArchiveJob iteration_job(const msg::Iteration& it) {
   // A learner older than the accepted list sends none: the live rows then stay as they are.
   if (it.accepted().size() == it.samples())
     for (const msg::AcceptedSample& a : it.accepted())
-      job.samples.push_back(sample_of(it.run_id(), it.version(), a, a.received_unix_s()));
+      job.samples.push_back(
+          sample_of(it.run_id(), it.version(), wire::read_accepted_sample(a), a.received_unix_s()));
   return job;
 }
 
@@ -186,13 +186,13 @@ class Intake {
     if (t.track_id() != task.track_id() || t.start_frame() != task.start_frame() ||
         t.seed() != task.seed())
       return;
-    if (auto refusal =
-            wire::check_trajectory(t, t.run_id(), r.model->config, r.model->sampler.steps)) {
+    const auto data = wire::read_trajectory(t, t.run_id(), r.model->config, r.model->sampler.steps);
+    if (!data) {
       ++report.refused;
-      return log_once("refused_" + refusal->kind,
-                      "refused a trajectory (" + refusal->kind + "): " + refusal->detail);
+      return log_once("refused_" + data.error().kind,
+                      "refused a trajectory (" + data.error().kind + "): " + data.error().detail);
     }
-    metrics_store::SampleRecord s = sample_of(t.run_id(), t.version(), t, wire::unix_now());
+    metrics_store::SampleRecord s = sample_of(t.run_id(), t.version(), *data, wire::unix_now());
     if (auto ok = metrics_store::check_sample(s); !ok)
       return log_once("sample", ok.error().message);
     for (auto& [key, a] : actors)

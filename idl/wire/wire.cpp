@@ -223,15 +223,128 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
   return std::nullopt;
 }
 
-std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& t) {
-  std::vector<Matrix<float>> out;
+namespace {
+
+std::vector<msg::NamedValue> named_values(
+    const std::vector<std::pair<std::string, double>>& values) {
+  std::vector<msg::NamedValue> out;
+  for (const auto& [name, value] : values) {
+    msg::NamedValue v;
+    v.name(name);
+    v.value(value);
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> value_pairs(
+    const std::vector<msg::NamedValue>& values) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const msg::NamedValue& v : values) out.emplace_back(v.name(), v.value());
+  return out;
+}
+
+}  // namespace
+
+msg::Trajectory make_trajectory(const TrajectoryData& d) {
+  msg::Trajectory t;
+  t.run_id(d.run_id);
+  t.version(d.version);
+  t.actor_id(d.actor_id);
+  t.task_id(d.task_id);
+  t.track_id(d.track_id);
+  t.start_frame(d.start_frame);
+  t.seed(d.seed);
+  t.steps(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents.size() - 1));
+  t.frames(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents[0].rows()));
+  t.channels(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents[0].cols()));
+  std::vector<float> latents;
+  latents.reserve(d.latents.size() *
+                  (d.latents.empty() ? 0 : static_cast<size_t>(d.latents[0].size())));
+  for (const Matrix<float>& x : d.latents)
+    latents.insert(latents.end(), x.data(), x.data() + x.size());
+  t.latents(std::move(latents));
+  t.log_probs(d.log_probs);
+  t.r_imit(d.r_imit);
+  t.r_anti(d.r_anti);
+  t.r_policy(d.r_policy);
+  t.failed(d.failed);
+  t.metrics(named_values(d.metrics));
+  t.sample_seconds(d.sample_seconds);
+  t.score_seconds(d.score_seconds);
+  t.publish_seconds(d.publish_seconds);
+  t.checksum(trajectory_checksum(t));
+  t.learner_id(d.learner_id);
+  return t;
+}
+
+std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
+                                                       const std::string& run_id,
+                                                       const diffusion::DenoiserConfig& config,
+                                                       int ddim_steps, size_t max_floats) {
+  if (auto refusal = check_trajectory(t, run_id, config, ddim_steps, max_floats))
+    return std::unexpected(std::move(*refusal));
+  TrajectoryData d;
+  d.run_id = t.run_id();
+  d.version = t.version();
+  d.learner_id = t.learner_id();
+  d.actor_id = t.actor_id();
+  d.task_id = t.task_id();
+  d.track_id = t.track_id();
+  d.start_frame = t.start_frame();
+  d.seed = t.seed();
+  // (K+1) of (F x C), back to back in the message.
   const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
   for (long k = 0; k <= t.steps(); ++k) {
     Matrix<float> m(t.frames(), t.channels());
     std::memcpy(m.data(), t.latents().data() + static_cast<size_t>(k) * per, per * sizeof(float));
-    out.push_back(std::move(m));
+    d.latents.push_back(std::move(m));
   }
-  return out;
+  d.log_probs = t.log_probs();
+  d.r_imit = t.r_imit();
+  d.r_anti = t.r_anti();
+  d.r_policy = t.r_policy();
+  d.failed = t.failed();
+  d.metrics = value_pairs(t.metrics());
+  d.sample_seconds = t.sample_seconds();
+  d.score_seconds = t.score_seconds();
+  d.publish_seconds = t.publish_seconds();
+  return d;
+}
+
+msg::AcceptedSample make_accepted_sample(const TrajectoryData& d, double received_unix_s) {
+  msg::AcceptedSample a;
+  a.task_id(d.task_id);
+  a.actor_id(d.actor_id);
+  a.track_id(d.track_id);
+  a.start_frame(d.start_frame);
+  a.seed(d.seed);
+  a.r_imit(d.r_imit);
+  a.r_anti(d.r_anti);
+  a.r_policy(d.r_policy);
+  a.failed(d.failed);
+  a.metrics(named_values(d.metrics));
+  a.sample_seconds(d.sample_seconds);
+  a.score_seconds(d.score_seconds);
+  a.received_unix_s(received_unix_s);
+  return a;
+}
+
+TrajectoryData read_accepted_sample(const msg::AcceptedSample& a) {
+  TrajectoryData d;
+  d.task_id = a.task_id();
+  d.actor_id = a.actor_id();
+  d.track_id = a.track_id();
+  d.start_frame = a.start_frame();
+  d.seed = a.seed();
+  d.r_imit = a.r_imit();
+  d.r_anti = a.r_anti();
+  d.r_policy = a.r_policy();
+  d.failed = a.failed();
+  d.metrics = value_pairs(a.metrics());
+  d.sample_seconds = a.sample_seconds();
+  d.score_seconds = a.score_seconds();
+  return d;
 }
 
 std::vector<double> window_beats(const msg::Track& track, long start, long frames) {

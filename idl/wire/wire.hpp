@@ -4,6 +4,7 @@
 // (a short stable word: "checksum", "shape", "nan", ...) so receivers count drops by kind.
 
 #include <cstdint>
+#include <expected>
 #include <optional>
 #include <span>
 #include <string>
@@ -79,8 +80,40 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const
                                         const diffusion::DenoiserConfig& config, int ddim_steps,
                                         size_t max_floats = kMaxTrajectoryFloats);
 
-// The latents of a checked trajectory: (K+1) of (F x C).
-std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory);
+// A trajectory as the actor makes it and the learner and the evaluator take it: the task it
+// answers, the chain, the scores. What the Trajectory message carries, in core types.
+struct TrajectoryData {
+  std::string run_id;
+  uint32_t version = 0;     // of the weights it was sampled with
+  uint64_t learner_id = 0;  // Weights::learner_id of those weights
+  std::string actor_id;     // "host:pid"
+  uint32_t task_id = 0;
+  std::string track_id;
+  int32_t start_frame = 0;
+  uint64_t seed = 0;
+  std::vector<Matrix<float>> latents;                   // (K+1) of (F x C): x_T first, x_0 last
+  std::vector<double> log_probs;                        // (K)
+  double r_imit = 0, r_anti = 0, r_policy = 0;          // eq. 5, eq. 6, eq. 1
+  bool failed = false;                                  // the imitation fell
+  std::vector<std::pair<std::string, double>> metrics;  // per-sample metrics
+  double sample_seconds = 0, score_seconds = 0;
+  double publish_seconds = 0;  // the actor's previous write()
+};
+
+// The message of `data`, with its checksum. Every latent has the first one's shape.
+msg::Trajectory make_trajectory(const TrajectoryData& data);
+// The data of a trajectory that passes check_trajectory (the same arguments), or the refusal.
+std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& trajectory,
+                                                       const std::string& run_id,
+                                                       const diffusion::DenoiserConfig& config,
+                                                       int ddim_steps,
+                                                       size_t max_floats = kMaxTrajectoryFloats);
+
+// What an iteration record says of a sample the learner used: `data` without its chain,
+// with the time the learner took it; and back (no latents, no log-probabilities; the run,
+// version and learner are the record's).
+msg::AcceptedSample make_accepted_sample(const TrajectoryData& data, double received_unix_s);
+TrajectoryData read_accepted_sample(const msg::AcceptedSample& sample);
 
 // The beats of a track inside frames [start, start + frames) at 30 fps, in seconds from the
 // window's start (what the scorer's BAS takes).

@@ -113,5 +113,125 @@ TEST(CheckTrajectory, AnOversizedPayloadIsRefusedAsOversized) {
   EXPECT_GE(kMaxTrajectoryFloats, size_t{64} << 20);
 }
 
+// The trajectory codec: what the actor makes of its data is what the learner and the
+// evaluator read back, field for field and latent for latent, and it is the message the
+// fields describe (valid() packs the same numbers by hand).
+TrajectoryData data_of_valid() {
+  const msg::Trajectory t = valid();
+  TrajectoryData d;
+  d.run_id = "run";
+  d.version = 2;
+  d.actor_id = "host:7";
+  d.task_id = 5;
+  d.track_id = "t00";
+  const size_t per = static_cast<size_t>(t.frames() * t.channels());
+  for (size_t k = 0; k <= kSteps; ++k) {
+    Matrix<float> m(t.frames(), t.channels());
+    std::copy_n(t.latents().data() + k * per, per, m.data());
+    d.latents.push_back(m);
+  }
+  d.log_probs = t.log_probs();
+  d.r_imit = 0.5;
+  d.r_anti = 0.01;
+  d.r_policy = 0.4;
+  return d;
+}
+
+TEST(TrajectoryCodec, RoundTripFieldForField) {
+  TrajectoryData d = data_of_valid();
+  d.learner_id = 0xfeedULL;
+  d.start_frame = 45;
+  d.seed = 1ULL << 60;
+  d.failed = true;
+  d.metrics = {{"penetration_rate", 12.5}, {"magnitude", 0.25}};
+  d.sample_seconds = 1.5;
+  d.score_seconds = 0.75;
+  d.publish_seconds = 0.01;
+  const msg::Trajectory t = make_trajectory(d);
+  EXPECT_EQ(t.steps(), kSteps);
+  EXPECT_EQ(t.frames(), config().frames);
+  EXPECT_EQ(t.channels(), config().motion_channels);
+  EXPECT_EQ(t.checksum(), trajectory_checksum(t));
+  const auto back = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_TRUE(back.has_value()) << back.error().detail;
+  EXPECT_EQ(back->run_id, "run");
+  EXPECT_EQ(back->version, 2u);
+  EXPECT_EQ(back->learner_id, 0xfeedULL);
+  EXPECT_EQ(back->actor_id, "host:7");
+  EXPECT_EQ(back->task_id, 5u);
+  EXPECT_EQ(back->track_id, "t00");
+  EXPECT_EQ(back->start_frame, 45);
+  EXPECT_EQ(back->seed, 1ULL << 60);
+  ASSERT_EQ(back->latents.size(), d.latents.size());
+  for (size_t k = 0; k < d.latents.size(); ++k)
+    EXPECT_TRUE(back->latents[k] == d.latents[k]) << "step " << k;
+  EXPECT_EQ(back->log_probs, d.log_probs);
+  EXPECT_EQ(back->r_imit, 0.5);
+  EXPECT_EQ(back->r_anti, 0.01);
+  EXPECT_EQ(back->r_policy, 0.4);
+  EXPECT_TRUE(back->failed);
+  EXPECT_EQ(back->metrics, d.metrics);
+  EXPECT_EQ(back->sample_seconds, 1.5);
+  EXPECT_EQ(back->score_seconds, 0.75);
+  EXPECT_EQ(back->publish_seconds, 0.01);
+}
+
+TEST(TrajectoryCodec, TheMessageIsTheHandPackedOne) {
+  const msg::Trajectory by_hand = valid();
+  const msg::Trajectory made = make_trajectory(data_of_valid());
+  EXPECT_EQ(made.latents(), by_hand.latents());
+  EXPECT_EQ(made.checksum(), by_hand.checksum());
+  EXPECT_TRUE(made == by_hand);
+}
+
+TEST(TrajectoryCodec, AMalformedMessageIsRefusedNotRead) {
+  msg::Trajectory t = make_trajectory(data_of_valid());
+  t.latents().pop_back();  // one value short of (K+1) x F x C
+  t.checksum(trajectory_checksum(t));
+  auto r = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().kind, "shape");
+  EXPECT_NE(r.error().detail.find("task 5"), std::string::npos) << r.error().detail;
+
+  t = make_trajectory(data_of_valid());
+  t.log_probs()[1] = 7;  // after the checksum
+  r = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().kind, "checksum");
+
+  // A chain of another length than the weights' DDIM steps.
+  r = read_trajectory(make_trajectory(data_of_valid()), "run", config(), kSteps + 1);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().kind, "shape");
+
+  TrajectoryData empty = data_of_valid();
+  empty.latents.clear();  // no chain at all
+  r = read_trajectory(make_trajectory(empty), "run", config(), kSteps);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().kind, "shape");
+}
+
+TEST(TrajectoryCodec, AcceptedSampleKeepsTheScoresWithoutTheChain) {
+  TrajectoryData d = data_of_valid();
+  d.metrics = {{"pfc", 3.0}};
+  d.start_frame = 15;
+  d.seed = 99;
+  d.sample_seconds = 2;
+  const msg::AcceptedSample a = make_accepted_sample(d, 1.7e9);
+  EXPECT_EQ(a.received_unix_s(), 1.7e9);
+  const TrajectoryData back = read_accepted_sample(a);
+  EXPECT_EQ(back.task_id, 5u);
+  EXPECT_EQ(back.actor_id, "host:7");
+  EXPECT_EQ(back.track_id, "t00");
+  EXPECT_EQ(back.start_frame, 15);
+  EXPECT_EQ(back.seed, 99u);
+  EXPECT_EQ(back.r_imit, 0.5);
+  EXPECT_EQ(back.r_anti, 0.01);
+  EXPECT_EQ(back.r_policy, 0.4);
+  EXPECT_EQ(back.metrics, d.metrics);
+  EXPECT_EQ(back.sample_seconds, 2);
+  EXPECT_TRUE(back.latents.empty());
+}
+
 }  // namespace
 }  // namespace dancerl::wire

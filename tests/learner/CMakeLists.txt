@@ -9,3 +9,6 @@ add_dependencies(learner_tests dancerl)
 # learner/: reward normalization, the policy-gradient update, the learner state file.
 dancerl_test(learner_rl_tests SOURCES rl_test.cpp shipped_model_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_learner dancerl_diffusion)
+
+# learner/iteration: the collection, the tasks and the advantages of one iteration, without a bus.
+dancerl_test(learner_iteration_tests SOURCES iteration_test.cpp DEPS dancerl_learner dancerl_wire)
