@@ -79,12 +79,40 @@ Result<Topics> open_topics(const std::shared_ptr<bus::Participant>& participant)
   return t;
 }
 
+// The heartbeat's counters: the report's totals, the uptime and the task being worked on (-1:
+// none), which the other actors leave alone (task_choice.hpp).
+wire::Counters counters(const ActorReport& report, double uptime_s, int64_t working_on) {
+  return {{"published", static_cast<double>(report.published)},
+          {"stale", static_cast<double>(report.stale)},
+          {"failed_writes", static_cast<double>(report.failed_writes)},
+          {"refused_weights", static_cast<double>(report.refused_weights)},
+          {"conflicts", static_cast<double>(report.conflicts)},
+          {"sample_s", report.sample_s},
+          {"score_s", report.score_s},
+          {"idle_s", report.idle_s},
+          {"uptime_s", uptime_s},
+          {"task", static_cast<double>(working_on)}};
+}
+
 // The open tasks of the weights held: nobody finished them and this actor has not done them.
 std::vector<const msg::Task*> open_tasks(const Current& current) {
   std::vector<const msg::Task*> open;
   for (const msg::Task& t : current.tasks)
     if (!current.done.count(t.id()) && !current.mine.count(t.id())) open.push_back(&t);
   return open;
+}
+
+// Which of the open tasks to take (task_choice.hpp), given the tasks the peers announced.
+std::optional<size_t> pick_task(const std::vector<const msg::Task*>& open, const Current& current,
+                                const ActorReport& report, uint64_t random) {
+  std::vector<uint32_t> ids;
+  for (const msg::Task* t : open) ids.push_back(t->id());
+  std::vector<Claim> claims;
+  for (const auto& [peer, p] : current.peers)
+    claims.push_back({p.task, seconds_since(p.since), p.task_s});
+  return choose_task(
+      ids, claims,
+      mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)), random);
 }
 
 }  // namespace
@@ -156,16 +184,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     const msg::Status s =
         wire::make_status(in.current ? in.current->run_id : "", "actor", heartbeat++,
                           in.current ? static_cast<int64_t>(in.current->version) : -1, state,
-                          {{"published", static_cast<double>(report.published)},
-                           {"stale", static_cast<double>(report.stale)},
-                           {"failed_writes", static_cast<double>(report.failed_writes)},
-                           {"refused_weights", static_cast<double>(report.refused_weights)},
-                           {"conflicts", static_cast<double>(report.conflicts)},
-                           {"sample_s", report.sample_s},
-                           {"score_s", report.score_s},
-                           {"idle_s", report.idle_s},
-                           {"uptime_s", seconds_since(started)},
-                           {"task", static_cast<double>(working_on)}});
+                          counters(report, seconds_since(started), working_on));
     (void)bus.status->write(s);
     last_heartbeat = Clock::now();
   };
@@ -202,15 +221,11 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     // first).
     const std::vector<const msg::Task*> open =
         ready ? open_tasks(*current) : std::vector<const msg::Task*>{};
-    std::optional<size_t> chosen;
-    if (!open.empty()) {
-      std::vector<uint32_t> ids;
-      for (const msg::Task* t : open) ids.push_back(t->id());
-      std::vector<Claim> claims;
-      for (const auto& [peer, p] : current->peers) claims.push_back({p.task, seconds_since(p.since), p.task_s});
-      chosen = choose_task(ids, claims, mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)),
-                           nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++));
-    }
+    const std::optional<size_t> chosen =
+        open.empty()
+            ? std::nullopt
+            : pick_task(open, *current, report,
+                        nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++));
     if (!chosen) {  // nothing to take now
       // Tasks this actor published that the learner has not accepted after kRedoAfterS
       // were lost: a network cut longer than the participant lease unmatches the writer,

@@ -282,6 +282,23 @@ Advantages advantages(const LearnerOptions& o, const RlState& rl,
   return a;
 }
 
+IterationSummary summarize(uint32_t version, const UpdateReport& step, const Advantages& a,
+                           const Collection& collection, const IterationSummary& timing) {
+  IterationSummary summary;
+  summary.version = version;
+  summary.samples = static_cast<int>(collection.samples().size());
+  summary.mean_r_imit = mean_std(a.r_imit).mean;
+  summary.mean_r_anti = mean_std(a.r_anti).mean;
+  summary.objective = step.objective;
+  summary.grad_norm = step.grad_norm;
+  summary.skipped = step.skipped;
+  summary.wait_s = timing.wait_s;
+  summary.gradient_s = timing.gradient_s;
+  summary.publish_s = timing.publish_s;
+  for (const auto& [kind, n] : collection.dropped()) summary.dropped += n;
+  return summary;
+}
+
 msg::Iteration iteration_record(const LearnerOptions& o, const RlState& rl,
                                 const IterationSummary& summary, const UpdateReport& step,
                                 const Advantages& a, const RewardTerms& terms,

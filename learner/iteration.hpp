@@ -122,6 +122,11 @@ Advantages advantages(const LearnerOptions& o, const RlState& rl,
                       const std::vector<Sample>& samples,
                       const std::vector<NamedValues>& sample_metrics, RewardTerms& terms);
 
+// The iteration's figures for the caller's log line: the version's, with the step's and the
+// times of `timing` (its wait_s, gradient_s, publish_s).
+IterationSummary summarize(uint32_t version, const UpdateReport& step, const Advantages& a,
+                           const Collection& collection, const IterationSummary& timing);
+
 // The iteration's record (what the evaluator archives): its figures, the drops, the run's
 // settings `params`, the accepted samples.
 msg::Iteration iteration_record(const LearnerOptions& o, const RlState& rl,

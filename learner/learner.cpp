@@ -211,13 +211,80 @@ Result<Topics> open_topics(const LearnerOptions& o) {
   return t;
 }
 
-// What the heartbeat thread shows, set by the collecting loop.
-struct Heartbeat {
-  std::atomic<uint32_t> version{0};
-  std::atomic<int> state{0};  // 0 collecting, 1 updating
-  std::mutex mutex;
-  wire::Counters counters;
+// Heartbeats from their own thread (a gradient step takes seconds), once a second, with what
+// the collecting loop sets: the version shown, collecting or updating, the counters.
+class Heartbeat {
+ public:
+  Heartbeat(const std::string& run, bus::Writer<msg::StatusPubSubType>& writer, uint32_t version)
+      : version(version), thread_([this, run, &writer] {
+          uint64_t seq = 0;
+          while (beating_.load()) {
+            wire::Counters now;
+            {
+              std::lock_guard lock(mutex_);
+              now = counters_;
+            }
+            const msg::Status s =
+                wire::make_status(run, "learner", seq++, this->version.load(),
+                                  updating.load() ? "updating" : "collecting", now);
+            (void)writer.write(s);
+            for (int i = 0; i < 10 && beating_.load(); ++i)
+              std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          }
+        }) {}
+  ~Heartbeat() {
+    beating_.store(false);
+    if (thread_.joinable()) thread_.join();
+  }
+  void set_counters(wire::Counters counters) {
+    std::lock_guard lock(mutex_);
+    counters_ = std::move(counters);
+  }
+  std::atomic<uint32_t> version;
+  std::atomic<bool> updating{false};
+
+ private:
+  std::atomic<bool> beating_{true};
+  std::mutex mutex_;
+  wire::Counters counters_;
+  std::thread thread_;  // last: starts once the rest is there
 };
+
+// Collects one valid trajectory per task of `collection` from the topic until it is complete
+// or stopped; tells the actors every task accepted (`progress`); `counters` after each take.
+void collect(Topics& bus, Collection& collection, msg::Progress& progress, int64_t& received,
+             const std::atomic<bool>& stop, const std::function<void()>& counters) {
+  std::vector<msg::Trajectory> incoming;
+  while (!collection.complete() && !stop.load()) {
+    if (!bus.trajectories->wait(std::chrono::milliseconds(200))) continue;
+    incoming.clear();
+    bus.trajectories->take(incoming);
+    received += static_cast<int64_t>(incoming.size());
+    bool changed = false;
+    for (const msg::Trajectory& t : incoming)
+      if (collection.offer(t)) {
+        progress.done().push_back(t.task_id());
+        changed = true;
+      }
+    if (changed) (void)bus.progress->write(progress);
+    counters();
+  }
+}
+
+// Let late readers take the last weights, and the evaluator the last iteration record,
+// before the participant goes (a reliable sample not yet acknowledged dies with it). A
+// learner resumed for a short run can end before the evaluator has even matched its
+// record writer (acknowledgments are then "complete" at once): give it up to 3 s to match.
+// The weights get 2 s (an actor killed earlier stays matched until its lease ends and never
+// acknowledges); the record up to 10 s, as it is the evaluator's only copy (one sent before
+// the reader had matched arrives with a later heartbeat: ClusterFaults.LearnerKilledThenResumed
+// under CI load). Each returns as soon as every matched reader has acknowledged.
+void let_readers_take_the_last(Topics& bus) {
+  for (int i = 0; i < 30 && bus.iterations->matched() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  (void)bus.weights->dds()->wait_for_acknowledgments({2, 0});
+  (void)bus.iterations->dds()->wait_for_acknowledgments({10, 0});
+}
 
 }  // namespace
 
@@ -254,33 +321,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   update.skip_final_steps = o.skip_final_steps;
   RewardTerms terms(o, rl);
 
-  // Heartbeats from their own thread: a gradient step takes seconds.
-  std::atomic<bool> beating{true};
-  Heartbeat shown;
-  shown.version.store(rl.version);
-  std::thread heart([&] {
-    uint64_t seq = 0;
-    while (beating.load()) {
-      wire::Counters now;
-      {
-        std::lock_guard lock(shown.mutex);
-        now = shown.counters;
-      }
-      const msg::Status s =
-          wire::make_status(o.run, "learner", seq++, shown.version.load(),
-                            shown.state.load() == 0 ? "collecting" : "updating", now);
-      (void)bus.status->write(s);
-      for (int i = 0; i < 10 && beating.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  });
-  struct Joiner {
-    std::atomic<bool>& flag;
-    std::thread& thread;
-    ~Joiner() {
-      flag.store(false);
-      if (thread.joinable()) thread.join();
-    }
-  } joiner{beating, heart};
+  Heartbeat shown(o.run, *bus.status, rl.version);
 
   const NamedValues params = run_params(o, rl, *sources);
   wire::WireModel wire_model;
@@ -302,8 +343,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       c.emplace_back("dropped." + kind, static_cast<double>(n));
     for (const auto& [actor_id, n] : drops.by_actor)
       c.emplace_back("rejected." + actor_id, static_cast<double>(n));
-    std::lock_guard lock(shown.mutex);
-    shown.counters = std::move(c);
+    shown.set_counters(std::move(c));
   };
   auto save = [&]() -> Status {
     terms.save_to(rl);
@@ -336,25 +376,12 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     if (bounded && iterations >= wanted) break;
 
     // Collect one valid trajectory per task.
-    shown.state.store(0);
+    shown.updating.store(false);
     const auto t_wait = Clock::now();
     Collection collection(o, rl, *music, terms, tasks, drops);
     set_counters(collection.accepted(), tasks.size());
-    std::vector<msg::Trajectory> incoming;
-    while (!collection.complete() && !stop.load()) {
-      if (!bus.trajectories->wait(std::chrono::milliseconds(200))) continue;
-      incoming.clear();
-      bus.trajectories->take(incoming);
-      received += static_cast<int64_t>(incoming.size());
-      bool changed = false;
-      for (const msg::Trajectory& t : incoming)
-        if (collection.offer(t)) {
-          progress.done().push_back(t.task_id());
-          changed = true;
-        }
-      if (changed) (void)bus.progress->write(progress);
-      set_counters(collection.accepted(), tasks.size());
-    }
+    collect(bus, collection, progress, received, stop,
+            [&] { set_counters(collection.accepted(), tasks.size()); });
     if (stop.load()) {
       report.interrupted = true;
       break;
@@ -362,7 +389,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     const double wait_s = seconds_since(t_wait);
 
     // Advantages and the step.
-    shown.state.store(1);
+    shown.updating.store(true);
     const auto t_grad = Clock::now();
     const std::vector<Sample>& samples = collection.samples();
     const Advantages a = advantages(o, rl, samples, collection.sample_metrics(), terms);
@@ -374,18 +401,9 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
                            "step skipped, weights kept\n", rl.version, step.objective, step.grad_norm);
 
     // The iteration's record.
-    IterationSummary summary;
-    summary.version = rl.version;
-    summary.samples = static_cast<int>(samples.size());
-    summary.mean_r_imit = mean_std(a.r_imit).mean;
-    summary.mean_r_anti = mean_std(a.r_anti).mean;
-    summary.objective = step.objective;
-    summary.grad_norm = step.grad_norm;
-    summary.skipped = step.skipped;
-    summary.wait_s = wait_s;
-    summary.gradient_s = gradient_s;
-    summary.publish_s = publish_s;
-    for (const auto& [kind, n] : collection.dropped()) summary.dropped += n;
+    const IterationSummary summary =
+        summarize(rl.version, step, a, collection,
+                  {.wait_s = wait_s, .gradient_s = gradient_s, .publish_s = publish_s});
     msg::Iteration it = iteration_record(o, rl, summary, step, a, terms, collection, params);
     (void)bus.iterations->write(it);
     save_last_iteration(state_path, it);
@@ -405,18 +423,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
       if (auto saved = save(); !saved) return std::unexpected(saved.error());
   }
   if (auto saved = save(); !saved) return std::unexpected(saved.error());
-  // Let late readers take the last weights, and the evaluator the last iteration record,
-  // before the participant goes (a reliable sample not yet acknowledged dies with it). A
-  // learner resumed for a short run can end before the evaluator has even matched its
-  // record writer (acknowledgments are then "complete" at once): give it up to 3 s to match.
-  // The weights get 2 s (an actor killed earlier stays matched until its lease ends and never
-  // acknowledges); the record up to 10 s, as it is the evaluator's only copy (one sent before
-  // the reader had matched arrives with a later heartbeat: ClusterFaults.LearnerKilledThenResumed
-  // under CI load). Each returns as soon as every matched reader has acknowledged.
-  for (int i = 0; i < 30 && bus.iterations->matched() == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  (void)bus.weights->dds()->wait_for_acknowledgments({2, 0});
-  (void)bus.iterations->dds()->wait_for_acknowledgments({10, 0});
+  let_readers_take_the_last(bus);
   return report;
 }
 
