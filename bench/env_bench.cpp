@@ -33,6 +33,7 @@
 
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_env.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "storage/corpus/corpus.hpp"
 #include "storage/corpus/pose.hpp"
 #include "tests/physics/test_motions.hpp"

@@ -12,7 +12,7 @@
 #include "core/policy/policy_imitator.hpp"
 #include "core/motion/motion_file.hpp"
 #include "core/physics/humanoid.hpp"
-#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "core/physics/rewards.hpp"
 
 namespace dancerl::cli {

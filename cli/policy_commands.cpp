@@ -20,7 +20,7 @@
 #include "core/control/policy_file.hpp"
 #include "core/control/training_state.hpp"
 #include "core/physics/humanoid.hpp"
-#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "core/policy/evaluation.hpp"
 #include "core/policy/policy_imitator.hpp"
 #include "core/policy/serial_trainer.hpp"

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/motion/fk.hpp"
+#include "core/physics/hinges.hpp"
 
 namespace dancerl::physics {
 namespace {

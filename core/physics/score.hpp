@@ -45,7 +45,7 @@
 #include "core/metrics/penetration.hpp"
 #include "core/motion/motion.hpp"
 #include "core/physics/humanoid.hpp"
-#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "core/physics/rewards.hpp"
 
 namespace dancerl::physics {

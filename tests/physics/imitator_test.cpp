@@ -1,4 +1,4 @@
-#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_imitator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +7,7 @@
 #include <limits>
 #include <thread>
 
+#include "core/physics/humanoid.hpp"
 #include "core/physics/rewards.hpp"
 #include "tests/physics/test_motions.hpp"
 

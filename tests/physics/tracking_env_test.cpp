@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/physics/rewards.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "tests/physics/test_motions.hpp"
 
 namespace dancerl::physics {
