@@ -18,8 +18,10 @@ size_t idx(int i) {
   return static_cast<size_t>(i);
 }
 
+}  // namespace
+
 // Per-frame work of one block.
-struct Work {
+struct Grounder::Work {
   Pose raw;   // the choreography's pose, heading applied
   Pose pose;  // the grounded pose
   Vec3 root = Vec3::Zero();
@@ -30,8 +32,6 @@ struct Work {
   Vec3 offset_world = Vec3::Zero();
   double drop = 0;  // how far the pelvis must come down for the planted legs to reach
 };
-
-}  // namespace
 
 Grounder::Grounder(const motion::Skeleton& skeleton, GroundingConfig config)
     : skeleton_(skeleton), config_(std::move(config)), sole_(sole_geometry(skeleton)) {}
@@ -51,58 +51,52 @@ double Grounder::skate_profile(int frame, Vec2* velocity) const {
   return 0.0;
 }
 
-void Grounder::add_block(std::vector<FrameIntent> block) {
+// Effective weight on the left foot: the pose's weight, taken off a foot before it lifts
+// and put on a new one gradually, so the root never jumps when support changes.
+std::vector<double> Grounder::support_weights(const std::vector<FrameIntent>& block) const {
   const int n = static_cast<int>(block.size());
-  if (n == 0) return;
-  block.back().planted = {true, true};
-  block.back().airborne = false;
-  for (FrameIntent& f : block)
-    if (f.airborne) f.planted = {false, false};
-  const int first_frame = frames();
-  const double dt = 1.0 / config_.fps;
-  const double ankle_h = skeleton_.ankle_height_m;
-  const Vec3 o_knee = skeleton_.offsets.row(motion::kLeftKnee).transpose();
-  const Vec3 o_ankle = skeleton_.offsets.row(motion::kLeftAnkle).transpose();
-  const double leg_reach = o_knee.norm() + o_ankle.norm() - 0.004;
-
-  // Effective weight on the left foot: the pose's weight, taken off a foot before it lifts
-  // and put on a new one gradually, so the root never jumps when support changes.
   std::vector<double> weight_left(idx(n), 0.5);
-  {
-    std::array<std::vector<int>, 2> to_lift, since_touch;
-    for (int s = 0; s < 2; ++s) {
-      to_lift[idx(s)].resize(idx(n));
-      since_touch[idx(s)].resize(idx(n));
-      int next = 1 << 20;
-      for (int i = n - 1; i >= 0; --i) {
-        next = block[idx(i)].planted[idx(s)] ? next + 1 : 0;
-        to_lift[idx(s)][idx(i)] = next;
-      }
-      int since = anchors_[idx(s)].set ? anchors_[idx(s)].since_touch + 1 : 0;
-      for (int i = 0; i < n; ++i) {
-        if (block[idx(i)].planted[idx(s)]) {
-          since_touch[idx(s)][idx(i)] = since++;
-        } else {
-          since = 0;
-        }
-      }
+  std::array<std::vector<int>, 2> to_lift, since_touch;
+  for (int s = 0; s < 2; ++s) {
+    to_lift[idx(s)].resize(idx(n));
+    since_touch[idx(s)].resize(idx(n));
+    int next = 1 << 20;
+    for (int i = n - 1; i >= 0; --i) {
+      next = block[idx(i)].planted[idx(s)] ? next + 1 : 0;
+      to_lift[idx(s)][idx(i)] = next;
     }
+    int since = anchors_[idx(s)].set ? anchors_[idx(s)].since_touch + 1 : 0;
     for (int i = 0; i < n; ++i) {
-      std::array<double, 2> w = {block[idx(i)].weight_left, 1.0 - block[idx(i)].weight_left};
-      for (int s = 0; s < 2; ++s) {
-        if (!block[idx(i)].planted[idx(s)]) {
-          w[idx(s)] = 0;
-          continue;
-        }
-        w[idx(s)] *= std::min(1.0, to_lift[idx(s)][idx(i)] / double(kLiftRampFrames)) *
-                     std::min(1.0, (since_touch[idx(s)][idx(i)] + 1) / double(kTouchRampFrames));
+      if (block[idx(i)].planted[idx(s)]) {
+        since_touch[idx(s)][idx(i)] = since++;
+      } else {
+        since = 0;
       }
-      weight_left[idx(i)] = w[0] + w[1] > 1e-9 ? w[0] / (w[0] + w[1]) : 0.5;
     }
   }
+  for (int i = 0; i < n; ++i) {
+    std::array<double, 2> w = {block[idx(i)].weight_left, 1.0 - block[idx(i)].weight_left};
+    for (int s = 0; s < 2; ++s) {
+      if (!block[idx(i)].planted[idx(s)]) {
+        w[idx(s)] = 0;
+        continue;
+      }
+      w[idx(s)] *= std::min(1.0, to_lift[idx(s)][idx(i)] / double(kLiftRampFrames)) *
+                   std::min(1.0, (since_touch[idx(s)][idx(i)] + 1) / double(kTouchRampFrames));
+    }
+    weight_left[idx(i)] = w[0] + w[1] > 1e-9 ? w[0] / (w[0] + w[1]) : 0.5;
+  }
+  return weight_left;
+}
 
-  // Pass 1: the root of every grounded frame, anchors at touch-down.
-  std::vector<Work> work(idx(n));
+// Pass 1: the root of every grounded frame, anchors at touch-down, and how far the pelvis
+// must come down for the planted legs to reach.
+void Grounder::place_roots(const std::vector<FrameIntent>& block,
+                           const std::vector<double>& weight_left, const BlockConstants& c,
+                           std::vector<Work>& work) {
+  const int n = static_cast<int>(block.size());
+  const int first_frame = frames();
+  const double dt = c.dt, ankle_h = c.ankle_h, leg_reach = c.leg_reach;
   Vec3 last_grounded_root =
       roots_.empty() ? Vec3(config_.start_xy.x(), config_.start_xy.y(), 0.0) : roots_.back();
   bool have_grounded = !roots_.empty();
@@ -193,24 +187,29 @@ void Grounder::add_block(std::vector<FrameIntent> block) {
     have_grounded = true;
     flight_travel = Vec2::Zero();
   }
+}
 
-  // The pelvis comes down where the planted legs need it, eased in over a few frames
-  // before (and out after) so that no leg ever has to snap straight.
-  {
-    constexpr int kRadius = 6;
-    std::vector<double> lowered(idx(n), 0.0);
-    for (int i = 0; i < n; ++i) {
-      if (block[idx(i)].airborne) continue;
-      double d = last_drop_ * smoothstep(1.0 - double(i + 1) / kRadius);
-      for (int j = std::max(0, i - kRadius); j <= std::min(n - 1, i + kRadius); ++j)
-        d = std::max(d, work[idx(j)].drop * smoothstep(1.0 - std::abs(i - j) / double(kRadius)));
-      lowered[idx(i)] = d;
-    }
-    for (int i = 0; i < n; ++i) work[idx(i)].root.z() -= lowered[idx(i)];
-    last_drop_ = lowered[idx(n - 1)];
+// The pelvis comes down where the planted legs need it, eased in over a few frames
+// before (and out after) so that no leg ever has to snap straight.
+void Grounder::lower_pelvis(const std::vector<FrameIntent>& block, std::vector<Work>& work) {
+  const int n = static_cast<int>(block.size());
+  constexpr int kRadius = 6;
+  std::vector<double> lowered(idx(n), 0.0);
+  for (int i = 0; i < n; ++i) {
+    if (block[idx(i)].airborne) continue;
+    double d = last_drop_ * smoothstep(1.0 - double(i + 1) / kRadius);
+    for (int j = std::max(0, i - kRadius); j <= std::min(n - 1, i + kRadius); ++j)
+      d = std::max(d, work[idx(j)].drop * smoothstep(1.0 - std::abs(i - j) / double(kRadius)));
+    lowered[idx(i)] = d;
   }
+  for (int i = 0; i < n; ++i) work[idx(i)].root.z() -= lowered[idx(i)];
+  last_drop_ = lowered[idx(n - 1)];
+}
 
-  // Flights: a parabola through the last grounded root and the landing root.
+// Flights: a parabola through the last grounded root and the landing root.
+void Grounder::fly(const std::vector<FrameIntent>& block, double dt,
+                   std::vector<Work>& work) const {
+  const int n = static_cast<int>(block.size());
   for (int i = 0; i < n;) {
     if (!block[idx(i)].airborne) {
       ++i;
@@ -230,8 +229,11 @@ void Grounder::add_block(std::vector<FrameIntent> block) {
       work[idx(f)].root = r;
     }
   }
+}
 
-  // Pass 2: pin every planted foot, flat, its yaw held by a twist of the hip.
+// Pass 2: pin every planted foot, flat, its yaw held by a twist of the hip.
+void Grounder::pin_feet(const std::vector<FrameIntent>& block, std::vector<Work>& work) {
+  const int n = static_cast<int>(block.size());
   for (int i = 0; i < n; ++i) {
     Work& k = work[idx(i)];
     k.pose = k.raw;
@@ -253,8 +255,13 @@ void Grounder::add_block(std::vector<FrameIntent> block) {
       set_foot_global(k.pose, side, k.root, skeleton_, rot_z(k.anchor_yaw[idx(s)]));
     }
   }
+}
 
-  // Pass 3: swinging feet, from lift-off to touch-down.
+// Pass 3: swinging feet, from lift-off to touch-down.
+void Grounder::swing_feet(const std::vector<FrameIntent>& block, const BlockConstants& c,
+                          std::vector<Work>& work) const {
+  const int n = static_cast<int>(block.size());
+  const double ankle_h = c.ankle_h;
   for (int s = 0; s < 2; ++s) {
     const Side side = Side(s);
     const LegJoints joints = leg_joints(side);
@@ -347,6 +354,29 @@ void Grounder::add_block(std::vector<FrameIntent> block) {
       }
     }
   }
+}
+
+void Grounder::add_block(std::vector<FrameIntent> block) {
+  const int n = static_cast<int>(block.size());
+  if (n == 0) return;
+  block.back().planted = {true, true};
+  block.back().airborne = false;
+  for (FrameIntent& f : block)
+    if (f.airborne) f.planted = {false, false};
+  BlockConstants c;
+  c.dt = 1.0 / config_.fps;
+  c.ankle_h = skeleton_.ankle_height_m;
+  const Vec3 o_knee = skeleton_.offsets.row(motion::kLeftKnee).transpose();
+  const Vec3 o_ankle = skeleton_.offsets.row(motion::kLeftAnkle).transpose();
+  c.leg_reach = o_knee.norm() + o_ankle.norm() - 0.004;
+
+  const std::vector<double> weight_left = support_weights(block);
+  std::vector<Work> work(idx(n));
+  place_roots(block, weight_left, c, work);
+  lower_pelvis(block, work);
+  fly(block, c.dt, work);
+  pin_feet(block, work);
+  swing_feet(block, c, work);
 
   for (int i = 0; i < n; ++i) {
     poses_.push_back(work[idx(i)].pose);

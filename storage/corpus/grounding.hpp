@@ -85,7 +85,25 @@ class Grounder {
     double twist = 0;
   };
 
+  struct Work;  // per-frame work of one block (grounding.cpp)
+  struct BlockConstants {
+    double dt = 0;         // s per frame
+    double ankle_h = 0;    // the ankle's height above the floor when the foot is flat, m
+    double leg_reach = 0;  // hip to ankle of a straight leg, less 4 mm, m
+  };
+
   double skate_profile(int frame, Vec2* velocity) const;
+  // The stages of add_block, in order: the share of the weight on the left foot per frame,
+  // the roots (anchors set at touch-down), the pelvis lowered where planted legs need it,
+  // the flights, the planted feet pinned, the swinging feet.
+  std::vector<double> support_weights(const std::vector<FrameIntent>& block) const;
+  void place_roots(const std::vector<FrameIntent>& block, const std::vector<double>& weight_left,
+                   const BlockConstants& c, std::vector<Work>& work);
+  void lower_pelvis(const std::vector<FrameIntent>& block, std::vector<Work>& work);
+  void fly(const std::vector<FrameIntent>& block, double dt, std::vector<Work>& work) const;
+  void pin_feet(const std::vector<FrameIntent>& block, std::vector<Work>& work);
+  void swing_feet(const std::vector<FrameIntent>& block, const BlockConstants& c,
+                  std::vector<Work>& work) const;
 
   motion::Skeleton skeleton_;
   GroundingConfig config_;
