@@ -34,8 +34,8 @@
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/physics/tracking_imitator.hpp"
-#include "storage/corpus/corpus.hpp"
-#include "storage/corpus/pose.hpp"
+#include "synthesis/corpus.hpp"
+#include "synthesis/pose.hpp"
 #include "tests/physics/test_motions.hpp"
 
 namespace {

@@ -63,9 +63,9 @@
 #include "core/motion/motion_file.hpp"
 #include "core/physics/score.hpp"
 #include "core/policy/policy_imitator.hpp"
-#include "storage/corpus/corpus.hpp"
+#include "synthesis/corpus.hpp"
 #include "storage/corpus/manifest.hpp"
-#include "storage/corpus/pose.hpp"
+#include "synthesis/pose.hpp"
 
 namespace {
 

@@ -7,7 +7,7 @@ add_executable(dancerl main.cpp commands.cpp ${command_sources})
 target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS})
 set_target_properties(dancerl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(dancerl PRIVATE dancerl_cli)
-foreach(lib dancerl_motion dancerl_music dancerl_render dancerl_corpus dancerl_interchange dancerl_bus dancerl_wire
+foreach(lib dancerl_motion dancerl_music dancerl_render dancerl_corpus dancerl_synthesis dancerl_interchange dancerl_bus dancerl_wire
             dancerl_physics dancerl_control dancerl_policy dancerl_metrics dancerl_nn dancerl_diffusion
             dancerl_actor dancerl_learner dancerl_evaluator dancerl_storage
             dancerl_metrics_store dancerl_monitor dancerl_dance dancerl_dashboard)

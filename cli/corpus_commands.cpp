@@ -8,7 +8,7 @@
 
 #include "cli/command.hpp"
 #include "core/common/progress.hpp"
-#include "storage/corpus/corpus.hpp"
+#include "synthesis/corpus.hpp"
 
 namespace dancerl::cli {
 namespace {

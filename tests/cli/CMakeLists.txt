@@ -2,7 +2,7 @@
 # song from a corpus track (ffmpeg encodes the MP3 / OGG), runs `dancerl dance` on it with
 # the shipped base model, and reads what it wrote with ffprobe, assimp and `dancerl import`.
 dancerl_test(cli_dance_tests SOURCES dance_test.cpp music_input_test.cpp song.cpp
-  DEPS dancerl_music dancerl_corpus dancerl_motion nlohmann_json::nlohmann_json
+  DEPS dancerl_music dancerl_synthesis dancerl_motion nlohmann_json::nlohmann_json
   PROPERTIES TIMEOUT 600)
 add_dependencies(cli_dance_tests dancerl)
 

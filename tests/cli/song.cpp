@@ -1,8 +1,8 @@
 #include "tests/cli/song.hpp"
 
 #include "core/music/audio.hpp"
-#include "storage/corpus/corpus.hpp"
-#include "storage/corpus/music_synth.hpp"
+#include "synthesis/corpus.hpp"
+#include "synthesis/music_synth.hpp"
 #include "tests/support/run_command.hpp"
 
 namespace dancerl::cli::testing {

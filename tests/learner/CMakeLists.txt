@@ -2,7 +2,7 @@
 # (`dancerl pretrain`, `dancerl generate`: bad input gives a clear error and exit code 1).
 dancerl_test(learner_tests
   SOURCES pretrain_test.cpp commands_cli_test.cpp
-  DEPS dancerl_learner dancerl_corpus dancerl_diffusion dancerl_music)
+  DEPS dancerl_learner dancerl_synthesis dancerl_diffusion dancerl_music)
 # The CLI tests run the dancerl binary.
 add_dependencies(learner_tests dancerl)
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "storage/corpus/corpus.hpp"
+#include "synthesis/corpus.hpp"
 
 namespace dancerl::learner::testing {
 

@@ -4,13 +4,13 @@ dancerl_test(music_tests
 # cli_test runs the dancerl binary.
 add_dependencies(music_tests dancerl)
 
-# Beats on every default corpus track needs the corpus generator of storage/.
-if(TARGET dancerl_corpus)
+# Beats on every default corpus track needs the corpus generator (synthesis/).
+if(TARGET dancerl_synthesis)
   dancerl_test(music_corpus_tests SOURCES synth.cpp corpus_beats_test.cpp
-    DEPS dancerl_music dancerl_corpus)
+    DEPS dancerl_music dancerl_synthesis)
 endif()
 
 # One corpus track as WAV, MP3, OGG and FLAC (encoded with ffmpeg): same beats and features.
-if(TARGET dancerl_corpus)
-  dancerl_test(music_formats_tests SOURCES formats_test.cpp DEPS dancerl_music dancerl_corpus)
+if(TARGET dancerl_synthesis)
+  dancerl_test(music_formats_tests SOURCES formats_test.cpp DEPS dancerl_music dancerl_synthesis)
 endif()

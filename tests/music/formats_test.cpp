@@ -23,8 +23,8 @@
 
 #include "core/music/audio.hpp"
 #include "core/music/features.hpp"
-#include "storage/corpus/corpus.hpp"
-#include "storage/corpus/music_synth.hpp"
+#include "synthesis/corpus.hpp"
+#include "synthesis/music_synth.hpp"
 
 namespace dancerl::music {
 namespace {

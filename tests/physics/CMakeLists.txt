@@ -2,7 +2,7 @@ dancerl_test(physics_tests
   SOURCES test_motions.cpp hinges_test.cpp humanoid_test.cpp contacts_test.cpp
           imitator_test.cpp imitator_interface_test.cpp rewards_test.cpp score_test.cpp
           artifact_test.cpp
-  DEPS dancerl_physics dancerl_corpus)
+  DEPS dancerl_physics dancerl_synthesis)
 
 # Runs the dancerl binary, so it waits for the whole executable (kept apart from
 # physics_tests, which builds from core/ alone).

@@ -1,5 +1,5 @@
 // The corpus's artifact AUC in small: a window of a corpus-generator dance scores a higher r_imit
-// than the same window with each artifact type of the corpus (storage/corpus/artifacts.hpp).
+// than the same window with each artifact type of the corpus (synthesis/artifacts.hpp).
 // The dances come from the corpus generator itself (a short house track, one dancer, fixed
 // seeds), clean and with the artifact, synthesized with the same no-jump ranges so that
 // the two differ only by the artifact.
@@ -10,9 +10,9 @@
 #include <string_view>
 
 #include "core/physics/score.hpp"
-#include "storage/corpus/artifacts.hpp"
-#include "storage/corpus/choreography.hpp"
-#include "storage/corpus/pose.hpp"
+#include "synthesis/artifacts.hpp"
+#include "synthesis/choreography.hpp"
+#include "synthesis/pose.hpp"
 
 namespace dancerl::physics {
 namespace {

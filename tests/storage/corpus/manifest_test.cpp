@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "tests/storage/corpus/checks.hpp"
+#include "tests/synthesis/checks.hpp"
 
 namespace dancerl::corpus {
 namespace {
