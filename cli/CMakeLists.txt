@@ -10,7 +10,7 @@ target_link_libraries(dancerl PRIVATE dancerl_cli)
 foreach(lib dancerl_motion dancerl_music dancerl_render dancerl_corpus dancerl_synthesis dancerl_interchange dancerl_bus dancerl_wire
             dancerl_physics dancerl_control dancerl_policy dancerl_metrics dancerl_nn dancerl_diffusion
             dancerl_actor dancerl_learner dancerl_evaluator dancerl_storage
-            dancerl_metrics_store dancerl_monitor dancerl_dance dancerl_dashboard)
+            dancerl_metrics_store dancerl_plot dancerl_monitor dancerl_dance dancerl_dashboard)
   if(TARGET ${lib})
     target_link_libraries(dancerl PRIVATE ${lib})
   endif()

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
-#include "storage/metrics/plot.hpp"
+#include "plot/plot.hpp"
 #include "storage/metrics/store.hpp"
 
 namespace dancerl::cli {

@@ -25,7 +25,7 @@
 #include "core/policy/policy_imitator.hpp"
 #include "core/policy/serial_trainer.hpp"
 #include "storage/corpus/references.hpp"
-#include "storage/metrics/plot.hpp"
+#include "plot/plot.hpp"
 
 namespace dancerl::cli {
 namespace {

@@ -4,7 +4,8 @@ dancerl_library(dancerl_corpus
   SOURCES corpus/manifest.cpp corpus/dataset.cpp corpus/references.cpp
   DEPS dancerl_motion dancerl_music dancerl_common nlohmann_json::nlohmann_json Eigen3::Eigen)
 add_subdirectory(interchange)
-# storage/metrics/: the evaluator's SQLite archive (MetricsStore), its queries and plots.
+# storage/metrics/: the evaluator's SQLite archive (MetricsStore) and its queries; no OpenCV
+# (the plots of its curves are plot/'s).
 dancerl_library(dancerl_metrics_store
-  SOURCES metrics/sqlite.cpp metrics/store.cpp metrics/store_queries.cpp metrics/plot.cpp
-  DEPS dancerl_common SQLite::SQLite3 opencv_core opencv_imgproc opencv_imgcodecs)
+  SOURCES metrics/sqlite.cpp metrics/store.cpp metrics/store_queries.cpp
+  DEPS dancerl_common SQLite::SQLite3)

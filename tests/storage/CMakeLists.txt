@@ -3,10 +3,10 @@
 dancerl_test(storage_tests
   SOURCES corpus/manifest_test.cpp ${PROJECT_SOURCE_DIR}/tests/synthesis/checks.cpp
   DEPS dancerl_corpus dancerl_synthesis dancerl_motion dancerl_music)
-# tests/storage/metrics: MetricsStore, its queries and plots (milliseconds). cli_test.cpp
-# runs the dancerl binary, so it is a target of its own that waits for the executable.
+# tests/storage/metrics: MetricsStore and its queries (milliseconds). cli_test.cpp runs the
+# dancerl binary, so it is a target of its own that waits for the executable.
 dancerl_test(metrics_store_tests
-  SOURCES metrics/store_test.cpp metrics/queries_test.cpp metrics/plot_test.cpp
+  SOURCES metrics/store_test.cpp metrics/queries_test.cpp
   DEPS dancerl_metrics_store)
 dancerl_test(metrics_cli_tests SOURCES metrics/cli_test.cpp DEPS dancerl_metrics_store)
 add_dependencies(metrics_cli_tests dancerl)

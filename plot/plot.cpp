@@ -1,4 +1,4 @@
-#include "storage/metrics/plot.hpp"
+#include "plot/plot.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // The metric plots: tick choice, image size, that the lines are drawn where the data say,
 // and the PNG file.
-#include "storage/metrics/plot.hpp"
+#include "plot/plot.hpp"
 
 #include <gtest/gtest.h>
 
