@@ -33,8 +33,9 @@
 
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_env.hpp"
-#include "storage/corpus/corpus.hpp"
-#include "storage/corpus/pose.hpp"
+#include "core/physics/tracking_imitator.hpp"
+#include "synthesis/corpus.hpp"
+#include "synthesis/pose.hpp"
 #include "tests/physics/test_motions.hpp"
 
 namespace {

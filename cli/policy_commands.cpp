@@ -20,12 +20,12 @@
 #include "core/control/policy_file.hpp"
 #include "core/control/training_state.hpp"
 #include "core/physics/humanoid.hpp"
-#include "core/physics/imitator.hpp"
+#include "core/physics/tracking_imitator.hpp"
 #include "core/policy/evaluation.hpp"
 #include "core/policy/policy_imitator.hpp"
 #include "core/policy/serial_trainer.hpp"
 #include "storage/corpus/references.hpp"
-#include "storage/metrics/plot.hpp"
+#include "plot/plot.hpp"
 
 namespace dancerl::cli {
 namespace {
