@@ -2,7 +2,8 @@
 // is bench/diffusion_torch.py, PyTorch 1.13 on the same architecture):
 //   - forward and forward+backward of `small` and `edge`, batch 1 and 8 (150 frames),
 //   - one guided DDIM dance (50 steps, w = 2, eta = 1, 5 s) for small and edge,
-//   - GFLOP/s achieved against a 1024^3 Eigen float product measured in the same run.
+//   - GFLOP/s achieved against a 1024^3 float product through core/nn's gemm (OpenBLAS)
+//     measured in the same run (and Eigen's own product, for reference).
 // `--memory` instead samples one 5 s small dance in a fresh process and prints its time and
 // peak resident memory (getrusage), before and after.
 //
@@ -26,6 +27,7 @@
 
 #include "core/diffusion/denoiser.hpp"
 #include "core/diffusion/sampler.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/nn/thread_pool.hpp"
 
 namespace {
@@ -91,12 +93,23 @@ double forward_flops(const DenoiserConfig& c, Index sequences) {
   return per_sequence * static_cast<double>(sequences);
 }
 
-double large_gemm_gflops(int reps) {
+// 1024^3 float products: core/nn's gemm (OpenBLAS) and Eigen's own, GFLOP/s of CPU time.
+struct GemmRates {
+  double blas = 0, eigen = 0;
+};
+
+GemmRates large_gemm_gflops(int reps) {
   const Index n = 1024;
   const Mf a = random_matrix(n, n, 1), b = random_matrix(n, n, 2);
   Mf c(n, n);
-  const double s = best_seconds([&] { c.noalias() = a * b; }, reps).cpu;
-  return 2.0 * n * n * n / s * 1e-9;
+  const double flops = 2.0 * n * n * n * 1e-9;
+  using dancerl::nn::Op;
+  GemmRates rates;
+  rates.blas =
+      flops /
+      best_seconds([&] { dancerl::nn::gemm<float>(1, a, Op::none, b, Op::none, 0, c); }, reps).cpu;
+  rates.eigen = flops / best_seconds([&] { c.noalias() = a * b; }, reps).cpu;
+  return rates;
 }
 
 long peak_rss_kb() {
@@ -209,8 +222,11 @@ int main(int argc, char** argv) {
   if (threads < 1) threads = 1;
   if (memory) return memory_mode(threads);
   std::printf("cpp threads %d\n", threads);
-  const double gemm = large_gemm_gflops(quick ? 3 : 10);
+  const GemmRates rates = large_gemm_gflops(quick ? 3 : 10);
+  const double gemm = rates.blas;  // %GEMM is against OpenBLAS, the products' own back end
+  std::printf("cpp blas_kernel %s\n", dancerl::nn::blas_kernel());
   std::printf("cpp gemm_gflops %.1f\n", gemm);
+  std::printf("cpp eigen_gemm_gflops %.1f\n", rates.eigen);
   std::fflush(stdout);
   for (const char* preset : {"small", "edge"}) bench_preset(preset, threads, quick, gemm);
   return 0;

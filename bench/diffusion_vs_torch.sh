@@ -8,8 +8,9 @@
 #
 # PyTorch runs at its best: Debian's OpenBLAS (libopenblas0-pthread, deploy/install-deps.sh)
 # as libblas.so.3, selected for the torch process alone through LD_LIBRARY_PATH (the system's
-# alternatives are left as they are), with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset for
-# that process so OpenBLAS picks its own kernel for this CPU; the kernel is printed.
+# alternatives are left as they are). The C++ side's large products run on Debian's serial
+# OpenBLAS (core/nn/gemm.hpp). OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE are unset for both
+# processes so OpenBLAS picks its own kernel for this CPU in each; both kernels are printed.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -33,10 +34,11 @@ trap 'rm -rf "$out"' EXIT
 
 echo "# $(date -u +%Y-%m-%dT%H:%MZ)  $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)," \
      "$(getconf _NPROCESSORS_ONLN) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "# C++:   $bench --threads 1 $quick"
-"$bench" --threads 1 $quick | tee "$out/cpp.txt" >&2
-echo "# C++:   $bench --memory"
-"$bench" --memory | tee "$out/memory.txt" >&2
+own_kernel=(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE)
+echo "# C++:   ${own_kernel[*]} $bench --threads 1 $quick"
+"${own_kernel[@]}" "$bench" --threads 1 $quick | tee "$out/cpp.txt" >&2
+echo "# C++:   ${own_kernel[*]} $bench --memory"
+"${own_kernel[@]}" "$bench" --memory | tee "$out/memory.txt" >&2
 echo "# torch: env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE LD_LIBRARY_PATH=$openblas_dir" \
      "/usr/bin/python3 $here/diffusion_torch.py $quick"
 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE LD_LIBRARY_PATH="$openblas_dir" \
@@ -52,9 +54,10 @@ awk '
     ref["small_b1_fwd_ms"] = 17; ref["small_b1_fwdbwd_ms"] = 49
     ref["edge_b1_fwd_ms"] = 96; ref["edge_b1_fwdbwd_ms"] = 278
     ref["small_dance_s"] = 1.5; ref["edge_dance_s"] = 8.2
-    printf "\ntorch %s, BLAS %s, OpenBLAS kernel %s; 1 thread each; best of N runs;\n" \
-           "ratio = torch time / C++ time (> 1: C++ faster); %%GEMM from C++ CPU time\n",
-           info["version"], info["blas"], info["corename"]
+    printf "\ntorch %s, BLAS %s, OpenBLAS kernel %s (C++: %s); 1 thread each; best of N runs;\n" \
+           "ratio = torch time / C++ time (> 1: C++ faster); %%GEMM: C++ GFLOP/s (CPU time) " \
+           "over its 1024^3 OpenBLAS GEMM\n",
+           info["version"], info["blas"], info["corename"], cpp["blas_kernel"]
     printf "%-20s %9s %9s %7s | %9s %9s %7s | %6s %6s\n", "", "C++ wall", "torch", "ratio",
            "C++ CPU", "torch", "ratio", "ref.", "C++"
     printf "%-20s %9s %9s %7s | %9s %9s %7s | %6s %6s\n", "(ms, dance: s)", "", "", "t/C++",
@@ -74,8 +77,8 @@ awk '
       printf "%-20s %9s %9s %7s | %9s %9s %7s | %6s %6s\n", k, cpp[wk], torch[wk], rw, cpp[ck],
              torch[ck], rc, r, g
     }
-    printf "1024^3 GEMM GFLOP/s (CPU time): Eigen %s, torch/OpenBLAS %s\n", cpp["gemm_gflops"],
-           torch["gemm_gflops"]
+    printf "1024^3 GEMM GFLOP/s (CPU time): C++/OpenBLAS %s (Eigen %s), torch/OpenBLAS %s\n",
+           cpp["gemm_gflops"], cpp["eigen_gemm_gflops"], torch["gemm_gflops"]
     printf "C++ GFLOP/s (CPU time): small b8 fwd %s, fwd+bwd %s; edge b8 fwd %s, fwd+bwd %s (GEMM %s)\n",
            cpp["small_b8_fwd_gflops"], cpp["small_b8_fwdbwd_gflops"], cpp["edge_b8_fwd_gflops"],
            cpp["edge_b8_fwdbwd_gflops"], cpp["gemm_gflops"]

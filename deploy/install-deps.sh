@@ -22,6 +22,9 @@ packages=(
   # PyTorch's BLAS for bench/diffusion_vs_torch.sh (the reference BLAS is ~25x slower; the
   # script selects it for the torch process through LD_LIBRARY_PATH)
   libopenblas0-pthread
+  # dancerl's large matrix products (core/nn/gemm.hpp): the serial OpenBLAS, which starts no
+  # threads of its own next to core/nn's thread pool
+  libopenblas-serial-dev
   # multi-host tests (network namespaces, nftables), plotting
   iproute2 nftables procps openssl
   # dancerl launch cluster (ssh, scp); its test runs an sshd of its own

@@ -4,6 +4,7 @@
 #include <span>
 
 #include "core/common/checksum.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/nn/random.hpp"
 
 namespace dancerl::nn {
@@ -74,7 +75,7 @@ void attend_forward(HeadColumns<T> q, HeadColumns<T> k, HeadColumns<T> v, const 
       const auto k_h = k.source->block(s * m, k.col + h * d, m, d);
       const auto v_h = v.source->block(s * m, v.col + h * d, m, d);
       auto p = probs.middleRows((s * shape.heads + h) * n, n);
-      p.noalias() = q_h * k_h.transpose();
+      gemm<T>(T(1), q_h, Op::none, k_h, Op::transpose, T(0), p);  // q_h k_h^T
       // Row softmax of scale * scores, shifted by the row maximum.
       for (Index i = 0; i < n; ++i) {
         auto row = p.row(i);
@@ -87,9 +88,9 @@ void attend_forward(HeadColumns<T> q, HeadColumns<T> k, HeadColumns<T> v, const 
         draw_keep_mask<T>(dropout, s, h, shape.heads, keep);
         auto dropped = state.dropped.middleRows((s * shape.heads + h) * n, n);
         dropped = p.cwiseProduct(keep);
-        attended.block(s * n, h * d, n, d).noalias() = dropped * v_h;
+        gemm<T>(T(1), dropped, Op::none, v_h, Op::none, T(0), attended.block(s * n, h * d, n, d));
       } else {
-        attended.block(s * n, h * d, n, d).noalias() = p * v_h;
+        gemm<T>(T(1), p, Op::none, v_h, Op::none, T(0), attended.block(s * n, h * d, n, d));
       }
     }
   }
@@ -116,13 +117,14 @@ void attend_backward(HeadColumns<T> q, HeadColumns<T> k, HeadColumns<T> v, const
       const auto p = probs.middleRows(first, n);
       const auto d_out = d_attended.block(s * n, h * d, n, d);
       if (state.active) {
-        dv.block(s * m, dv_col + h * d, m, d).noalias() =
-            state.dropped.middleRows(first, n).transpose() * d_out;
-        d_scores.noalias() = d_out * v_h.transpose();
+        gemm<T>(T(1), state.dropped.middleRows(first, n), Op::transpose, d_out, Op::none, T(0),
+                dv.block(s * m, dv_col + h * d, m, d));
+        gemm<T>(T(1), d_out, Op::none, v_h, Op::transpose, T(0), d_scores);
         d_scores.array() *= state.keep.middleRows(first, n).array();
       } else {
-        dv.block(s * m, dv_col + h * d, m, d).noalias() = p.transpose() * d_out;
-        d_scores.noalias() = d_out * v_h.transpose();
+        gemm<T>(T(1), p, Op::transpose, d_out, Op::none, T(0),
+                dv.block(s * m, dv_col + h * d, m, d));
+        gemm<T>(T(1), d_out, Op::none, v_h, Op::transpose, T(0), d_scores);
       }
       // Softmax backward, times the score scale: dS = scale * P o (dP - rowsum(dP o P)).
       for (Index i = 0; i < n; ++i) {
@@ -130,8 +132,9 @@ void attend_backward(HeadColumns<T> q, HeadColumns<T> k, HeadColumns<T> v, const
         const T dot = row.dot(p.row(i));
         row.array() = (row.array() - dot) * p.row(i).array() * scale;
       }
-      dq.block(s * n, dq_col + h * d, n, d).noalias() = d_scores * k_h;
-      dk.block(s * m, dk_col + h * d, m, d).noalias() = d_scores.transpose() * q_h;
+      gemm<T>(T(1), d_scores, Op::none, k_h, Op::none, T(0), dq.block(s * n, dq_col + h * d, n, d));
+      gemm<T>(T(1), d_scores, Op::transpose, q_h, Op::none, T(0),
+              dk.block(s * m, dk_col + h * d, m, d));
     }
   }
 }
@@ -195,7 +198,7 @@ const Matrix<T>& SelfAttention<T>::forward(ParamsView<T> params, const Matrix<T>
   ws.tokens = tokens;
   ws.qkv.resize(x.rows(), 3 * width);
   ws.qkv.rowwise() = row_view(params, in_bias_);
-  ws.qkv.noalias() += x * view(params, in_weight_).transpose();
+  gemm<T>(T(1), x, Op::none, view(params, in_weight_), Op::transpose, T(1), ws.qkv);
   if (config_.rope.enabled) {
     ws.rope.build(tokens, shape.head_dim, config_.rope);
     for (const Index col : {Index(0), width}) {
@@ -228,10 +231,10 @@ const Matrix<T>& SelfAttention<T>::backward(ParamsView<T> params, const Matrix<T
                        config_.rope.convention, true);
     }
   }
-  view(grads, in_weight_).noalias() += ws.d_qkv.transpose() * (*ws.x);
+  gemm<T>(T(1), ws.d_qkv, Op::transpose, *ws.x, Op::none, T(1), view(grads, in_weight_));
   add_column_sums<T>(ws.d_qkv, row_view(grads, in_bias_));
   ws.dx.resize(dy.rows(), width);
-  ws.dx.noalias() = ws.d_qkv * view(params, in_weight_);
+  gemm<T>(T(1), ws.d_qkv, Op::none, view(params, in_weight_), Op::none, T(0), ws.dx);
   return ws.dx;
 }
 

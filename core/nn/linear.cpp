@@ -34,11 +34,12 @@ const Matrix<T>& Linear<T>::backward(ParamsView<T> params, const Matrix<T>& dy, 
                                      GradsView<T> grads, bool input_gradient) const {
   DANCERL_NN_CHECK(ws.x != nullptr && dy.rows() == ws.x->rows() && dy.cols() == out_,
                    "Linear backward shape (forward not run?)");
-  view(grads, weight_).noalias() += dy.transpose() * (*ws.x);
+  // dW += dy^T x  (out x in)
+  gemm<T>(T(1), dy, Op::transpose, *ws.x, Op::none, T(1), view(grads, weight_));
   if (!bias_.empty()) add_column_sums<T>(dy, row_view(grads, bias_));
   if (input_gradient) {
     ws.dx.resize(dy.rows(), in_);
-    ws.dx.noalias() = dy * view(params, weight_);
+    gemm<T>(T(1), dy, Op::none, view(params, weight_), Op::none, T(0), ws.dx);  // dy W
   } else {
     ws.dx.resize(0, in_);
   }

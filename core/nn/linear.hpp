@@ -14,6 +14,7 @@
 
 #include <string>
 
+#include "core/nn/gemm.hpp"
 #include "core/nn/param_layout.hpp"
 #include "core/nn/tensor.hpp"
 
@@ -45,16 +46,13 @@ class Linear {
                             GradsView<T> grads, bool input_gradient = true) const;
 
   // y = x W^T + b without a workspace (inference, or callers that keep their own buffers).
-  template <class In, class Out>
-  void apply(ParamsView<T> params, const Eigen::MatrixBase<In>& x,
-             Eigen::MatrixBase<Out>& y) const {
-    // With a bias, start from the broadcast bias and accumulate the product: Eigen's
-    // "noalias() =" would first zero y, so this saves a pass over the output.
+  void apply(ParamsView<T> params, const ConstMatrixRef<T>& x, MatrixRef<T> y) const {
+    // With a bias, start from the broadcast bias and accumulate the product (beta = 1).
     if (bias_.empty()) {
-      y.noalias() = x * view(params, weight_).transpose();
+      gemm<T>(T(1), x, Op::none, view(params, weight_), Op::transpose, T(0), y);
     } else {
       y.rowwise() = row_view(params, bias_);
-      y.noalias() += x * view(params, weight_).transpose();
+      gemm<T>(T(1), x, Op::none, view(params, weight_), Op::transpose, T(1), y);
     }
   }
 
