@@ -17,3 +17,6 @@ dancerl_bench(paper_tables SOURCES paper_tables.cpp
 # at 60, 120 and 240 Hz physics (the physics tests' hand-made motions; corpus clips made in memory).
 dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp
   DEPS dancerl_physics dancerl_corpus)
+# learner/rl_update: seconds per sample of the policy gradient, small preset, 50 guided steps
+# (bench/learner_gradient.sh runs it beside PyTorch computing the same gradient).
+dancerl_bench(learner_gradient SOURCES learner_gradient.cpp DEPS dancerl_learner dancerl_diffusion)

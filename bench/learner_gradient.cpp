@@ -1,0 +1,195 @@
+// The learner's policy gradient (learner/rl_update.hpp, eq. 4 of the paper) for the small
+// preset: seconds per sample of policy_gradient<float> over chains of 50 guided DDIM steps
+// (w = 2, eta = 1, 150 frames), the C++ half of bench/learner_gradient.sh (whose other half,
+// bench/learner_gradient_torch.py, computes the same gradient with torch.autograd).
+//
+//   learner_gradient [--samples N] [--threads N] [--chunk N] [--steps N] [--reps N] [--dump DIR]
+//
+// The chains are sampled first from the model's default initialization (not timed); then the
+// gradient over all of them is timed (best of --reps after one warm-up). Prints "cpp KEY
+// VALUE" lines: s_per_sample (wall), cpu_s_per_sample (CPU time of the whole process, all
+// threads), objective and gradient_norm (what the torch side must reproduce), and the peak
+// resident memory (getrusage) after the gradient. --dump DIR writes what the torch side
+// needs to compute the same gradient, and the C++ gradient to compare it with: manifest.txt
+// (ParamLayout::manifest), params.f32, latents.f32 (samples x (steps+1) x F x 151),
+// music.f32 (samples x F x 35), advantages.f64, steps.txt (per step: t c_x0 c_xt sigma),
+// config.txt (samples steps guidance chunk) and grads.f32 (dJ/dtheta).
+
+#include <sys/resource.h>
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/diffusion/denoiser.hpp"
+#include "core/diffusion/sampler.hpp"
+#include "core/nn/random.hpp"
+#include "core/nn/thread_pool.hpp"
+#include "learner/rl_update.hpp"
+
+namespace {
+
+using dancerl::diffusion::Denoiser;
+using dancerl::diffusion::DenoiserConfig;
+using dancerl::nn::Index;
+using Mf = dancerl::nn::Matrix<float>;
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+// Music features in [-1, 1], counter-based so that the torch side could draw the same.
+Mf music_of(Index frames, Index channels, uint64_t seed) {
+  Mf m(frames, channels);
+  for (Index i = 0; i < m.size(); ++i)
+    m.data()[i] =
+        static_cast<float>(dancerl::nn::standard_normal(seed, 0, static_cast<uint64_t>(i)));
+  return m;
+}
+
+template <class T>
+void write_raw(const std::filesystem::path& path, const T* data, size_t n) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(n * sizeof(T)));
+}
+
+void dump(const std::filesystem::path& dir, const Denoiser<float>& model,
+          const dancerl::diffusion::SamplerConfig& sc, int chunk, std::span<const float> params,
+          std::span<const dancerl::learner::Sample> batch, std::span<const double> advantages,
+          std::span<const float> grads) {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "manifest.txt") << model.layout().manifest();
+  std::ofstream(dir / "config.txt")
+      << batch.size() << " " << sc.steps << " " << sc.guidance << " " << chunk << "\n";
+  write_raw(dir / "params.f32", params.data(), params.size());
+  write_raw(dir / "grads.f32", grads.data(), grads.size());
+  write_raw(dir / "advantages.f64", advantages.data(), advantages.size());
+  std::ofstream latents(dir / "latents.f32", std::ios::binary),
+      music(dir / "music.f32", std::ios::binary);
+  for (const auto& s : batch) {
+    for (const Mf& x : s.latents)
+      latents.write(reinterpret_cast<const char*>(x.data()),
+                    static_cast<std::streamsize>(x.size() * 4));
+    music.write(reinterpret_cast<const char*>(s.music.data()),
+                static_cast<std::streamsize>(s.music.size() * 4));
+  }
+  const auto schedule = dancerl::diffusion::cosine_schedule(sc.train_steps);
+  const auto grid = dancerl::diffusion::ddim_timesteps(sc.train_steps, sc.steps);
+  std::ofstream steps(dir / "steps.txt");
+  steps.precision(17);
+  for (int k = 0; k < sc.steps; ++k) {
+    const int t = grid[static_cast<size_t>(k)], t_prev = grid[static_cast<size_t>(k) + 1];
+    const auto c = dancerl::diffusion::ddim_coefficients(
+        schedule.alpha_bar[static_cast<size_t>(t)], schedule.alpha_bar[static_cast<size_t>(t_prev)],
+        sc.eta);
+    steps << t << " " << c.c_x0 << " " << c.c_xt << " " << c.sigma << "\n";
+  }
+}
+
+int int_arg(const char* value, const char* name) {
+  char* end = nullptr;
+  const long v = std::strtol(value, &end, 10);
+  if (end == value || *end != '\0' || v < 1 || v > 100000) {
+    std::fprintf(stderr, "learner_gradient: %s must be a positive integer, got '%s'\n", name,
+                 value);
+    std::exit(2);
+  }
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int samples = 8, threads = 2, chunk = 8, steps = 50, reps = 2;
+  std::string dump_dir;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "learner_gradient: %s needs a value\n", a.c_str());
+      return 2;
+    }
+    const char* v = argv[++i];
+    if (a == "--samples") {
+      samples = int_arg(v, "--samples");
+    } else if (a == "--threads") {
+      threads = int_arg(v, "--threads");
+    } else if (a == "--chunk") {
+      chunk = int_arg(v, "--chunk");
+    } else if (a == "--steps") {
+      steps = int_arg(v, "--steps");
+    } else if (a == "--reps") {
+      reps = int_arg(v, "--reps");
+    } else if (a == "--dump") {
+      dump_dir = v;
+    } else {
+      std::fprintf(stderr,
+                   "usage: learner_gradient [--samples N] [--threads N] [--chunk N] [--steps N] "
+                   "[--reps N] [--dump DIR]\n");
+      return 2;
+    }
+  }
+  const DenoiserConfig config = DenoiserConfig::small();
+  const Denoiser<float> model(config);
+  dancerl::nn::Buffer<float> params = model.layout().zeros<float>();
+  model.layout().initialize(std::span<float>(params), 1);
+  dancerl::nn::ThreadPool pool(threads);
+  const dancerl::diffusion::SamplerConfig sampler_config{
+      .steps = steps, .eta = 1.0, .guidance = 2.0};
+  dancerl::diffusion::Sampler<float> sampler(model, pool, sampler_config);
+  std::vector<dancerl::learner::Sample> batch;
+  std::vector<double> advantages;
+  for (int s = 0; s < samples; ++s) {
+    dancerl::learner::Sample sample;
+    sample.track_id = "t" + std::to_string(s);
+    sample.music = music_of(config.frames, config.music_channels, 100 + static_cast<uint64_t>(s));
+    const auto chain = sampler.sample(params, sample.music, 40 + static_cast<uint64_t>(s));
+    sample.latents = chain.latents;
+    sample.log_probs = chain.log_probs;
+    batch.push_back(std::move(sample));
+    advantages.push_back(0.5 * s - 0.25 * samples);  // spread around 0, as normalized ones
+  }
+  std::printf("cpp samples %d\ncpp threads %d\ncpp chunk %d\ncpp steps %d\n", samples, threads,
+              chunk, steps);
+  std::printf("cpp rss_before_gradient_mb %.1f\n", peak_rss_mb());
+  std::fflush(stdout);
+  double best_wall = 1e30, best_cpu = 1e30, objective = 0, norm = 0;
+  dancerl::nn::Buffer<float> grads;
+  for (int r = 0; r <= reps; ++r) {  // r = 0: the warm-up
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_seconds();
+    objective = dancerl::learner::policy_gradient<float>(model, sampler_config, pool, chunk, batch,
+                                                         advantages, params, grads);
+    const double cpu = process_cpu_seconds() - c0;
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double squared = 0;
+    for (const float g : grads) squared += static_cast<double>(g) * static_cast<double>(g);
+    norm = std::sqrt(squared);
+    if (r > 0) {
+      best_wall = std::min(best_wall, wall);
+      best_cpu = std::min(best_cpu, cpu);
+    }
+  }
+  std::printf("cpp s_per_sample %.4f\n", best_wall / samples);
+  std::printf("cpp cpu_s_per_sample %.4f\n", best_cpu / samples);
+  std::printf("cpp objective %.6g\ncpp gradient_norm %.6g\n", objective, norm);
+  std::printf("cpp peak_rss_mb %.1f\n", peak_rss_mb());
+  if (!dump_dir.empty())
+    dump(dump_dir, model, sampler_config, chunk, params, batch, advantages, grads);
+  return std::isfinite(norm) ? 0 : 1;
+}
