@@ -10,20 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "core/diffusion/denoiser.hpp"
+#include "tests/support/tiny_wire_model.hpp"
 
 namespace dancerl::actor {
 namespace {
 
 msg::Weights weights(uint32_t version, uint64_t learner_id, int tasks = 3) {
-  wire::WireModel model;
-  model.config = diffusion::DenoiserConfig::tiny();
-  model.motion_normalizer =
-      motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
-                               Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
-  model.params.assign(
-      static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
-  model.sampler = {.steps = 4, .eta = 1.0, .guidance = 2.0};
+  const wire::WireModel model = testing::tiny_wire_model(4);
   std::vector<msg::Task> list(static_cast<size_t>(tasks));
   for (int i = 0; i < tasks; ++i) list[static_cast<size_t>(i)].id(static_cast<uint32_t>(i));
   msg::Weights w = wire::make_weights("run", version, model, std::move(list));
