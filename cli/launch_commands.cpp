@@ -206,6 +206,76 @@ std::string missing_from_archive(const metrics_store::MetricsStore& store, const
   return out;
 }
 
+// The evaluator keeps no state of its own (what it missed comes back with the learner's
+// records): one that dies is said at once and started again, up to 5 times.
+void restart_if_failed(Child& evaluator) {
+  if (evaluator.running && reap(evaluator, false) && !g_launch_stop.load() &&
+      !(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0)) {
+    std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
+                 describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
+    if (evaluator.restarts < 5) {
+      std::fprintf(stderr, "dancerl launch: starting the evaluator again\n");
+      const int restarts = evaluator.restarts + 1;
+      auto again = spawn(evaluator.role, evaluator.args, evaluator.log, /*append=*/true);
+      if (again) {
+        evaluator = *again;
+        evaluator.restarts = restarts;
+      } else {
+        report(again.error());
+      }
+    }
+  }
+}
+
+// The progress line of one iteration record (of `iterations` in all).
+void print_iteration(const msg::Iteration& it, int iterations,
+                     std::chrono::steady_clock::time_point t0) {
+  std::map<std::string, double> m;
+  for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
+  uint64_t dropped = 0;
+  for (const msg::Count& c : it.dropped()) dropped += c.value();
+  std::printf(
+      "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
+      "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
+      it.version() + 1, iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
+      m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "", m["wait_s"],
+      m["gradient_s"], static_cast<unsigned long long>(dropped),
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  std::fflush(stdout);
+}
+
+// The archive against what the learner reported: every iteration, each of its samples
+// once, and with `evaluations_due` every evaluation scheduled (version 0 or the resumed one
+// when due, every --eval-every, the last); prints the held-out table. False (and said) when
+// it does not match.
+bool archive_matches(const LaunchOptions& o, const std::map<uint32_t, uint32_t>& learned,
+                     uint32_t saved_version, bool evaluations_due) {
+  std::set<int64_t> scheduled;
+  if (evaluations_due) {
+    for (int64_t v = saved_version; v <= o.iterations; ++v)
+      if ((o.evaluator.eval_every > 0 && v % o.evaluator.eval_every == 0) || v == o.iterations)
+        scheduled.insert(v);
+  }
+  auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true});
+  if (!store) {
+    if (!learned.empty())
+      std::fprintf(stderr,
+                   "dancerl: error: %s: the archive does not match the learner's records: cannot "
+                   "read it: %s\n",
+                   o.db.c_str(), store.error().message.c_str());
+    return learned.empty();
+  }
+  print_table(*store, o.run);
+  if (const std::string missing = missing_from_archive(*store, o.run, learned, scheduled);
+      !missing.empty()) {
+    std::fprintf(stderr,
+                 "dancerl: error: %s: the archive does not match the learner's records: %s\n",
+                 o.db.c_str(), missing.c_str());
+    return false;
+  }
+  return true;
+}
+
 // What each child is told: the roles' options of `o`, with the run, corpus, domain, database
 // and security folder of the launch, the learner's state file and the iterations still to do
 // after `saved_version`.
@@ -322,38 +392,10 @@ int run_local(LaunchOptions o) {
       for (const msg::Iteration& it : its) {
         if (it.run_id() != o.run) continue;
         learned[it.version()] = it.samples();
-        std::map<std::string, double> m;
-        for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
-        uint64_t dropped = 0;
-        for (const msg::Count& c : it.dropped()) dropped += c.value();
-        std::printf("iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
-                    "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
-                    it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
-                    m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
-                    m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        std::fflush(stdout);
+        print_iteration(it, o.iterations, t0);
       }
       bool any_failed = false;
-      // The evaluator keeps no state of its own (what it missed comes back with the learner's
-      // records): one that dies is said at once and started again.
-      Child& evaluator = children.front();
-      if (evaluator.running && reap(evaluator, false) && !g_launch_stop.load() &&
-          !(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0)) {
-        std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
-                     describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
-        if (evaluator.restarts < 5) {
-          std::fprintf(stderr, "dancerl launch: starting the evaluator again\n");
-          const int restarts = evaluator.restarts + 1;
-          auto again = spawn(evaluator.role, evaluator.args, evaluator.log, /*append=*/true);
-          if (again) {
-            evaluator = *again;
-            evaluator.restarts = restarts;
-          } else {
-            report(again.error());
-          }
-        }
-      }
+      restart_if_failed(children.front());
       for (Child& c : children)
         if (reap(c, false) && c.role != "learner" && c.role != "evaluator" && !g_launch_stop.load() &&
             !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
@@ -401,34 +443,8 @@ int run_local(LaunchOptions o) {
                  describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
     if (code == 0) code = 1;
   }
-  // The archive against what the learner reported: every iteration, each of its samples
-  // once, every evaluation scheduled (version 0 or the resumed one when due, every
-  // --eval-every, the last).
-  std::set<int64_t> scheduled;
-  if (code == 0 && !g_launch_stop.load()) {
-    for (int64_t v = saved_version; v <= o.iterations; ++v)
-      if ((o.evaluator.eval_every > 0 && v % o.evaluator.eval_every == 0) || v == o.iterations)
-        scheduled.insert(v);
-  }
-  bool incomplete = false;
-  auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true});
-  if (!store) {
-    if (!learned.empty())
-      std::fprintf(stderr,
-                   "dancerl: error: %s: the archive does not match the learner's records: cannot "
-                   "read it: %s\n",
-                   o.db.c_str(), store.error().message.c_str());
-    incomplete = !learned.empty();
-  } else {
-    print_table(*store, o.run);
-    if (const std::string missing = missing_from_archive(*store, o.run, learned, scheduled);
-        !missing.empty()) {
-      std::fprintf(stderr,
-                   "dancerl: error: %s: the archive does not match the learner's records: %s\n",
-                   o.db.c_str(), missing.c_str());
-      incomplete = true;
-    }
-  }
+  const bool incomplete =
+      !archive_matches(o, learned, saved_version, code == 0 && !g_launch_stop.load());
   if (incomplete && code == 0) code = 1;
   std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(),
               code == 0    ? "done"
