@@ -75,20 +75,9 @@ LossTerms scaled(LossTerms x, double f) {
   return x;
 }
 
-}  // namespace
-
-double pretrain_learning_rate(const PretrainOptions& o, int64_t step) {
-  if (o.warmup_steps > 0 && step < o.warmup_steps)
-    return o.learning_rate * static_cast<double>(step + 1) / static_cast<double>(o.warmup_steps);
-  const double span = static_cast<double>(std::max<int64_t>(1, o.steps - o.warmup_steps));
-  const double progress = std::clamp(static_cast<double>(step - o.warmup_steps) / span, 0.0, 1.0);
-  const double cosine = 0.5 * (1.0 + std::cos(std::numbers::pi * progress));
-  return o.learning_rate * (o.final_lr_fraction + (1.0 - o.final_lr_fraction) * cosine);
-}
-
-Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool>* stop,
-                                const PretrainProgress& progress) {
-  const auto start_time = std::chrono::steady_clock::now();
+// The options, checked before anything is read (and before minutes or hours of training):
+// the numbers, the preset's config, --resume and --init against what --out holds.
+Result<diffusion::DenoiserConfig> check_pretrain_options(const PretrainOptions& o) {
   if (o.steps <= 0 || o.batch <= 0 || o.threads <= 0 || o.checkpoint_every <= 0 ||
       o.learning_rate <= 0 || o.warmup_steps < 0 || o.validation_windows < 0 ||
       o.final_lr_fraction < 0 || o.final_lr_fraction > 1)
@@ -109,16 +98,19 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
       !folder.empty() && !std::filesystem::is_directory(folder))
     return fail_file(o.out, "its folder " + folder.string() + " does not exist");
 
-  auto corpus = corpus::load_corpus(o.corpus_dir);
-  if (!corpus) return std::unexpected(corpus.error());
-  auto train = corpus::load_dataset(*corpus, corpus::Split::kTrain);
-  if (!train) return std::unexpected(train.error());
+  return *config;
+}
 
+// The checkpoint the run starts from: --out's (--resume), the --init model's weights, or a
+// new one with the normalizers fitted to the training split.
+Result<diffusion::Checkpoint> starting_checkpoint(const PretrainOptions& o,
+                                                  const diffusion::DenoiserConfig& config,
+                                                  const corpus::Dataset& train) {
   diffusion::Checkpoint ck;
   if (o.resume) {
     auto loaded = diffusion::load_checkpoint(o.out);
     if (!loaded) return std::unexpected(loaded.error());
-    if (auto same = diffusion::check_config(*loaded, *config, o.out); !same)
+    if (auto same = diffusion::check_config(*loaded, config, o.out); !same)
       return std::unexpected(same.error());
     if (loaded->state.adam.m.empty())
       return fail_file(o.out, "has no optimizer state (a weights-only model) and cannot be resumed");
@@ -132,22 +124,49 @@ Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool
   } else if (!o.init.empty()) {
     auto from = load_model(o.init);
     if (!from) return std::unexpected(from.error());
-    if (auto same = diffusion::check_config(*from, *config, o.init); !same)
+    if (auto same = diffusion::check_config(*from, config, o.init); !same)
       return std::unexpected(same.error());
     if (from->music_normalizer.channels() != music::kFeatureDim)
       return fail_file(o.init, "has no music normalizer (not written by dancerl pretrain)");
     ck = weights_only(*from);  // its step is reset with the fresh state below
     ck.seed = o.seed;
   } else {
-    ck.config = *config;
+    ck.config = config;
     ck.seed = o.seed;
-    auto motion_norm = corpus::fit_motion_normalizer(*train);
+    auto motion_norm = corpus::fit_motion_normalizer(train);
     if (!motion_norm) return std::unexpected(motion_norm.error());
-    auto music_norm = corpus::fit_music_normalizer(*train);
+    auto music_norm = corpus::fit_music_normalizer(train);
     if (!music_norm) return std::unexpected(music_norm.error());
     ck.normalizer = std::move(*motion_norm);
     ck.music_normalizer = std::move(*music_norm);
   }
+  return ck;
+}
+
+}  // namespace
+
+double pretrain_learning_rate(const PretrainOptions& o, int64_t step) {
+  if (o.warmup_steps > 0 && step < o.warmup_steps)
+    return o.learning_rate * static_cast<double>(step + 1) / static_cast<double>(o.warmup_steps);
+  const double span = static_cast<double>(std::max<int64_t>(1, o.steps - o.warmup_steps));
+  const double progress = std::clamp(static_cast<double>(step - o.warmup_steps) / span, 0.0, 1.0);
+  const double cosine = 0.5 * (1.0 + std::cos(std::numbers::pi * progress));
+  return o.learning_rate * (o.final_lr_fraction + (1.0 - o.final_lr_fraction) * cosine);
+}
+
+Result<PretrainReport> pretrain(const PretrainOptions& o, const std::atomic<bool>* stop,
+                                const PretrainProgress& progress) {
+  const auto start_time = std::chrono::steady_clock::now();
+  auto config = check_pretrain_options(o);
+  if (!config) return std::unexpected(config.error());
+  auto corpus = corpus::load_corpus(o.corpus_dir);
+  if (!corpus) return std::unexpected(corpus.error());
+  auto train = corpus::load_dataset(*corpus, corpus::Split::kTrain);
+  if (!train) return std::unexpected(train.error());
+
+  auto started = starting_checkpoint(o, *config, *train);
+  if (!started) return std::unexpected(started.error());
+  diffusion::Checkpoint& ck = *started;
   const Prepared data = prepare(*train, ck.normalizer, ck.music_normalizer);
 
   // Held-out windows, evenly spread over the test split (none when it has no window).
