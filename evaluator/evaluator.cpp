@@ -13,6 +13,7 @@
 #include "core/common/number.hpp"
 #include "evaluator/archive_writer.hpp"
 #include "evaluator/evaluation.hpp"
+#include "evaluator/policy_archive.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
@@ -295,6 +296,16 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
 
+  // The policy job's held-out tracking evaluations (policy_archive.hpp).
+  auto policy = PolicyTracking::create({.run = o.run,
+                                        .eval_every = o.eval_every,
+                                        .exit_after_version = o.exit_after_version,
+                                        .windows_per_track = o.windows_per_track,
+                                        .threads = o.threads,
+                                        .corpus_dir = o.corpus_dir},
+                                       *participant);
+  if (!policy) return std::unexpected(policy.error());
+
   ArchiveWriter writer(std::move(*store), o.queue_capacity);
   EvaluationWorker worker(o.threads, {.windows_per_track = o.windows_per_track, .corpus_dir = o.corpus_dir},
                           truth ? &*truth : nullptr);
@@ -344,6 +355,23 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
         writer.push(std::move(job));
       }
     }
+    (*policy)->poll();
+    if (auto done = (*policy)->take()) {
+      if (!*done) {
+        ++in.report.failed_evaluations;
+        std::fprintf(stderr,
+                     "dancerl evaluator: ARCHIVE INCOMPLETE: policy evaluation failed: %s\n",
+                     done->error().message.c_str());
+      } else {
+        if (o.verbose)
+          std::fprintf(stderr, "dancerl evaluator: evaluated policy v%lld of %s\n",
+                       static_cast<long long>((*done)->version), (*done)->run_id.c_str());
+        ArchiveJob job;
+        job.kind = ArchiveJob::Kind::kEvaluation;
+        job.evaluation = std::move(**done);
+        writer.push(std::move(job));
+      }
+    }
     if (!worker.busy())
       for (auto& [run_id, r] : in.runs)
         if (r.catalog && !r.pending.empty()) {
@@ -360,19 +388,19 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
           !o.run.empty() && r != in.runs.end() && r->second.model)
         holds = r->second.version;
       const ArchiveCounts c = writer.counts();
-      const char* state = c.retrying      ? "database failing"
-                          : worker.busy() ? "evaluating"
-                                          : "archiving";
-      const msg::Status s =
-          wire::make_status(o.run, "evaluator", seq++, holds, state,
-                            {{"samples", static_cast<double>(c.samples)},
-                             {"iterations", static_cast<double>(c.iterations)},
-                             {"evaluations", static_cast<double>(c.evaluations)},
-                             {"refused", static_cast<double>(in.report.refused)},
-                             {"queued", static_cast<double>(c.queued)},
-                             {"lost", static_cast<double>(c.lost)},
-                             {"db_failures", static_cast<double>(c.failures)},
-                             {"conflicts", static_cast<double>(in.report.conflicts)}});
+      const char* state = c.retrying                           ? "database failing"
+                          : worker.busy() || (*policy)->busy() ? "evaluating"
+                                                               : "archiving";
+      const msg::Status s = wire::make_status(
+          o.run, "evaluator", seq++, holds, state,
+          {{"samples", static_cast<double>(c.samples)},
+           {"iterations", static_cast<double>(c.iterations)},
+           {"evaluations", static_cast<double>(c.evaluations)},
+           {"refused", static_cast<double>(in.report.refused)},
+           {"queued", static_cast<double>(c.queued)},
+           {"lost", static_cast<double>(c.lost)},
+           {"db_failures", static_cast<double>(c.failures)},
+           {"conflicts", static_cast<double>(in.report.conflicts + (*policy)->conflicts())}});
       (void)(*status_writer)->write(s);
       last_beat = Clock::now();
     }
@@ -382,6 +410,9 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
             r.pending.empty() && in.batch.empty() &&
             r.evaluated.count(static_cast<uint32_t>(o.exit_after_version)))
           finish_at = Clock::now() + std::chrono::seconds(1);
+    if (o.exit_after_version >= 0 && !finish_at && in.batch.empty() &&
+        (*policy)->finished(static_cast<uint32_t>(o.exit_after_version)))
+      finish_at = Clock::now() + std::chrono::seconds(1);
     if (finish_at && Clock::now() > *finish_at) finished = true;
   }
   in.flush();
@@ -392,6 +423,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   if (!writer.drain(ms(o.drain_s), ms(o.lock_wait_s)))
     std::fprintf(stderr, "dancerl evaluator: gave up writing %s: %s\n", o.db.c_str(),
                  writer.counts().last_error.c_str());
+  in.report.conflicts += (*policy)->conflicts();
   finish_report(in.report, writer);
   return in.report;
 }

@@ -17,6 +17,7 @@
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
 #include "idl/wire/policy_wire.hpp"
+#include "learner/policy_record.hpp"
 #include "storage/corpus/references.hpp"
 
 namespace dancerl::learner {
@@ -67,41 +68,6 @@ Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const 
   return state;
 }
 
-std::vector<msg::NamedValue> iteration_metrics(const policy::IterationStats& s) {
-  std::vector<std::pair<std::string, double>> values = {
-      {"episodes", static_cast<double>(s.episodes)},
-      {"falls", static_cast<double>(s.falls)},
-      {"mean_episode_length", s.mean_episode_length},
-      {"mean_episode_return", s.mean_goal_return},
-      {"mean_r_goal", s.mean_goal_reward},
-      {"mean_r_style", s.mean_style_reward},
-      {"mean_reward", s.mean_reward},
-      {"policy_loss", s.ppo.policy_loss},
-      {"value_loss", s.ppo.value_loss},
-      {"entropy", s.ppo.entropy},
-      {"approx_kl", s.ppo.approx_kl},
-      {"clip_fraction", s.ppo.clip_fraction},
-      {"grad_norm", s.ppo.grad_norm},
-      {"train_s", s.train_seconds},
-      {"wall_s", s.wall_seconds},
-      {"samples_per_s", s.wall_seconds > 0 ? s.steps / s.wall_seconds : 0.0}};
-  if (s.disc) {
-    values.push_back({"disc_loss", s.disc->loss});
-    values.push_back({"disc_gradient_penalty", s.disc->gradient_penalty});
-    values.push_back({"disc_accuracy", s.disc->accuracy});
-    values.push_back({"disc_real", s.disc->real_mean});
-    values.push_back({"disc_fake", s.disc->fake_mean});
-  }
-  std::vector<msg::NamedValue> out;
-  for (const auto& [name, value] : values) {
-    msg::NamedValue v;
-    v.name(name);
-    v.value(value);
-    out.push_back(std::move(v));
-  }
-  return out;
-}
-
 // The rollouts of one version, one per task: accepts the first valid rollout of each task and
 // counts every other by why it was dropped.
 class Collector {
@@ -113,7 +79,8 @@ class Collector {
         version_(version),
         work_(work),
         shape_(shape),
-        slots_(work.tasks.size()) {}
+        slots_(work.tasks.size()),
+        origins_(work.tasks.size()) {}
 
   // Takes one message; true when it was accepted.
   bool offer(const msg::Rollout& m) {
@@ -129,6 +96,7 @@ class Collector {
     auto r = wire::read_rollout(m, run_, shape_, refusal);
     if (!r) return drop(refusal.kind, refusal.detail);
     slots_[m.task_id()] = std::move(*r);
+    origins_[m.task_id()] = {m.actor_id(), wire::unix_now()};
     ++accepted_;
     return true;
   }
@@ -146,6 +114,8 @@ class Collector {
     for (auto& s : slots_) out.push_back(std::move(*s));
     return out;
   }
+  // Who sent each accepted rollout (task order, as take()).
+  const std::vector<RolloutOrigin>& origins() const { return origins_; }
   const std::map<std::string, int64_t>& dropped() const { return dropped_; }
 
  private:
@@ -163,6 +133,7 @@ class Collector {
   const wire::PolicyWork& work_;
   wire::RolloutShape shape_;
   std::vector<std::optional<policy::Rollout>> slots_;
+  std::vector<RolloutOrigin> origins_;
   size_t accepted_ = 0;
   std::map<std::string, int64_t> dropped_;
 };
@@ -360,25 +331,15 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
     report.accepted += static_cast<int64_t>(rollouts.size());
     ++report.iterations;
 
-    msg::Iteration it;
-    it.run_id(o.run);
-    it.version(version);
-    it.samples(static_cast<uint32_t>(rollouts.size()));
-    it.skipped(false);
-    it.metrics(iteration_metrics(*stats));
-    for (const auto& [kind, n] : collector.dropped()) {
-      msg::Count c;
-      c.name(kind);
-      c.value(static_cast<uint64_t>(n));
-      it.dropped().push_back(c);
-    }
-    for (const auto& [name, value] : params) {
-      msg::NamedValue v;
-      v.name(name);
-      v.value(value);
-      it.params().push_back(v);
-    }
-    it.time_unix_s(wire::unix_now());
+    PolicyRecordInput record{.run_id = o.run,
+                             .learner_key = wire::policy_learner_key(info.learner_id),
+                             .version = version,
+                             .stats = &*stats,
+                             .rollouts = rollouts,
+                             .origins = collector.origins(),
+                             .dropped = {collector.dropped().begin(), collector.dropped().end()},
+                             .params = params};
+    const msg::Iteration it = policy_iteration_record(record, wire::unix_now());
     (void)bus->iterations->write(it);
     if (o.checkpoint_every > 0 && state->iteration % o.checkpoint_every == 0)
       if (auto s = save(); !s) return std::unexpected(s.error());
@@ -389,6 +350,18 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
     }
   }
   if (auto s = save(); !s) return std::unexpected(s.error());
+  // The last version, without work: the evaluator's held-out evaluation of the policy the run
+  // ends with (actors only idle on it; a resumed run replaces it with its tasks).
+  if (!stop.load() && o.iterations > 0 && state->iteration >= o.iterations) {
+    wire::PolicyWork last;
+    last.version = static_cast<uint32_t>(state->iteration);
+    last.learner_id = info.learner_id;
+    last.model = state->policy_model();
+    last.rollout = {.steps = o.steps, .max_episode_steps = o.episode_steps};
+    if (auto w = bus->weights->write(wire::make_policy_weights(o.run, last)); !w)
+      return std::unexpected(w.error());
+    (void)bus->weights->dds()->wait_for_acknowledgments({10, 0});
+  }
   // Let the evaluator take the last iteration record before the writers go.
   (void)bus->iterations->dds()->wait_for_acknowledgments({10, 0});
   report.iteration = state->iteration;

@@ -1,5 +1,6 @@
 #include "core/policy/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 
@@ -202,11 +203,12 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
   std::vector<float> reward(goal);
   std::optional<control::Discriminator<float>> disc;
   Matrix<float> fake_normalized;
+  std::vector<double> style;
   if (amp) {
     disc.emplace(*state.discriminator_config);
     fake_normalized = state.disc_normalizer.normalize(fake);
-    const std::vector<double> style =
-        control::style_rewards(*disc, std::span<const float>(state.discriminator.params), fake_normalized);
+    style = control::style_rewards(*disc, std::span<const float>(state.discriminator.params),
+                                   fake_normalized);
     for (Index i = 0; i < n; ++i) {
       reward[i] = static_cast<float>(
           control::combined_reward(goal[i], style[i], config.goal_weight, config.style_weight));
@@ -217,6 +219,20 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
   for (Index i = 0; i < n; ++i) {
     stats.mean_goal_reward += goal[i];
     stats.mean_reward += reward[i];
+  }
+  {
+    Index row = 0;
+    for (const Rollout& r : rollouts) {
+      double style_sum = 0, reward_sum = 0;
+      for (Index i = row; i < row + r.steps(); ++i) {
+        if (amp) style_sum += style[static_cast<size_t>(i)];
+        reward_sum += reward[static_cast<size_t>(i)];
+      }
+      const double t = static_cast<double>(std::max<Index>(1, r.steps()));
+      stats.rollout_style_reward.push_back(style_sum / t);
+      stats.rollout_reward.push_back(reward_sum / t);
+      row += r.steps();
+    }
   }
   stats.mean_goal_reward /= static_cast<double>(n);
   stats.mean_reward /= static_cast<double>(n);

@@ -79,6 +79,9 @@ struct IterationStats {
   double mean_goal_reward = 0;     // r_G per step
   double mean_style_reward = 0;    // r_S per step
   double mean_reward = 0;          // r per step
+  // Per rollout, in the order given: r_S and r per step (r_S 0 without a discriminator), for
+  // the archive's rows of the rollouts an iteration used.
+  std::vector<double> rollout_style_reward, rollout_reward;
   control::PpoStats ppo;
   std::optional<control::DiscStats> disc;
   double collect_seconds = 0;  // summed over the rollouts

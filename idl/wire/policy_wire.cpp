@@ -97,6 +97,15 @@ Result<policy::ReferenceSet> read_motion_catalog(const msg::MotionCatalog& c) {
   return out;
 }
 
+uint64_t policy_learner_key(const std::string& learner_id) {
+  uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bits
+  for (const char c : learner_id) {
+    h ^= static_cast<uint8_t>(c);
+    h *= 1099511628211ull;
+  }
+  return h == 0 ? 1 : h;
+}
+
 msg::PolicyWeights make_policy_weights(const std::string& run_id, const PolicyWork& work) {
   msg::PolicyWeights w;
   w.run_id(run_id);

@@ -32,6 +32,10 @@ msg::MotionCatalog make_motion_catalog(const std::string& run_id, const policy::
 // Checks the checksum, every clip's shape and values.
 Result<policy::ReferenceSet> read_motion_catalog(const msg::MotionCatalog& catalog);
 
+// The policy learner's id (a string, PolicyWeights::learner_id) as the 64-bit learner id the
+// shared topics carry (Iteration::learner_id): FNV-1a of its bytes, never 0 (0 is "none").
+uint64_t policy_learner_key(const std::string& learner_id);
+
 // --- weights and work ---------------------------------------------------------------------
 struct PolicyWork {
   uint32_t version = 0;
