@@ -17,3 +17,6 @@ dancerl_bench(paper_tables SOURCES paper_tables.cpp
 # at 60, 120 and 240 Hz physics (the physics tests' hand-made motions; corpus clips made in memory).
 dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp
   DEPS dancerl_physics dancerl_corpus)
+# The policy job's actor on one core: steps per CPU second of collect_rollout, and the shares
+# of the policy, the environment step, MuJoCo and the resets (bench/policy_throughput.sh).
+dancerl_bench(policy_rollout_bench SOURCES policy_rollout_bench.cpp DEPS dancerl_policy dancerl_corpus)

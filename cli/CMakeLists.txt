@@ -3,7 +3,7 @@ dancerl_library(dancerl_cli SOURCES command.cpp DEPS CLI11::CLI11 dancerl_common
 # cli/<topic>_commands.cpp hold the subcommands of the core libraries (music, motion,
 # render, ...); the roles' commands live in their own folders (actor/, learner/, ...).
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_commands.cpp)
-add_executable(dancerl main.cpp commands.cpp ${command_sources})
+add_executable(dancerl main.cpp commands.cpp launch_children.cpp ${command_sources})
 target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS})
 set_target_properties(dancerl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(dancerl PRIVATE dancerl_cli)

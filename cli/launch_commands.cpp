@@ -28,6 +28,8 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/launch_children.hpp"
+#include "cli/launch_policy.hpp"
 #include "core/common/number.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
@@ -80,142 +82,6 @@ struct LaunchOptions {
 std::atomic<bool> g_launch_stop{false};
 extern "C" void on_launch_signal(int) { g_launch_stop.store(true); }
 
-struct Child {
-  std::string role;
-  pid_t pid = -1;
-  std::string log;
-  int status = 0;
-  bool running = false;
-  std::vector<std::string> args;  // to start it again
-  int restarts = 0;
-};
-
-// `append`: the log goes on after what an earlier run of the role wrote (--resume).
-Result<Child> spawn(const std::string& role, const std::vector<std::string>& args,
-                    const std::string& log, bool append) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(),
-                                   O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::vector<std::string> all = {"dancerl"};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) return fail("launch: cannot start the " + role + ": " + std::strerror(rc));
-  return Child{role, pid, log, 0, true, args, 0};
-}
-
-bool reap(Child& c, bool block) {
-  if (!c.running) return true;
-  int status = 0;
-  const pid_t r = waitpid(c.pid, &status, block ? 0 : WNOHANG);
-  if (r == c.pid) {
-    c.running = false;
-    c.status = status;
-    return true;
-  }
-  return false;
-}
-
-std::string tail(const std::string& path, int lines) {
-  std::ifstream in(path);
-  std::vector<std::string> all;
-  for (std::string line; std::getline(in, line);) all.push_back(line);
-  std::string out;
-  for (size_t i = all.size() > static_cast<size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i)
-    out += "  " + all[i] + "\n";
-  return out;
-}
-
-std::string describe_exit(const Child& c) {
-  if (WIFEXITED(c.status)) return "exited with " + std::to_string(WEXITSTATUS(c.status));
-  if (WIFSIGNALED(c.status)) return std::string("killed by ") + strsignal(WTERMSIG(c.status));
-  return "ended";
-}
-
-void print_table(const metrics_store::MetricsStore& store, const std::string& run) {
-  const auto evals = store.evaluations(run);
-  if (!evals || evals->empty()) {
-    std::printf("no evaluation was archived\n");
-    return;
-  }
-  const metrics_store::EvaluationRecord& first = evals->front();
-  const metrics_store::EvaluationRecord& last = evals->back();
-  std::printf("\nheld-out evaluation (%lld samples): version %lld vs version %lld\n",
-              static_cast<long long>(last.samples), static_cast<long long>(first.version),
-              static_cast<long long>(last.version));
-  std::printf("%-22s %12s %12s %9s\n", "metric", ("v" + std::to_string(first.version)).c_str(),
-              ("v" + std::to_string(last.version)).c_str(), "change");
-  for (const auto& [name, v0] : first.metrics) {
-    double v1 = std::nan("");
-    for (const auto& [n, v] : last.metrics)
-      if (n == name) v1 = v;
-    const double change = v0 != 0 ? 100.0 * (v1 - v0) / std::abs(v0) : std::nan("");
-    std::printf("%-22s %12.5g %12.5g %8.1f%%\n", name.c_str(), v0, v1, change);
-  }
-}
-
-// "v3 v4" of a list of versions.
-std::string versions_text(const std::vector<int64_t>& versions) {
-  std::string out;
-  for (size_t i = 0; i < versions.size() && i < 8; ++i)
-    out += (i ? " v" : "v") + std::to_string(versions[i]);
-  if (versions.size() > 8) out += " ...";
-  return out;
-}
-
-// What the archive lacks of what the learner reported (its iteration records: version ->
-// samples used) and of the evaluations scheduled; "" when it holds all of it, once.
-std::string missing_from_archive(const metrics_store::MetricsStore& store, const std::string& run,
-                                 const std::map<uint32_t, uint32_t>& learned,
-                                 const std::set<int64_t>& evaluations) {
-  const auto iterations = store.iterations(run);
-  const auto samples = store.samples(run);
-  const auto evals = store.evaluations(run);
-  if (!iterations || !samples || !evals)
-    return "cannot read it: " + (!iterations ? iterations.error()
-                                 : !samples  ? samples.error()
-                                             : evals.error())
-                                    .message;
-  std::set<int64_t> have_iterations, have_evals;
-  for (const auto& it : *iterations) have_iterations.insert(it.version);
-  for (const auto& ev : *evals) have_evals.insert(ev.version);
-  std::map<int64_t, std::set<int64_t>> tasks;  // version -> tasks archived
-  for (const auto& sample : *samples) tasks[sample.version].insert(sample.task_id);
-  std::vector<int64_t> lost_iterations, lost_evals;
-  int64_t expected = 0, lacking = 0, archived = 0;
-  for (const auto& [version, n] : learned) {
-    if (!have_iterations.count(version)) lost_iterations.push_back(version);
-    expected += n;
-    const int64_t got = tasks.count(version) ? static_cast<int64_t>(tasks.at(version).size()) : 0;
-    lacking += std::max<int64_t>(0, n - got);
-    archived += got;
-  }
-  for (const int64_t v : evaluations)
-    if (!have_evals.count(v)) lost_evals.push_back(v);
-  int64_t extra = 0;  // rows beyond one per task of the versions the learner reported
-  for (const auto& sample : *samples)
-    if (learned.count(static_cast<uint32_t>(sample.version))) ++extra;
-  extra -= archived;
-  std::string out;
-  auto add = [&](const std::string& part) { out += (out.empty() ? "" : ", ") + part; };
-  if (!lost_iterations.empty())
-    add("missing " + std::to_string(lost_iterations.size()) + " of " +
-        std::to_string(learned.size()) + " iterations (" + versions_text(lost_iterations) + ")");
-  if (lacking > 0)
-    add("missing " + std::to_string(lacking) + " of " + std::to_string(expected) + " samples");
-  if (!lost_evals.empty())
-    add("missing " + std::to_string(lost_evals.size()) + " of " +
-        std::to_string(evaluations.size()) + " evaluations (" + versions_text(lost_evals) + ")");
-  if (extra > 0) add(std::to_string(extra) + " sample rows beyond one per task");
-  return out;
-}
-
 int run_local(LaunchOptions o) {
   if (o.actors < 1 || o.iterations < 1) return report(Error{"launch: --actors and --iterations must be positive"});
   if (o.resume && o.run.empty()) return report(Error{"launch: --resume needs the --run to continue"});
@@ -228,12 +94,7 @@ int run_local(LaunchOptions o) {
     if (!std::filesystem::exists(path))
       return report(Error{path + ": not found (the base model comes from `dancerl pretrain`, the corpus "
                                  "from `dancerl corpus make --out corpus`)"});
-  if (o.run.empty()) {
-    char stamp[32];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-    o.run = std::string("local-") + stamp;
-  }
+  if (o.run.empty()) o.run = stamped_run_id("local");
   const std::filesystem::path dir = std::filesystem::path("runs") / o.run;
   const std::string state_path = (dir / "learner.state").string();
   // A resumed run goes on from the saved version to --iterations versions in all.
@@ -263,21 +124,15 @@ int run_local(LaunchOptions o) {
   auto iterations = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
   if (!iterations) return report(iterations.error());
 
-  std::vector<Child> children;
-  auto start = [&](const std::string& role, std::vector<std::string> args) -> bool {
-    if (o.security.enabled()) args.insert(args.end(), {"--secure", o.security.dir});
-    auto c = spawn(role, args, (dir / (role + ".log")).string(), o.resume);
-    if (!c) {
-      report(c.error());
-      return false;
-    }
-    children.push_back(*c);
-    return true;
+  RoleStarter roles{.dir = dir.string(),
+                    .secure_dir = o.security.enabled() ? o.security.dir : "",
+                    .append = o.resume};
+  std::vector<Child>& children = roles.children;
+  auto start = [&](const std::string& role, std::vector<std::string> args) {
+    return roles.start(role, std::move(args));
   };
-  bool ok = start("evaluator", {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
-                                o.corpus, "--eval-every", std::to_string(o.eval_every),
-                                "--exit-after-version", std::to_string(o.iterations),
-                                "--windows-per-track", std::to_string(o.eval_windows)});
+  bool ok = start("evaluator", evaluator_args(o.db, domain, o.run, o.corpus, o.eval_every,
+                                              o.iterations, o.eval_windows));
   std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
                                            "--domain", domain, "--state", state_path,
                                            "--samples-per-iter", std::to_string(o.samples_per_iter),
@@ -300,103 +155,26 @@ int run_local(LaunchOptions o) {
   if (o.rank_advantages) learner_args.push_back("--rank-advantages");
   ok = ok && start("learner", learner_args);
   for (int i = 0; ok && i < o.actors; ++i)
-    ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
-                                             std::to_string(o.actor_threads)});
-  auto stop_all = [&](int sig) {
-    for (Child& c : children)
-      if (c.running) kill(c.pid, sig);
-  };
-  int code = 0;
+    ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run,
+                                             "--threads", std::to_string(o.actor_threads)});
   const auto t0 = std::chrono::steady_clock::now();
   std::map<uint32_t, uint32_t> learned;  // version -> samples, from the learner's records
-  if (ok) {
-    Child* learner = &children[1];
-    while (!g_launch_stop.load()) {
-      (*iterations)->wait(std::chrono::milliseconds(200));
-      std::vector<msg::Iteration> its;
-      (*iterations)->take(its);
-      for (const msg::Iteration& it : its) {
-        if (it.run_id() != o.run) continue;
-        learned[it.version()] = it.samples();
-        std::map<std::string, double> m;
-        for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
-        uint64_t dropped = 0;
-        for (const msg::Count& c : it.dropped()) dropped += c.value();
-        std::printf("iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
-                    "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
-                    it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
-                    m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
-                    m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        std::fflush(stdout);
-      }
-      bool any_failed = false;
-      // The evaluator keeps no state of its own (what it missed comes back with the learner's
-      // records): one that dies is said at once and started again.
-      Child& evaluator = children.front();
-      if (evaluator.running && reap(evaluator, false) && !g_launch_stop.load() &&
-          !(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0)) {
-        std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
-                     describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
-        if (evaluator.restarts < 5) {
-          std::fprintf(stderr, "dancerl launch: starting the evaluator again\n");
-          const int restarts = evaluator.restarts + 1;
-          auto again = spawn(evaluator.role, evaluator.args, evaluator.log, /*append=*/true);
-          if (again) {
-            evaluator = *again;
-            evaluator.restarts = restarts;
-          } else {
-            report(again.error());
-          }
-        }
-      }
-      for (Child& c : children)
-        if (reap(c, false) && c.role != "learner" && c.role != "evaluator" && !g_launch_stop.load() &&
-            !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
-          std::fprintf(stderr, "dancerl launch: %s %s; its log ends:\n%s", c.role.c_str(),
-                       describe_exit(c).c_str(), tail(c.log, 5).c_str());
-          any_failed = true;
-        }
-      if (any_failed) {
-        code = 1;
-        break;
-      }
-      if (!learner->running) break;
-    }
-    if (!learner->running && !(WIFEXITED(learner->status) && WEXITSTATUS(learner->status) == 0)) {
-      std::fprintf(stderr, "dancerl launch: the learner %s; its log ends:\n%s", describe_exit(*learner).c_str(),
-                   tail(learner->log, 8).c_str());
-      code = 1;
-    }
-  } else {
-    code = 1;
-  }
-  // The actors go now; the evaluator finishes the last evaluation (it exits by itself).
-  for (Child& c : children)
-    if (c.role.rfind("actor", 0) == 0 && c.running) kill(c.pid, SIGTERM);
-  if (code != 0 || g_launch_stop.load()) stop_all(SIGTERM);
-  Child& evaluator = children.front();
-  for (int i = 0; i < 6000 && !reap(evaluator, false); ++i) {
-    if (g_launch_stop.load()) kill(evaluator.pid, SIGTERM);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (evaluator.running) kill(evaluator.pid, SIGTERM);
-  // Every process gets 10 s to stop after SIGTERM; one that hangs is killed, so the
-  // launcher itself never hangs.
-  for (Child& c : children) {
-    for (int i = 0; i < 100 && !reap(c, false); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    if (c.running) {
-      std::fprintf(stderr, "dancerl launch: the %s did not stop; killing it\n", c.role.c_str());
-      kill(c.pid, SIGKILL);
-      reap(c, true);
-    }
-  }
-  if (!(WIFEXITED(evaluator.status) && WEXITSTATUS(evaluator.status) == 0) &&
-      !g_launch_stop.load()) {
-    std::fprintf(stderr, "dancerl launch: the evaluator %s; its log ends:\n%s",
-                 describe_exit(evaluator).c_str(), tail(evaluator.log, 5).c_str());
-    if (code == 0) code = 1;
-  }
+  auto show = [&](const msg::Iteration& it) {
+    std::map<std::string, double> m;
+    for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
+    uint64_t dropped = 0;
+    for (const msg::Count& c : it.dropped()) dropped += c.value();
+    std::printf(
+        "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
+        "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
+        it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
+        m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "", m["wait_s"],
+        m["gradient_s"], static_cast<unsigned long long>(dropped),
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::fflush(stdout);
+  };
+  int code = ok ? watch_run(children, **iterations, o.run, learned, g_launch_stop, show) : 1;
+  code = finish_children(children, code, g_launch_stop);
   // The archive against what the learner reported: every iteration, each of its samples
   // once, every evaluation scheduled (version 0 or the resumed one when due, every
   // --eval-every, the last).
@@ -405,25 +183,7 @@ int run_local(LaunchOptions o) {
     for (int64_t v = saved_version; v <= o.iterations; ++v)
       if ((o.eval_every > 0 && v % o.eval_every == 0) || v == o.iterations) scheduled.insert(v);
   }
-  bool incomplete = false;
-  auto store = metrics_store::MetricsStore::open(o.db, {.read_only = true});
-  if (!store) {
-    if (!learned.empty())
-      std::fprintf(stderr,
-                   "dancerl: error: %s: the archive does not match the learner's records: cannot "
-                   "read it: %s\n",
-                   o.db.c_str(), store.error().message.c_str());
-    incomplete = !learned.empty();
-  } else {
-    print_table(*store, o.run);
-    if (const std::string missing = missing_from_archive(*store, o.run, learned, scheduled);
-        !missing.empty()) {
-      std::fprintf(stderr,
-                   "dancerl: error: %s: the archive does not match the learner's records: %s\n",
-                   o.db.c_str(), missing.c_str());
-      incomplete = true;
-    }
-  }
+  const bool incomplete = !archive_matches(o.db, o.run, learned, scheduled);
   if (incomplete && code == 0) code = 1;
   std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(),
               code == 0    ? "done"
@@ -432,6 +192,22 @@ int run_local(LaunchOptions o) {
               o.db.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return code;
+}
+
+// `--job policy`: the shared flags of this launch, with the policy job's own.
+PolicyLaunchOptions policy_launch(const LaunchOptions& o, PolicyLaunchOptions p) {
+  p.actors = o.actors;
+  p.iterations = o.iterations;
+  p.resume = o.resume;
+  p.corpus = o.corpus;
+  p.run = o.run;
+  p.db = o.db;
+  p.domain = o.domain;
+  p.seed = o.seed;
+  p.eval_every = o.eval_every;
+  p.eval_windows = o.eval_windows;
+  p.security = o.security;
+  return p;
 }
 
 }  // namespace
@@ -494,7 +270,18 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
   local->add_option("--secure", o->security.dir,
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
-  on_run(local, [o] { return run_local(*o); });
+  auto job = std::make_shared<std::string>("finetune");
+  local
+      ->add_option(
+          "--job", *job,
+          "finetune: the diffusion model's fine-tuning; policy: the imitation policy's training")
+      ->check(CLI::IsMember({"finetune", "policy"}))
+      ->capture_default_str();
+  auto policy = std::make_shared<PolicyLaunchOptions>();
+  add_policy_launch_options(local, *policy);
+  on_run(local, [o, job, policy] {
+    return *job == "policy" ? run_local_policy(policy_launch(*o, *policy)) : run_local(*o);
+  });
   add_launch_cluster_command(launch);
   add_launch_slurm_command(launch);
 }

@@ -1,6 +1,6 @@
 # Multi-process runs over real DDS on loopback (each test starts its own processes on a
 # DDS domain of its own and ends only them).
 dancerl_test(integration_tests SOURCES rl_loop_test.cpp learner_drops_test.cpp archive_test.cpp
-          policy_job_test.cpp
+          policy_job_test.cpp policy_launch_test.cpp
   DEPS dancerl_metrics_store dancerl_wire dancerl_bus dancerl_common SQLite::SQLite3)
 add_dependencies(integration_tests dancerl)
