@@ -1,6 +1,7 @@
 // `dancerl launch cluster --hosts FILE [--dry-run] [--stop]`: copies this binary to every
 // host of a hosts file over ssh (scp) and starts the given number of actors there, pointed
-// at the learner's DDS domain, optionally through a Fast DDS discovery server and a QoS
+// at the learner's DDS domain (`--job policy`: actors of the imitation policy's training, for a
+// `dancerl policy-learner`), optionally through a Fast DDS discovery server and a QoS
 // profiles file. The learner and the evaluator run where you start them (or as systemd
 // units, deploy/systemd/). `--dry-run` prints every command instead of running it; the
 // output is a shell script. The file format is in the README ("Deploying across machines"):
@@ -63,6 +64,7 @@ struct ClusterOptions {
   std::string hosts_file;
   bool dry_run = false;
   bool stop = false;
+  std::string job = "finetune";  // the actors' job (`dancerl actor --job`)
 };
 
 std::string trim(const std::string& s) {
@@ -225,7 +227,7 @@ std::string remote_stop(const Cluster& c) {
          "rm -f \"$f\"; done";
 }
 
-std::vector<Command> plan(const Cluster& c, bool stop_only) {
+std::vector<Command> plan(const Cluster& c, bool stop_only, const std::string& job) {
   std::vector<Command> out;
   const std::string dir = c.remote_dir;
   const std::string host_binary = dir + "/dancerl";
@@ -255,8 +257,8 @@ std::vector<Command> plan(const Cluster& c, bool stop_only) {
     if (!c.discovery_server.empty()) env += "ROS_DISCOVERY_SERVER=" + c.discovery_server + " ";
     for (int i = 0; i < h.actors; ++i) {
       const std::string n = std::to_string(i);
-      std::string args = "actor --domain " + std::to_string(c.domain) + " --threads " +
-                         std::to_string(c.actor_threads);
+      std::string args = "actor" + (job == "finetune" ? "" : " --job " + job) + " --domain " +
+                         std::to_string(c.domain) + " --threads " + std::to_string(c.actor_threads);
       if (!c.run.empty()) args += " --run " + c.run;
       // A simple command in the background, so that $! is the actor's own pid (nohup execs it).
       ssh("cd " + shell_quote(dir) + " || exit 1; " + env + "nohup ./dancerl " + args +
@@ -306,7 +308,7 @@ int run_cluster(const ClusterOptions& o) {
       cluster->discovery_server.empty() ? "multicast"
                                         : ("server " + cluster->discovery_server).c_str(),
       cluster->profiles.empty() ? "built-in" : cluster->profiles.c_str());
-  const std::vector<Command> commands = plan(*cluster, o.stop);
+  const std::vector<Command> commands = plan(*cluster, o.stop, o.job);
   std::set<std::string> failed_hosts;
   std::string current;
   for (const Command& cmd : commands) {
@@ -351,6 +353,12 @@ void add_launch_cluster_command(CLI::App* launch) {
       ->required();
   cluster->add_flag("--dry-run", o->dry_run, "Print every command (a shell script) and run none");
   cluster->add_flag("--stop", o->stop, "Stop the actors a previous launch started on every host");
+  cluster
+      ->add_option("--job", o->job,
+                   "The actors' job: finetune (the diffusion model) or policy (the imitation "
+                   "policy's rollouts)")
+      ->check(CLI::IsMember({"finetune", "policy"}))
+      ->capture_default_str();
   on_run(cluster, [o] { return run_cluster(*o); });
 }
 

@@ -2,4 +2,4 @@
 # without DDS (snapshot.hpp) from what the listener (listener.hpp) receives.
 dancerl_library(dancerl_monitor
   SOURCES snapshot.cpp render.cpp topics.cpp listener.cpp
-  DEPS dancerl_wire dancerl_bus nlohmann_json::nlohmann_json)
+  DEPS dancerl_policy_wire dancerl_wire dancerl_bus nlohmann_json::nlohmann_json)

@@ -1,8 +1,10 @@
 #include "monitor/listener.hpp"
 
 #include "idl/bus/bus.hpp"
+#include "idl/policyPubSubTypes.h"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
+#include "idl/wire/policy_wire.hpp"
 #include "idl/wire/wire.hpp"
 #include "monitor/topics.hpp"
 
@@ -42,6 +44,11 @@ struct Listener::Impl {
   std::unique_ptr<bus::Reader<msg::ProgressPubSubType>> progress;
   std::unique_ptr<bus::Reader<msg::TrajectoryPubSubType>> trajectories;
   std::unique_ptr<bus::Reader<msg::IterationPubSubType>> iterations;
+  // The policy job's topics (counted; weights and rollouts checked).
+  std::unique_ptr<bus::Reader<msg::MotionCatalogPubSubType>> motions;
+  std::unique_ptr<bus::Reader<msg::PolicyWeightsPubSubType>> policy_weights;
+  std::unique_ptr<bus::Reader<msg::ProgressPubSubType>> policy_progress;
+  std::unique_ptr<bus::Reader<msg::RolloutPubSubType>> rollouts;
   std::unique_ptr<bus::Writer<msg::StatusPubSubType>> status_writer;
   double started_s = 0;
   double last_beat_s = -1e300;
@@ -67,6 +74,25 @@ struct Listener::Impl {
       on(m);
       m = Message();
     }
+  }
+
+  // The policy job's readers, best effort as the fine-tuning topics they mirror (the
+  // motions reliable, as the catalog).
+  Status open_policy_readers() {
+    auto motions = reader<msg::MotionCatalogPubSubType>(participant, wire::kMotionsTopic);
+    if (!motions) return std::unexpected(motions.error());
+    this->motions = std::move(*motions);
+    auto weights =
+        reader<msg::PolicyWeightsPubSubType>(participant, wire::kPolicyWeightsTopic, true);
+    if (!weights) return std::unexpected(weights.error());
+    policy_weights = std::move(*weights);
+    auto progress = reader<msg::ProgressPubSubType>(participant, wire::kPolicyProgressTopic, true);
+    if (!progress) return std::unexpected(progress.error());
+    policy_progress = std::move(*progress);
+    auto rollouts = reader<msg::RolloutPubSubType>(participant, wire::kRolloutsTopic, true);
+    if (!rollouts) return std::unexpected(rollouts.error());
+    this->rollouts = std::move(*rollouts);
+    return {};
   }
 };
 
@@ -102,6 +128,7 @@ Result<std::unique_ptr<Listener>> Listener::create(const ListenOptions& o, doubl
   auto iterations = reader<msg::IterationPubSubType>(p, wire::kIterationsTopic);
   if (!iterations) return std::unexpected(iterations.error());
   impl->iterations = std::move(*iterations);
+  if (auto s = impl->open_policy_readers(); !s) return std::unexpected(s.error());
   if (o.heartbeat) {
     auto writer = bus::Writer<msg::StatusPubSubType>::create(
         p, wire::kStatusTopic, spec(wire::kStatusTopic).writer_profile);
@@ -146,6 +173,29 @@ void Listener::poll(Tracker& tracker, double now_s) {
   s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s, [&](const msg::Iteration& m) {
     tracker.on_iteration(m);
     tracker.on_learner(m.run_id(), m.learner_id());
+  });
+  s.drain(*s.motions, wire::kMotionsTopic, tracker, now_s, [&](const msg::MotionCatalog& m) {
+    if (!wire::read_motion_catalog(m)) tracker.invalid(wire::kMotionsTopic, "checksum");
+  });
+  s.drain(*s.policy_weights, wire::kPolicyWeightsTopic, tracker, now_s,
+          [&](const msg::PolicyWeights& m) {
+            if (!wire::read_policy_weights(m))
+              tracker.invalid(wire::kPolicyWeightsTopic, "model");
+            else
+              s.newest_weights = std::max<int64_t>(s.newest_weights, m.version());
+            tracker.on_learner(m.run_id(), wire::policy_learner_key(m.learner_id()));
+          });
+  s.drain(*s.policy_progress, wire::kPolicyProgressTopic, tracker, now_s,
+          [&](const msg::Progress& m) {
+            for (const uint32_t id : m.done())
+              if (id >= m.tasks()) {
+                tracker.invalid(wire::kPolicyProgressTopic, "shape");
+                return;
+              }
+          });
+  s.drain(*s.rollouts, wire::kRolloutsTopic, tracker, now_s, [&](const msg::Rollout& m) {
+    if (wire::rollout_checksum(m) != m.checksum())
+      tracker.invalid(wire::kRolloutsTopic, "checksum");
   });
   if (s.status_writer && now_s - s.last_beat_s >= 1.0) {
     (void)s.status_writer->write(

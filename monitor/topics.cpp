@@ -10,8 +10,10 @@
 #include <sstream>
 
 #include "idl/bus/bus.hpp"
+#include "idl/policyPubSubTypes.h"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
+#include "idl/wire/policy_wire.hpp"
 #include "idl/wire/wire.hpp"
 
 namespace dancerl::monitor {
@@ -123,7 +125,8 @@ std::string qos_line(const EndpointQos& q, bool writer) {
         << limit_text(q.max_samples_per_instance);
   out << ", liveliness " << q.liveliness << " lease " << duration_text(q.lease_s);
   if (writer) {
-    if (!std::isinf(q.lease_s)) out << " (announced every " << duration_text(q.announcement_s) << ")";
+    if (!std::isinf(q.lease_s))
+      out << " (announced every " << duration_text(q.announcement_s) << ")";
     out << ", " << q.publish_mode << " publishing";
   }
   out << ", memory " << q.memory_policy;
@@ -167,6 +170,15 @@ const std::vector<TopicSpec>& topic_specs() {
        "learner, evaluator", "trajectory_writer", "trajectory_reader"},
       {wire::kIterationsTopic, type_name<msg::IterationPubSubType>(), "learner",
        "evaluator, launcher, monitor", "iteration_writer", "iteration_reader"},
+      // The policy job's (idl/policy.idl), on the profiles of the topics they mirror.
+      {wire::kMotionsTopic, type_name<msg::MotionCatalogPubSubType>(), "policy learner", "actors",
+       "catalog_writer", "catalog_reader"},
+      {wire::kPolicyWeightsTopic, type_name<msg::PolicyWeightsPubSubType>(), "policy learner",
+       "actors, evaluator", "weights_writer", "weights_reader"},
+      {wire::kPolicyProgressTopic, type_name<msg::ProgressPubSubType>(), "policy learner", "actors",
+       "progress_writer", "progress_reader"},
+      {wire::kRolloutsTopic, type_name<msg::RolloutPubSubType>(), "actors", "policy learner",
+       "trajectory_writer", "trajectory_reader"},
   };
   return specs;
 }

@@ -170,6 +170,20 @@ TEST(LaunchCluster, DryRunPrintsEveryCommand) {
   EXPECT_EQ(count(stop.output, "nohup"), 0) << stop.output;
 }
 
+// --job policy: the same commands, every actor started for the imitation policy's job.
+TEST(LaunchCluster, PolicyJobStartsPolicyActors) {
+  TempDir dir("hosts");
+  const std::string hosts = dir.write("hosts", kHosts);
+  const auto r = run_dancerl("launch cluster --dry-run --job policy --hosts " + hosts, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(
+      count(r.output, "nohup ./dancerl actor --job policy --domain 42 --threads 2 --run rl-1"), 5)
+      << r.output;
+  EXPECT_EQ(count(r.output, "nohup ./dancerl actor --domain"), 0) << r.output;
+  const auto bad = run_dancerl("launch cluster --dry-run --job dance --hosts " + hosts, true);
+  EXPECT_NE(bad.exit_code, 0);
+}
+
 TEST(LaunchCluster, AnUnreachableHostFailsNamingIt) {
   TempDir dir("hosts_bad_host");
   const std::string hosts = dir.write("hosts", "no-such-host.invalid 1 -o ConnectTimeout=2\n");

@@ -1,6 +1,7 @@
 # Multi-process runs over real DDS on loopback (each test starts its own processes on a
 # DDS domain of its own and ends only them).
 dancerl_test(integration_tests SOURCES rl_loop_test.cpp learner_drops_test.cpp archive_test.cpp
-          policy_job_test.cpp policy_launch_test.cpp
-  DEPS dancerl_metrics_store dancerl_wire dancerl_bus dancerl_common SQLite::SQLite3)
+          policy_job_test.cpp policy_launch_test.cpp policy_drops_test.cpp
+  DEPS dancerl_metrics_store dancerl_policy_wire dancerl_policy dancerl_wire dancerl_bus dancerl_common
+       SQLite::SQLite3)
 add_dependencies(integration_tests dancerl)

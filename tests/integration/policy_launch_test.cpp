@@ -2,7 +2,8 @@
 // over real DDS with tiny networks, 4 PPO iterations of 4 rollouts. The launch prints one line
 // per iteration, ends with the held-out table and checks the archive against the learner's
 // records: every iteration, each accepted rollout once, the evaluations of versions 0, 2 and
-// 4. The second run has its evaluator killed (SIGKILL) once version 0 is evaluated: launch
+// 4. The second run (evaluations of versions 0 and 4 only) has its evaluator killed (SIGKILL)
+// once version 0 is evaluated: launch
 // says so, starts it again, and the archive is complete all the same. The third has an actor
 // killed: launch reports the dead role and fails.
 
@@ -34,10 +35,11 @@ class PolicyLaunch : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   static int domain(int offset) { return 120 + (getpid() + offset) % 80; }
-  static std::string launch_args(const std::string& run, int domain_offset) {
+  static std::string launch_args(const std::string& run, int domain_offset, int eval_every = 2) {
     return "launch local --job policy --actors 2 --iterations 4 --rollouts 4 --steps 256 "
-           "--episode-steps 100 --tiny --eval-every 2 --eval-windows 1 --run " +
-           run + " --corpus " + (dir_ / "corpus").string() + " --db " + db(run) + " --domain " +
+           "--episode-steps 100 --tiny --eval-windows 1 --eval-every " +
+           std::to_string(eval_every) + " --run " + run + " --corpus " +
+           (dir_ / "corpus").string() + " --db " + db(run) + " --domain " +
            std::to_string(domain(domain_offset));
   }
   static std::string db(const std::string& run) {
@@ -63,7 +65,8 @@ TEST_F(PolicyLaunch, RunsThePolicyJobAndChecksItsArchive) {
 }
 
 TEST_F(PolicyLaunch, EvaluatorKilledIsRestartedAndFillsIn) {
-  Background launch(dir_, launch_args("kill", 35), dir_ / "kill.out");
+  // Only versions 0 and 4 are evaluated: a version due while the evaluator is down is gone.
+  Background launch(dir_, launch_args("kill", 35, 100), dir_ / "kill.out");
   ASSERT_TRUE(
       wait_until([&] { return archive_rows(db("kill"), "kill").evaluated.count(0) > 0; }, 120s))
       << launch.output();
@@ -77,7 +80,7 @@ TEST_F(PolicyLaunch, EvaluatorKilledIsRestartedAndFillsIn) {
   EXPECT_NE(out.find("starting the evaluator again"), std::string::npos) << out;
   const testing::ArchiveRows a = archive_rows(db("kill"), "kill");
   testing::expect_complete(a, 4, 4);
-  EXPECT_TRUE(a.evaluated.count(0) && a.evaluated.count(4)) << out;
+  EXPECT_EQ(a.evaluated, (std::set<int64_t>{0, 4})) << out;
 }
 
 TEST_F(PolicyLaunch, DeadActorIsReportedAndTheRunFails) {

@@ -73,6 +73,19 @@ const json* find_by(const json& list, const std::string& key, const std::string&
   return nullptr;
 }
 
+// The snapshot's participants hold the learner and the actor of `run`, by host:pid.
+void expect_participants(const json& snap, pid_t learner, pid_t actor, const std::string& run) {
+  const std::string host = wire::host_name();
+  const json* l = find_by(snap["participants"], "id", host + ":" + std::to_string(learner));
+  const json* a = find_by(snap["participants"], "id", host + ":" + std::to_string(actor));
+  ASSERT_NE(l, nullptr) << snap.dump(1);
+  ASSERT_NE(a, nullptr) << snap.dump(1);
+  EXPECT_EQ((*l)["role"], "learner");
+  EXPECT_EQ((*a)["role"], "actor");
+  EXPECT_EQ((*l)["run_id"], run);
+  EXPECT_EQ((*a)["run_id"], run);
+}
+
 TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
   const fs::path dir = fs::temp_directory_path() / ("dancerl_monitor_" + std::to_string(getpid()));
   fs::remove_all(dir);
@@ -137,14 +150,10 @@ TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
   std::printf("monitor snapshot after %.1f s:\n%s\n", waited_s, snap.dump(1).c_str());
 
   // Participants: this learner and this actor (and the monitor itself), by host:pid.
-  const std::string host = wire::host_name();
-  const json* l = find_by(snap["participants"], "id", host + ":" + std::to_string(learner));
-  const json* a = find_by(snap["participants"], "id", host + ":" + std::to_string(actor));
-  ASSERT_NE(l, nullptr) << snap.dump(1);
-  ASSERT_NE(a, nullptr) << snap.dump(1);
-  EXPECT_EQ((*l)["role"], "learner");
-  EXPECT_EQ((*a)["role"], "actor");
-  EXPECT_EQ((*l)["run_id"], "mon");
+  expect_participants(snap, learner, actor, "mon");
+  const json* a =
+      find_by(snap["participants"], "id", wire::host_name() + ":" + std::to_string(actor));
+  ASSERT_NE(a, nullptr);
   EXPECT_LT((*a)["heartbeat_age_s"].get<double>(), 2.0);
   EXPECT_EQ(snap["stale"], 0);
   EXPECT_NE(find_by(snap["participants"], "role", "monitor"), nullptr);
@@ -196,6 +205,61 @@ TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
     EXPECT_GT(per_message, (kSteps + 1) * 150.0 * 151 * 4);
   }
   EXPECT_EQ(snap["invalid"]["seen"], 0);
+}
+
+// The policy job's topics: a policy learner and an actor (`actor --job policy`, tiny
+// networks); the monitor counts the motions, the weights and the rollouts, finds none
+// invalid and sees both processes of the run.
+TEST(MonitorRun, SeesThePolicyJobsTopics) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("dancerl_monitor_policy_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ASSERT_EQ(
+      run_dancerl("corpus make --out " + (dir / "corpus").string() + " --tracks 5 --dancers 1")
+          .exit_code,
+      0);
+  const std::string domain = std::to_string(210 + (getpid() + 3) % 6);
+  const std::string exe = testing::dancerl_exe();
+  // clang-format off
+  const pid_t learner = spawn({exe, "policy-learner", "--run", "pmon", "--corpus", (dir / "corpus").string(),
+                               "--state", (dir / "p.state").string(), "--tiny", "--rollouts", "2",
+                               "--steps", "128", "--episode-steps", "64", "--domain", domain},
+                              (dir / "learner.log").string());
+  // clang-format on
+  const pid_t actor = spawn({exe, "actor", "--job", "policy", "--domain", domain, "--run", "pmon"},
+                            (dir / "actor.log").string());
+  pid_t learner_left = learner, actor_left = actor;
+  const Stopper stop_learner{learner_left}, stop_actor{actor_left};
+  ASSERT_GT(learner, 0);
+  ASSERT_GT(actor, 0);
+  auto messages = [](const json& snap, const std::string& topic) -> int64_t {
+    const json* t = find_by(snap["topics"], "topic", topic);
+    return t == nullptr ? -1 : (*t)["total_messages"].get<int64_t>();
+  };
+  json snap;
+  for (int attempt = 0; attempt < 12; ++attempt) {
+    const auto r = run_dancerl("monitor --once --json --listen 4 --domain " + domain, false);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    snap = json::parse(r.output);
+    if (messages(snap, "dancerl/rollouts") >= 2 && messages(snap, "dancerl/policy_weights") >= 1)
+      break;
+  }
+  learner_left = actor_left = -1;
+  EXPECT_TRUE(stop(learner)) << "the policy learner did not stop cleanly on SIGTERM";
+  EXPECT_TRUE(stop(actor)) << "the actor did not stop cleanly on SIGTERM";
+  fs::remove_all(dir);
+  // The motions are on the topic from the start (transient-local): the monitor sees them.
+  EXPECT_GE(messages(snap, "dancerl/motions"), 1) << snap.dump(1);
+  EXPECT_GE(messages(snap, "dancerl/policy_weights"), 1) << snap.dump(1);
+  EXPECT_GE(messages(snap, "dancerl/rollouts"), 2) << snap.dump(1);
+  for (const char* topic : {"dancerl/motions", "dancerl/policy_weights", "dancerl/rollouts",
+                            "dancerl/policy_progress"}) {
+    const json* t = find_by(snap["topics"], "topic", topic);
+    ASSERT_NE(t, nullptr) << topic;
+    EXPECT_EQ((*t)["invalid"], 0) << topic;
+  }
+  expect_participants(snap, learner, actor, "pmon");
 }
 
 }  // namespace

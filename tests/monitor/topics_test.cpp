@@ -27,7 +27,7 @@ const TopicQos& find(const std::vector<TopicQos>& topics, const std::string& nam
 TEST(Topics, QosOfTheBuiltInProfiles) {
   auto topics = describe_topics();
   ASSERT_TRUE(topics.has_value()) << topics.error().message;
-  ASSERT_EQ(topics->size(), 6u);
+  ASSERT_EQ(topics->size(), 10u);  // 6 of fine-tuning and status, 4 of the policy job
   const TopicQos& status = find(*topics, "dancerl/status");
   EXPECT_EQ(status.spec.type, "dancerl::msg::Status");
   EXPECT_EQ(status.writer.reliability, "BEST_EFFORT");
