@@ -9,3 +9,6 @@ add_dependencies(learner_tests dancerl)
 # learner/: reward normalization, the policy-gradient update, the learner state file.
 dancerl_test(learner_rl_tests SOURCES rl_test.cpp shipped_model_test.cpp ${PROJECT_SOURCE_DIR}/tests/nn/gradient_check.cpp
   DEPS dancerl_learner dancerl_diffusion)
+
+# learner/policy_record: the policy learner's iteration record and its accepted rollouts.
+dancerl_test(policy_record_tests SOURCES policy_record_test.cpp DEPS dancerl_learner)

@@ -59,6 +59,21 @@ TEST_F(TrainerTest, OneIterationStepsEveryNetworkAndTheNormalizers) {
   EXPECT_GT(stats->mean_goal_reward, 0.0);
   EXPECT_GE(stats->mean_style_reward, 0.0);
   EXPECT_LE(stats->mean_style_reward, 1.0);
+  // Per rollout (the archive's rows): 2 rollouts of 48 steps each, whose means average to
+  // the iteration's, each with r = 0.5 r_G + 0.5 r_S of its own steps.
+  ASSERT_EQ(stats->rollout_style_reward.size(), 2u);
+  ASSERT_EQ(stats->rollout_reward.size(), 2u);
+  EXPECT_NEAR(0.5 * (stats->rollout_style_reward[0] + stats->rollout_style_reward[1]),
+              stats->mean_style_reward, 1e-9);
+  EXPECT_NEAR(0.5 * (stats->rollout_reward[0] + stats->rollout_reward[1]), stats->mean_reward,
+              1e-6);
+  for (size_t k = 0; k < 2; ++k) {
+    double goal = 0;
+    for (const float g : batch[k].rewards) goal += g;
+    goal /= 48;
+    EXPECT_NEAR(stats->rollout_reward[k], 0.5 * goal + 0.5 * stats->rollout_style_reward[k], 1e-6);
+  }
+  EXPECT_NE(stats->rollout_style_reward[0], stats->rollout_style_reward[1]);
 }
 
 TEST_F(TrainerTest, WithoutDiscriminatorTheRewardIsTheGoal) {
@@ -74,6 +89,7 @@ TEST_F(TrainerTest, WithoutDiscriminatorTheRewardIsTheGoal) {
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_FALSE(stats->disc.has_value());
   EXPECT_DOUBLE_EQ(stats->mean_reward, stats->mean_goal_reward);
+  EXPECT_EQ(stats->rollout_style_reward, (std::vector<double>{0.0, 0.0}));
 }
 
 TEST_F(TrainerTest, RefusesRolloutsThatDoNotFit) {
