@@ -110,7 +110,9 @@ std::vector<std::string> policy_learner_args(const PolicyLaunchOptions& o,
                                    "--lr",
                                    shortest_number(o.lr),
                                    "--seed",
-                                   std::to_string(o.seed)};
+                                   std::to_string(o.seed),
+                                   "--wait-for-evaluator",
+                                   "30"};
   if (o.resume) args.push_back("--resume");
   if (o.tiny) args.push_back("--tiny");
   if (o.no_amp) args.push_back("--no-amp");

@@ -48,6 +48,11 @@ void add_policy_learner_commands(CLI::App& app) {
   cmd->add_flag("--tiny", o->tiny, "Tiny networks (for tests)");
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of a new run")->capture_default_str();
+  cmd->add_option("--wait-for-evaluator", o->wait_for_evaluator_s,
+                  "Hold the first and the last version until an evaluator of the run has taken "
+                  "them, at most this many seconds (0: never wait)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   add_security_options(cmd, o->security, "learner");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_policy_learner_signal);

@@ -355,23 +355,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
         writer.push(std::move(job));
       }
     }
-    (*policy)->poll();
-    if (auto done = (*policy)->take()) {
-      if (!*done) {
-        ++in.report.failed_evaluations;
-        std::fprintf(stderr,
-                     "dancerl evaluator: ARCHIVE INCOMPLETE: policy evaluation failed: %s\n",
-                     done->error().message.c_str());
-      } else {
-        if (o.verbose)
-          std::fprintf(stderr, "dancerl evaluator: evaluated policy v%lld of %s\n",
-                       static_cast<long long>((*done)->version), (*done)->run_id.c_str());
-        ArchiveJob job;
-        job.kind = ArchiveJob::Kind::kEvaluation;
-        job.evaluation = std::move(**done);
-        writer.push(std::move(job));
-      }
-    }
+    archive_policy_evaluations(**policy, writer, in.report.failed_evaluations, o.verbose);
     if (!worker.busy())
       for (auto& [run_id, r] : in.runs)
         if (r.catalog && !r.pending.empty()) {
@@ -387,6 +371,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       if (const auto r = in.runs.find(o.run);
           !o.run.empty() && r != in.runs.end() && r->second.model)
         holds = r->second.version;
+      if (!o.run.empty()) holds = std::max(holds, (*policy)->holds(o.run));  // the policy job's
       const ArchiveCounts c = writer.counts();
       const char* state = c.retrying                           ? "database failing"
                           : worker.busy() || (*policy)->busy() ? "evaluating"

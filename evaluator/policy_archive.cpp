@@ -153,12 +153,37 @@ std::optional<Result<metrics_store::EvaluationRecord>> PolicyTracking::take() {
   return std::move(done->record);
 }
 
+int64_t PolicyTracking::holds(const std::string& run) const {
+  const auto r = runs_.find(run);
+  return r == runs_.end() || !r->second.any ? -1 : static_cast<int64_t>(r->second.version);
+}
+
 bool PolicyTracking::finished(uint32_t version) const {
   if (busy_.load()) return false;
   for (const auto& [run_id, r] : runs_)
     if (r.any && r.version >= version && r.evaluated.count(version) && r.pending.empty())
       return true;
   return false;
+}
+
+void archive_policy_evaluations(PolicyTracking& tracking, ArchiveWriter& writer, int64_t& failed,
+                                bool verbose) {
+  tracking.poll();
+  auto done = tracking.take();
+  if (!done) return;
+  if (!*done) {
+    ++failed;
+    std::fprintf(stderr, "dancerl evaluator: ARCHIVE INCOMPLETE: policy evaluation failed: %s\n",
+                 done->error().message.c_str());
+    return;
+  }
+  if (verbose)
+    std::fprintf(stderr, "dancerl evaluator: evaluated policy v%lld of %s\n",
+                 static_cast<long long>((*done)->version), (*done)->run_id.c_str());
+  ArchiveJob job;
+  job.kind = ArchiveJob::Kind::kEvaluation;
+  job.evaluation = std::move(**done);
+  writer.push(std::move(job));
 }
 
 }  // namespace dancerl::evaluator

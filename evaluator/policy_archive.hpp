@@ -27,6 +27,7 @@
 #include "core/common/error.hpp"
 #include "core/control/policy_file.hpp"
 #include "core/motion/motion.hpp"
+#include "evaluator/archive_writer.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/policyPubSubTypes.h"
 #include "storage/metrics/records.hpp"
@@ -74,6 +75,8 @@ class PolicyTracking {
   // Some run's weights reached `version`, its evaluation is taken and nothing else waits.
   bool finished(uint32_t version) const;
   int64_t conflicts() const { return conflicts_; }
+  // The newest version of `run` taken (-1: none), for the evaluator's heartbeat.
+  int64_t holds(const std::string& run) const;
 
  private:
   struct Run {
@@ -103,5 +106,11 @@ class PolicyTracking {
   };
   std::optional<Finished> result_;
 };
+
+// One turn of the evaluator's loop for the policy job: takes the weights, queues and starts
+// evaluations, and hands a finished one to the writer (a failed one is counted in `failed`
+// and said: the archive is then incomplete).
+void archive_policy_evaluations(PolicyTracking& tracking, ArchiveWriter& writer, int64_t& failed,
+                                bool verbose);
 
 }  // namespace dancerl::evaluator

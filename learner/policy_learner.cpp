@@ -146,6 +146,7 @@ struct Bus {
   std::unique_ptr<bus::Writer<msg::IterationPubSubType>> iterations;
   std::unique_ptr<bus::Writer<msg::StatusPubSubType>> status;
   std::unique_ptr<bus::Reader<msg::RolloutPubSubType>> rollouts;
+  std::unique_ptr<bus::Reader<msg::StatusPubSubType>> statuses;
 };
 
 Result<Bus> open_bus(const PolicyLearnerOptions& o) {
@@ -178,6 +179,10 @@ Result<Bus> open_bus(const PolicyLearnerOptions& o) {
   b.iterations = std::move(*iterations);
   b.status = std::move(*status);
   b.rollouts = std::move(*rollouts);
+  auto statuses = bus::Reader<msg::StatusPubSubType>::create(b.participant, wire::kStatusTopic,
+                                                             "status_reader");
+  if (!statuses) return std::unexpected(statuses.error());
+  b.statuses = std::move(*statuses);
   return b;
 }
 
@@ -189,6 +194,27 @@ msg::Progress progress_message(const std::string& run, uint32_t version, size_t 
   p.tasks(static_cast<uint32_t>(tasks));
   p.done(done);
   return p;
+}
+
+// Waits until an evaluator of `run` says on the status topic that it holds weights `version`
+// or newer, at most `seconds`, or until stopped; says so when it gives up.
+void hold_for_evaluator(bus::Reader<msg::StatusPubSubType>& statuses, const std::string& run,
+                        double seconds, uint32_t version, const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!stop.load() && std::chrono::steady_clock::now() < deadline) {
+    statuses.wait(std::chrono::milliseconds(100));
+    std::vector<msg::Status> seen;
+    statuses.take(seen);
+    for (const msg::Status& st : seen)
+      if (st.role() == "evaluator" && st.run_id() == run &&
+          st.weights_version() >= static_cast<int64_t>(version))
+        return;
+  }
+  if (!stop.load())
+    std::fprintf(stderr,
+                 "dancerl policy-learner: no evaluator took version %u within %g s; going on "
+                 "without\n",
+                 version, seconds);
 }
 
 // Heartbeats on dancerl/status from their own thread (an update takes seconds).
@@ -298,6 +324,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
     }
     if (auto w = bus->weights->write(wire::make_policy_weights(o.run, work)); !w)
       return std::unexpected(w.error());
+    if (report.iterations == 0 && o.wait_for_evaluator_s > 0)
+      hold_for_evaluator(*bus->statuses, o.run, o.wait_for_evaluator_s, version, stop);
     const wire::RolloutShape shape{state->policy_config.observations, state->policy_config.actions,
                                    state->discriminator_config ? state->discriminator_config->in / 2
                                                                : physics::kAmpFeatureSize,
@@ -360,6 +388,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
     last.rollout = {.steps = o.steps, .max_episode_steps = o.episode_steps};
     if (auto w = bus->weights->write(wire::make_policy_weights(o.run, last)); !w)
       return std::unexpected(w.error());
+    if (o.wait_for_evaluator_s > 0)
+      hold_for_evaluator(*bus->statuses, o.run, o.wait_for_evaluator_s, last.version, stop);
     (void)bus->weights->dds()->wait_for_acknowledgments({10, 0});
   }
   // Let the evaluator take the last iteration record before the writers go.

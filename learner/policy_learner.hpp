@@ -42,6 +42,12 @@ struct PolicyLearnerOptions {
   bool tiny = false;      // tiny networks (tests): hidden layers of 32, 16 for the discriminator
   int domain = 0;
   uint64_t seed = 1;
+  // Hold the first version this process publishes, and the last, until an evaluator of the
+  // run says (status topic) it has taken them, at most this long (0: never wait). Version 0
+  // is on the weights topic only while it is collected, and the last only while the learner
+  // lives: an evaluator still matching (DDS-Security's handshakes, a loaded machine) would
+  // miss their held-out evaluations.
+  double wait_for_evaluator_s = 0;
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "learner")
 };
 

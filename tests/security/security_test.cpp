@@ -309,6 +309,27 @@ TEST_F(Security, BadMaterialIsOneClearErrorLine) {
       << r.output;
 }
 
+// The policy job under DDS-Security: `launch local --job policy --secure` gives every role its
+// identity; the run ends with every accepted rollout archived (launch checks it).
+TEST_F(Security, PolicyJobRunsSecured) {
+  if (!fs::exists(dir_ / "corpus")) {
+    const auto corpus =
+        run_dancerl("corpus make --out " + (dir_ / "corpus").string() + " --tracks 10 --dancers 2");
+    ASSERT_EQ(corpus.exit_code, 0) << corpus.output;
+  }
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_);
+  const auto r =
+      run_dancerl("launch local --job policy --secure " + certs() +
+                  " --actors 2 --iterations 2 --rollouts 2 --steps 128 --episode-steps 64 --tiny "
+                  "--eval-every 100 --eval-windows 1 --run psecure --corpus " +
+                  (dir_ / "corpus").string() + " --domain " + std::to_string(domain()));
+  fs::current_path(cwd);
+  EXPECT_EQ(r.exit_code, 0) << r.output << read_text(dir_ / "runs/psecure/learner.log");
+  EXPECT_NE(r.output.find("iteration 2/2: 2 rollouts"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run psecure: done"), std::string::npos) << r.output;
+}
+
 // A trajectory that the learner, if it ever got it, would drop and log by reason with its
 // actor id (learner.cpp): `task` past the tasks of the version is "unknown_task".
 msg::Trajectory fake_trajectory(const std::string& run, const std::string& actor, uint32_t task) {
