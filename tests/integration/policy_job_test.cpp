@@ -30,7 +30,8 @@ using testing::read_text;
 using testing::run_dancerl;
 using testing::run_shell;
 
-const std::string kSettings = " --iterations 3 --rollouts 6 --steps 256 --episode-steps 100 --tiny --seed 5";
+const std::string kSettings =
+    " --iterations 3 --rollouts 6 --steps 256 --episode-steps 100 --tiny --seed 5";
 
 class PolicyJob : public ::testing::Test {
  protected:
@@ -41,8 +42,8 @@ class PolicyJob : public ::testing::Test {
     corpus_ = (dir_ / "corpus").string();
     const auto corpus = run_dancerl("corpus make --out " + corpus_ + " --tracks 10 --dancers 2");
     ASSERT_EQ(corpus.exit_code, 0) << corpus.output;
-    const auto serial = run_dancerl("policy train --corpus " + corpus_ + " --out " + (dir_ / "serial").string() +
-                                    kSettings + " --eval-every 0");
+    const auto serial = run_dancerl("policy train --corpus " + corpus_ + " --out " +
+                                    (dir_ / "serial").string() + kSettings + " --eval-every 0");
     ASSERT_EQ(serial.exit_code, 0) << serial.output;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
@@ -74,7 +75,8 @@ struct JobPids {
 };
 
 // The learner, 2 actors and an evaluator (exits by itself after the last version's
-// evaluation); with `kill_one`, actor 1 is killed once iteration 0 is done.
+// evaluation; the learner holds versions 0 and 3 until it has them); with `kill_one`, actor 1
+// is killed once iteration 0 is done.
 JobPids run_job(const fs::path& dir, const std::string& corpus, int domain, bool kill_one) {
   fs::create_directories(dir);
   const std::string d = " --domain " + std::to_string(domain);
@@ -85,8 +87,6 @@ JobPids run_job(const fs::path& dir, const std::string& corpus, int domain, bool
   JobPids pids;
   pids.a1 = start("actor --job policy --exit-idle 20" + d, dir / "a1.log");
   pids.a2 = start("actor --job policy --exit-idle 20" + d, dir / "a2.log");
-  // Version 0 stays on the topic only while it is collected: the evaluator must be up.
-  std::this_thread::sleep_for(std::chrono::seconds(3));
   const fs::path cwd = fs::current_path();
   fs::current_path(dir);
   std::thread killer;
@@ -95,14 +95,16 @@ JobPids run_job(const fs::path& dir, const std::string& corpus, int domain, bool
       // Mid-run: once the first iteration is done and the second is being collected.
       if (wait_for(dir / "learner.log", "iteration 0:", 90)) kill(pids.a1, SIGKILL);
     });
-  const auto learner = run_shell("'" + testing::dancerl_exe() + "' policy-learner --run job --corpus " + corpus +
-                                 kSettings + d + " 2>&1 | tee learner.log");
+  const auto learner =
+      run_shell("'" + testing::dancerl_exe() + "' policy-learner --run job --corpus " + corpus +
+                kSettings + d + " --wait-for-evaluator 60 2>&1 | tee learner.log");
   fs::current_path(cwd);
   if (killer.joinable()) killer.join();
   kill(pids.a1, SIGTERM);
   kill(pids.a2, SIGTERM);
   EXPECT_EQ(learner.exit_code, 0) << learner.output;
-  EXPECT_NE(learner.output.find("iteration 3, 3 made, 18 rollouts accepted"), std::string::npos) << learner.output;
+  EXPECT_NE(learner.output.find("iteration 3, 3 made, 18 rollouts accepted"), std::string::npos)
+      << learner.output;
   // The evaluator exits once version 3 is evaluated; it is stopped if it does not.
   bool exited = false;
   for (int i = 0; i < 600 && !exited; ++i) {
@@ -116,7 +118,8 @@ JobPids run_job(const fs::path& dir, const std::string& corpus, int domain, bool
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   // A killed actor never prints its closing summary; one stopped by SIGTERM does.
   std::this_thread::sleep_for(std::chrono::seconds(1));
-  EXPECT_EQ(read_text(dir / "a1.log").find("published,") == std::string::npos, kill_one) << read_text(dir / "a1.log");
+  EXPECT_EQ(read_text(dir / "a1.log").find("published,") == std::string::npos, kill_one)
+      << read_text(dir / "a1.log");
   return pids;
 }
 
