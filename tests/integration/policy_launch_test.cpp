@@ -5,7 +5,7 @@
 // 4. The second run (evaluations of versions 0 and 4 only) has its evaluator killed (SIGKILL)
 // once version 0 is evaluated: launch
 // says so, starts it again, and the archive is complete all the same. The third has an actor
-// killed: launch reports the dead role and fails.
+// killed: launch reports the dead role and fails. Another is resumed to twice its length.
 
 #include <signal.h>
 #include <unistd.h>
@@ -62,6 +62,27 @@ TEST_F(PolicyLaunch, RunsThePolicyJobAndChecksItsArchive) {
   testing::expect_complete(a, 4, 4);
   EXPECT_EQ(a.evaluated, (std::set<int64_t>{0, 2, 4}));
   EXPECT_TRUE(fs::exists(dir_ / "runs/plain/policy.state"));
+}
+
+// A run of 2 iterations, then `--resume` to 4 in all: the second launch goes on from the saved
+// state and the archive holds the 4 iterations' rollouts once each, with the evaluations
+// of versions 0, 2 and 4.
+TEST_F(PolicyLaunch, ResumedRunGoesOnAndItsArchiveIsWhole) {
+  std::string args = launch_args("resumed", 50);
+  args.replace(args.find("--iterations 4"), 14, "--iterations 2");
+  Background first(dir_, args, dir_ / "resumed1.out");
+  ASSERT_EQ(first.wait(), 0) << first.output();
+  EXPECT_NE(first.output().find("run resumed: done"), std::string::npos) << first.output();
+  Background second(dir_, launch_args("resumed", 50) + " --resume", dir_ / "resumed2.out");
+  const int code = second.wait();
+  const std::string out = second.output();
+  ASSERT_EQ(code, 0) << out << read_text(dir_ / "runs/resumed/learner.log");
+  EXPECT_NE(out.find("from iteration 2"), std::string::npos) << out;
+  EXPECT_NE(out.find("iteration 3/4: 4 rollouts"), std::string::npos) << out;
+  EXPECT_EQ(out.find("iteration 1/4"), std::string::npos) << out;
+  const testing::ArchiveRows a = archive_rows(db("resumed"), "resumed");
+  testing::expect_complete(a, 4, 4);
+  EXPECT_EQ(a.evaluated, (std::set<int64_t>{0, 2, 4}));
 }
 
 TEST_F(PolicyLaunch, EvaluatorKilledIsRestartedAndFillsIn) {
