@@ -2,10 +2,10 @@
 // over real DDS with tiny networks, 4 PPO iterations of 4 rollouts. The launch prints one line
 // per iteration, ends with the held-out table and checks the archive against the learner's
 // records: every iteration, each accepted rollout once, the evaluations of versions 0, 2 and
-// 4. The second run (evaluations of versions 0 and 4 only) has its evaluator killed (SIGKILL)
-// once version 0 is evaluated: launch
-// says so, starts it again, and the archive is complete all the same. The third has an actor
-// killed: launch reports the dead role and fails. Another is resumed to twice its length.
+// 4. Other runs: one resumed to twice its length; one whose evaluator is killed (SIGKILL) once
+// version 0 is evaluated (evaluations of versions 0 and 4 only), which launch says, starts
+// again, and whose archive is complete all the same; one with an actor killed, which launch
+// reports as a dead role and fails.
 
 #include <signal.h>
 #include <unistd.h>
