@@ -20,3 +20,6 @@ dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp
 # learner/rl_update: seconds per sample of the policy gradient, small preset, 50 guided steps
 # (bench/learner_gradient.sh runs it beside PyTorch computing the same gradient).
 dancerl_bench(learner_gradient SOURCES learner_gradient.cpp DEPS dancerl_learner dancerl_diffusion)
+# The policy job's actor on one core: steps per CPU second of collect_rollout, and the shares
+# of the policy, the environment step, MuJoCo and the resets (bench/policy_throughput.sh).
+dancerl_bench(policy_rollout_bench SOURCES policy_rollout_bench.cpp DEPS dancerl_policy dancerl_corpus)

@@ -7,7 +7,7 @@ dancerl_library(dancerl_role_options SOURCES role_options.cpp
 # render, ...) and of the roles (actor, learner, evaluator), which expose plain functions and
 # an options struct each; cli/ alone knows CLI11.
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_commands.cpp)
-add_executable(dancerl main.cpp commands.cpp ${command_sources})
+add_executable(dancerl main.cpp commands.cpp launch_children.cpp ${command_sources})
 target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS})
 set_target_properties(dancerl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(dancerl PRIVATE dancerl_cli dancerl_role_options)

@@ -14,6 +14,7 @@
 #include "evaluator/archive_writer.hpp"
 #include "evaluator/evaluation.hpp"
 #include "evaluator/intake.hpp"
+#include "evaluator/policy_archive.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
@@ -103,6 +104,16 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
 
+  // The policy job's held-out tracking evaluations (policy_archive.hpp).
+  auto policy = PolicyTracking::create({.run = o.run,
+                                        .eval_every = o.eval_every,
+                                        .exit_after_version = o.exit_after_version,
+                                        .windows_per_track = o.windows_per_track,
+                                        .threads = o.threads,
+                                        .corpus_dir = o.corpus_dir},
+                                       *participant);
+  if (!policy) return std::unexpected(policy.error());
+
   ArchiveWriter writer(std::move(*store), o.queue_capacity);
   EvaluationWorker worker(o.threads, {.windows_per_track = o.windows_per_track, .corpus_dir = o.corpus_dir},
                           truth ? &*truth : nullptr);
@@ -152,6 +163,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
         writer.push(std::move(job));
       }
     }
+    archive_policy_evaluations(**policy, writer, in.report.failed_evaluations, o.verbose);
     if (!worker.busy())
       for (auto& [run_id, r] : in.runs)
         if (r.catalog && !r.pending.empty()) {
@@ -167,20 +179,21 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       if (const auto r = in.runs.find(o.run);
           !o.run.empty() && r != in.runs.end() && r->second.model)
         holds = r->second.version;
+      if (!o.run.empty()) holds = std::max(holds, (*policy)->holds(o.run));  // the policy job's
       const ArchiveCounts c = writer.counts();
-      const char* state = c.retrying      ? "database failing"
-                          : worker.busy() ? "evaluating"
-                                          : "archiving";
-      const msg::Status s =
-          wire::make_status(o.run, "evaluator", seq++, holds, state,
-                            {{"samples", static_cast<double>(c.samples)},
-                             {"iterations", static_cast<double>(c.iterations)},
-                             {"evaluations", static_cast<double>(c.evaluations)},
-                             {"refused", static_cast<double>(in.report.refused)},
-                             {"queued", static_cast<double>(c.queued)},
-                             {"lost", static_cast<double>(c.lost)},
-                             {"db_failures", static_cast<double>(c.failures)},
-                             {"conflicts", static_cast<double>(in.report.conflicts)}});
+      const char* state = c.retrying                           ? "database failing"
+                          : worker.busy() || (*policy)->busy() ? "evaluating"
+                                                               : "archiving";
+      const msg::Status s = wire::make_status(
+          o.run, "evaluator", seq++, holds, state,
+          {{"samples", static_cast<double>(c.samples)},
+           {"iterations", static_cast<double>(c.iterations)},
+           {"evaluations", static_cast<double>(c.evaluations)},
+           {"refused", static_cast<double>(in.report.refused)},
+           {"queued", static_cast<double>(c.queued)},
+           {"lost", static_cast<double>(c.lost)},
+           {"db_failures", static_cast<double>(c.failures)},
+           {"conflicts", static_cast<double>(in.report.conflicts + (*policy)->conflicts())}});
       (void)(*status_writer)->write(s);
       last_beat = Clock::now();
     }
@@ -190,6 +203,9 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
             r.pending.empty() && in.batch.empty() &&
             r.evaluated.count(static_cast<uint32_t>(o.exit_after_version)))
           finish_at = Clock::now() + std::chrono::seconds(1);
+    if (o.exit_after_version >= 0 && !finish_at && in.batch.empty() &&
+        (*policy)->finished(static_cast<uint32_t>(o.exit_after_version)))
+      finish_at = Clock::now() + std::chrono::seconds(1);
     if (finish_at && Clock::now() > *finish_at) finished = true;
   }
   in.flush();
@@ -200,6 +216,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   if (!writer.drain(ms(o.drain_s), ms(o.lock_wait_s)))
     std::fprintf(stderr, "dancerl evaluator: gave up writing %s: %s\n", o.db.c_str(),
                  writer.counts().last_error.c_str());
+  in.report.conflicts += (*policy)->conflicts();
   finish_report(in.report, writer);
   return in.report;
 }

@@ -12,3 +12,6 @@ dancerl_test(learner_rl_tests SOURCES rl_test.cpp shipped_model_test.cpp ${PROJE
 
 # learner/iteration: the collection, the tasks and the advantages of one iteration, without a bus.
 dancerl_test(learner_iteration_tests SOURCES iteration_test.cpp DEPS dancerl_learner dancerl_wire)
+
+# learner/policy_record: the policy learner's iteration record and its accepted rollouts.
+dancerl_test(policy_record_tests SOURCES policy_record_test.cpp DEPS dancerl_learner)
