@@ -8,8 +8,8 @@
 #
 # PyTorch runs at its best: Debian's OpenBLAS (libopenblas0-pthread, deploy/install-deps.sh)
 # as libblas.so.3, selected for the torch process alone through LD_LIBRARY_PATH (the system's
-# alternatives are left as they are). The C++ side's large products run on Debian's serial
-# OpenBLAS (core/nn/gemm.hpp). OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE are unset for both
+# alternatives are left as they are). The C++ side's large products run on the same
+# OpenBLAS, one thread per call (core/nn/gemm.hpp). OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE are unset for both
 # processes so OpenBLAS picks its own kernel for this CPU in each; both kernels are printed.
 set -euo pipefail
 

@@ -22,9 +22,9 @@ packages=(
   # PyTorch's BLAS for bench/diffusion_vs_torch.sh (the reference BLAS is ~25x slower; the
   # script selects it for the torch process through LD_LIBRARY_PATH)
   libopenblas0-pthread
-  # dancerl's large matrix products (core/nn/gemm.hpp): the serial OpenBLAS, which starts no
-  # threads of its own next to core/nn's thread pool
-  libopenblas-serial-dev
+  # dancerl's large matrix products (core/nn/gemm.hpp): OpenBLAS's headers and the pthread
+  # build (thread-safe when core/nn's workers call it at once; set to 1 thread per call)
+  libopenblas-pthread-dev
   # multi-host tests (network namespaces, nftables), plotting
   iproute2 nftables procps openssl
   # dancerl launch cluster (ssh, scp); its test runs an sshd of its own

@@ -1,16 +1,17 @@
 # core/nn: parameters in one flat buffer, layers with forward and backward, Adam.
 #
-# Large matrix products go to Debian's serial OpenBLAS (libopenblas-serial-dev, gemm.hpp),
-# linked by its full path: the plain -lopenblas would resolve at run time through Debian's
-# alternatives to whichever build has the highest priority (the pthread one, whose threads
-# would compete with the ThreadPool's). The build tree's RUNPATH then names its folder.
-set(DANCERL_OPENBLAS_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial")
+# Large matrix products go to Debian's pthread OpenBLAS (libopenblas-pthread-dev, gemm.hpp)
+# limited to 1 thread per call. Not the serial build: Debian builds it without USE_LOCKING,
+# so its buffer pool races when two ThreadPool workers call it at once (measured: garbage
+# gradients in one run of three). Linked by its full path, so that Debian's alternatives do
+# not pick another build at run time; the build tree's RUNPATH names its folder.
+set(DANCERL_OPENBLAS_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread")
 find_library(DANCERL_OPENBLAS openblas PATHS "${DANCERL_OPENBLAS_DIR}" NO_DEFAULT_PATH)
 find_path(DANCERL_OPENBLAS_INCLUDE cblas.h
-  PATHS "/usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial" NO_DEFAULT_PATH)
+  PATHS "/usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread" NO_DEFAULT_PATH)
 if(NOT DANCERL_OPENBLAS OR NOT DANCERL_OPENBLAS_INCLUDE)
-  message(FATAL_ERROR "serial OpenBLAS not found in ${DANCERL_OPENBLAS_DIR}: "
-                      "apt-get install libopenblas-serial-dev (deploy/install-deps.sh)")
+  message(FATAL_ERROR "OpenBLAS (pthread build) not found in ${DANCERL_OPENBLAS_DIR}: "
+                      "apt-get install libopenblas-pthread-dev (deploy/install-deps.sh)")
 endif()
 
 dancerl_library(dancerl_nn

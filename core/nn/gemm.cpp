@@ -3,6 +3,7 @@
 #include <cblas.h>
 
 extern "C" char* openblas_get_corename();
+extern "C" void openblas_set_num_threads(int threads);
 
 namespace dancerl::nn {
 
@@ -22,6 +23,16 @@ void eigen_product(T alpha, const A& a, const B& b, T beta, MatrixRef<T>& c) {
 
 CBLAS_TRANSPOSE cblas_op(Op op) {
   return op == Op::none ? CblasNoTrans : CblasTrans;
+}
+
+// One OpenBLAS thread per call (whatever OPENBLAS_NUM_THREADS says): the parallelism is the
+// ThreadPool's. Set once, before the first BLAS product (a thread-safe static).
+void single_threaded_blas() {
+  static const bool once = [] {
+    openblas_set_num_threads(1);
+    return true;
+  }();
+  (void)once;
 }
 
 }  // namespace
@@ -50,6 +61,7 @@ void gemm(T alpha, const ConstMatrixRef<T>& a, Op op_a, const ConstMatrixRef<T>&
       eigen_product(alpha, a.transpose(), b.transpose(), beta, c);
     return;
   }
+  single_threaded_blas();
   // Row-major leading dimensions are the outer strides (at least 1 for empty-width rows).
   const auto lda = static_cast<int>(std::max<Index>(1, a.outerStride()));
   const auto ldb = static_cast<int>(std::max<Index>(1, b.outerStride()));

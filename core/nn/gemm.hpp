@@ -1,11 +1,12 @@
 #pragma once
 // The matrix products of core/nn: C = alpha op(A) op(B) + beta C on row-major matrices
 // (whole matrices, blocks of them, parameter views). Large products go to OpenBLAS's
-// cblas_sgemm / cblas_dgemm (Debian's serial build, libopenblas-serial-dev: it starts no
-// threads of its own, so it never competes with core/nn's ThreadPool, whose workers each
-// call it on their own shard); OpenBLAS picks its kernel for the CPU at run time
-// (OPENBLAS_CORETYPE overrides it). Products below kBlasMinMultiplyAdds multiply-adds stay
-// on Eigen, where a BLAS call's fixed cost would dominate.
+// cblas_sgemm / cblas_dgemm (Debian's pthread build, libopenblas-pthread-dev), set to one
+// thread per call on first use so that it never competes with core/nn's ThreadPool, whose
+// workers each call it on their own shard (the pthread build locks its buffer pool; Debian's
+// serial build does not and races under concurrent calls). OpenBLAS picks its kernel for
+// the CPU at run time (OPENBLAS_CORETYPE overrides it). Products below kBlasMinMultiplyAdds
+// multiply-adds stay on Eigen, where a BLAS call's fixed cost would dominate.
 //
 // Both paths are deterministic for a fixed CPU kernel: the same inputs give the same bits
 // from run to run (the sums are associated differently from Eigen's, so the last digits
