@@ -8,13 +8,19 @@
 set(DANCERL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-missing-field-initializers
     -Wno-restrict)
 
-# dancerl_library(NAME SOURCES ... [DEPS ...])
+# dancerl_library(NAME SOURCES ... [DEPS ...] [PRIVATE_DEPS ...]): DEPS are what the
+# library's headers expose (linked PUBLIC: a user of the library gets them too),
+# PRIVATE_DEPS what only its sources use (a user links them, being static, but does not
+# compile against them).
 function(dancerl_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+  if(ARG_PRIVATE_DEPS)
+    target_link_libraries(${name} PRIVATE ${ARG_PRIVATE_DEPS})
+  endif()
 endfunction()
 
 # dancerl_test(NAME SOURCES ... [DEPS ...] [PROPERTIES ...]): one GoogleTest binary

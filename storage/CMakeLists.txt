@@ -2,10 +2,12 @@
 # windows and the reference clips (synthesis/ makes the embedded corpus).
 dancerl_library(dancerl_corpus
   SOURCES corpus/manifest.cpp corpus/dataset.cpp corpus/references.cpp
-  DEPS dancerl_motion dancerl_music dancerl_common nlohmann_json::nlohmann_json Eigen3::Eigen)
+  DEPS dancerl_motion dancerl_music dancerl_common Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
 add_subdirectory(interchange)
 # storage/metrics/: the evaluator's SQLite archive (MetricsStore) and its queries; no OpenCV
 # (the plots of its curves are plot/'s).
 dancerl_library(dancerl_metrics_store
   SOURCES metrics/sqlite.cpp metrics/store.cpp metrics/store_queries.cpp
-  DEPS dancerl_common SQLite::SQLite3)
+  DEPS dancerl_common
+  PRIVATE_DEPS SQLite::SQLite3)

@@ -5,4 +5,5 @@ dancerl_library(dancerl_synthesis
   SOURCES synth_voices.cpp music_synth.cpp pose.cpp ik.cpp grounding.cpp moves.cpp
           moves_steps.cpp moves_grooves.cpp choreography.cpp artifacts.cpp clearance.cpp
           smoothing.cpp corpus.cpp
-  DEPS dancerl_corpus dancerl_motion dancerl_music dancerl_common Eigen3::Eigen)
+  DEPS dancerl_corpus dancerl_motion dancerl_common Eigen3::Eigen
+  PRIVATE_DEPS dancerl_music)

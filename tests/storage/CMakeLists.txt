@@ -8,5 +8,6 @@ dancerl_test(storage_tests
 dancerl_test(metrics_store_tests
   SOURCES metrics/store_test.cpp metrics/queries_test.cpp
   DEPS dancerl_metrics_store)
-dancerl_test(metrics_cli_tests SOURCES metrics/cli_test.cpp DEPS dancerl_metrics_store)
+dancerl_test(metrics_cli_tests SOURCES metrics/cli_test.cpp
+  DEPS dancerl_metrics_store opencv_core opencv_imgcodecs)
 add_dependencies(metrics_cli_tests dancerl)
