@@ -86,6 +86,13 @@ struct HumanoidConfig {
   // so at gimbal lock (middle hinge at +-90 deg) the mass matrix loses rank and MuJoCo
   // reports huge accelerations (with 0, 105 clean 5 s corpus windows went unstable).
   double armature = 0.01;
+
+  // ---- Experiment-only switches, from here to the end of the struct. Their defaults are
+  // what scoring and fine-tuning use; the other values exist for the studies in
+  // experiments/imitation-physics/ (bench/physics_bench's DANCERL_ARMDAMP, DANCERL_SOLVER,
+  // DANCERL_ITER, DANCERL_NOSELF and DANCERL_MARGIN; `dancerl score --self-contact-margin`)
+  // and for tests, never for a run whose rewards are compared with the documented ones. ----
+
   // The PD's damping made implicit through the inertia instead of MuJoCo's joint damping: no
   // joint damping, armature + timestep x kd per hinge, the controller applying -kd qdot
   // itself. Off contact it is the same Euler step ((M + h kd) qacc = f - kd qdot); MuJoCo's

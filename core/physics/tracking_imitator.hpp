@@ -37,6 +37,10 @@ namespace dancerl::physics {
 
 class Humanoid;  // humanoid.hpp (MuJoCo's model)
 
+// The defaults are the scoring configuration. Every switch that scoring never changes
+// (inverse_dynamics on; limit_net_torque or hinge_space_pd off; stop_at_failure,
+// reset_on_failure and the support_* constants of the inverse dynamics) is experiment-only:
+// set by bench/physics_bench's DANCERL_* knobs for experiments/imitation-physics/ and by tests.
 struct ImitatorConfig {
   double fall_distance_m = 0.25;  // PHC: mean body distance to the reference > 0.25 m
   // Residual wrench bounds: F_max = residual_force_max_bw x body weight (N); T_max =
