@@ -1,6 +1,6 @@
 dancerl_test(physics_tests
   SOURCES test_motions.cpp hinges_test.cpp humanoid_test.cpp contacts_test.cpp
-          imitator_test.cpp imitator_interface_test.cpp rewards_test.cpp score_test.cpp
+          tracking_imitator_test.cpp imitator_interface_test.cpp rewards_test.cpp score_test.cpp
           artifact_test.cpp
   DEPS dancerl_physics dancerl_synthesis)
 
