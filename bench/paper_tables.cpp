@@ -52,6 +52,7 @@
 #include "core/music/features.hpp"
 #include "core/nn/random.hpp"
 #include "core/nn/thread_pool.hpp"
+#include "core/physics/humanoid.hpp"
 #include "core/physics/score.hpp"
 #include "evaluator/evaluation.hpp"
 #include "learner/rl_state.hpp"

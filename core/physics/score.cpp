@@ -8,6 +8,7 @@
 #include "core/metrics/geometric_features.hpp"
 #include "core/metrics/kinetic_features.hpp"
 #include "core/motion/fk.hpp"
+#include "core/physics/humanoid.hpp"
 
 namespace dancerl::physics {
 namespace {

@@ -3,7 +3,7 @@
 // metrics of the paper, in one call. This is what an actor runs on every sampled dance and
 // what `dancerl score` prints.
 //
-// Scorer: one per thread. It owns its mjData (an ImitationWorkspace) and the prepared body
+// Scorer: one per thread. It owns its mjData (an opaque ImitationWorkspace) and the prepared body
 // model of the penetration metric; the Humanoid (mjModel) is const and may be shared by
 // every Scorer of a process (pass it to the second constructor).
 //
@@ -44,11 +44,13 @@
 #include "core/metrics/magnitude.hpp"
 #include "core/metrics/penetration.hpp"
 #include "core/motion/motion.hpp"
-#include "core/physics/humanoid.hpp"
-#include "core/physics/tracking_imitator.hpp"
+#include "core/physics/humanoid_spec.hpp"
 #include "core/physics/rewards.hpp"
+#include "core/physics/tracking_imitator.hpp"
 
 namespace dancerl::physics {
+
+class Humanoid;  // humanoid.hpp (MuJoCo's model): score.hpp names no MuJoCo type
 
 // Which volumes the penetration metric counts faces of.
 enum class PenetrationVolumes {

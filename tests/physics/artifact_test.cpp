@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string_view>
 
+#include "core/physics/humanoid.hpp"
 #include "core/physics/score.hpp"
 #include "synthesis/artifacts.hpp"
 #include "synthesis/choreography.hpp"

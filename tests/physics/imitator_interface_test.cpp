@@ -1,11 +1,13 @@
-// The Imitator interface, the tracker's header and the rewards name no MuJoCo type: code that
-// scores through an Imitator (a learned policy implements it) compiles without mujoco.h.
+// The Imitator interface, the tracker's header, the rewards and the Scorer name no MuJoCo
+// type: code that scores through an Imitator (a learned policy implements it) compiles
+// without mujoco.h.
 #include "core/physics/imitator.hpp"
 #include "core/physics/rewards.hpp"
+#include "core/physics/score.hpp"
 #include "core/physics/tracking_imitator.hpp"
 
 #ifdef mjVERSION_HEADER
-#error "the Imitator interface, tracking_imitator.hpp or rewards.hpp includes mujoco.h"
+#error "imitator.hpp, tracking_imitator.hpp, rewards.hpp or score.hpp includes mujoco.h"
 #endif
 
 #include <gtest/gtest.h>

@@ -11,6 +11,7 @@
 
 #include "core/metrics/penetration.hpp"
 #include "core/motion/fk.hpp"
+#include "core/physics/humanoid.hpp"
 #include "tests/physics/test_motions.hpp"
 
 namespace dancerl::physics {
