@@ -11,3 +11,6 @@ dancerl_test(metrics_store_tests
 dancerl_test(metrics_cli_tests SOURCES metrics/cli_test.cpp
   DEPS dancerl_metrics_store opencv_core opencv_imgcodecs)
 add_dependencies(metrics_cli_tests dancerl)
+
+# tests/storage/interchange: storage/interchange (its own CMakeLists.txt).
+add_subdirectory(interchange)

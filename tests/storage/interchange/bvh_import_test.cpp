@@ -12,7 +12,7 @@
 #include "core/motion/fk.hpp"
 #include "storage/interchange/axes.hpp"
 #include "storage/interchange/bvh_export.hpp"
-#include "tests/interchange/test_motion.hpp"
+#include "tests/storage/interchange/test_motion.hpp"
 
 namespace dancerl::interchange {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "core/motion/motion_file.hpp"
 #include "core/music/audio.hpp"
-#include "tests/interchange/test_motion.hpp"
+#include "tests/storage/interchange/test_motion.hpp"
 
 namespace dancerl::interchange {
 namespace {

@@ -1,4 +1,4 @@
-#include "tests/interchange/test_motion.hpp"
+#include "tests/storage/interchange/test_motion.hpp"
 
 #include <cmath>
 #include <filesystem>

@@ -8,7 +8,7 @@
 #include "storage/interchange/bvh_export.hpp"
 #include "storage/interchange/bvh_import.hpp"
 #include "storage/interchange/bvh_parse.hpp"
-#include "tests/interchange/test_motion.hpp"
+#include "tests/storage/interchange/test_motion.hpp"
 
 namespace dancerl::interchange {
 namespace {

@@ -13,7 +13,7 @@
 #include "core/motion/fk.hpp"
 #include "storage/interchange/axes.hpp"
 #include "storage/interchange/gltf_export.hpp"
-#include "tests/interchange/test_motion.hpp"
+#include "tests/storage/interchange/test_motion.hpp"
 
 namespace dancerl::interchange {
 namespace {
@@ -98,7 +98,7 @@ ReaderOutput parse_reader(const std::string& text) {
 }
 
 std::string reader_command(const std::string& glb, int frame) {
-  return "/usr/bin/python3 " DANCERL_SOURCE_DIR "/tests/interchange/glb_reader.py " + glb +
+  return "/usr/bin/python3 " DANCERL_SOURCE_DIR "/tests/storage/interchange/glb_reader.py " + glb +
          " --frame " + std::to_string(frame);
 }
 
