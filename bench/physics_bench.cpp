@@ -61,6 +61,7 @@
 #include "core/diffusion/sampler.hpp"
 #include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
+#include "core/physics/humanoid.hpp"
 #include "core/physics/score.hpp"
 #include "core/policy/policy_imitator.hpp"
 #include "synthesis/corpus.hpp"

@@ -1,17 +1,37 @@
 #include "core/policy/policy_imitator.hpp"
 
+#include <mutex>
+#include <vector>
+
 #include "core/common/checksum.hpp"
+#include "core/physics/humanoid.hpp"
+#include "core/physics/tracking_env.hpp"
+#include "core/policy/rollout.hpp"
 
 namespace dancerl::policy {
 
+struct PolicyImitator::State {
+  explicit State(control::PolicyModel model) : policy(std::move(model)) {}
+  ActingPolicy policy;
+  std::mutex pool_mutex;
+  std::vector<std::unique_ptr<physics::TrackingEnv>> pool;  // one environment per caller
+};
+
 PolicyImitator::PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid,
                                control::PolicyModel model, const physics::TrackingEnvConfig& config)
-    : humanoid_(std::move(humanoid)), config_(config), policy_(std::move(model)) {}
+    : humanoid_(std::move(humanoid)),
+      config_(config),
+      state_(std::make_unique<State>(std::move(model))) {}
 
-Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(control::PolicyModel model,
-                                                               const motion::Skeleton& skeleton,
-                                                               const physics::TrackingEnvConfig& config,
-                                                               const std::string& source) {
+PolicyImitator::~PolicyImitator() = default;
+
+const control::PolicyModel& PolicyImitator::model() const {
+  return state_->policy.model;
+}
+
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(
+    control::PolicyModel model, const motion::Skeleton& skeleton,
+    const physics::TrackingEnvConfig& config, const std::string& source) {
   auto humanoid = physics::make_env_humanoid(skeleton, config);
   if (!humanoid) return std::unexpected(humanoid.error());
   auto env = physics::TrackingEnv::create(*humanoid, config);
@@ -23,9 +43,9 @@ Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(control::PolicyMo
   return std::unique_ptr<PolicyImitator>(new PolicyImitator(*humanoid, std::move(model), config));
 }
 
-Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(const std::string& path,
-                                                             const motion::Skeleton& skeleton,
-                                                             const physics::TrackingEnvConfig& base) {
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(
+    const std::string& path, const motion::Skeleton& skeleton,
+    const physics::TrackingEnvConfig& base) {
   auto model = control::load_policy_model(path);
   if (!model) return std::unexpected(model.error());
   auto config = physics::env_config_from_layout(model->observation_layout, base);
@@ -38,10 +58,10 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
   if (reference.frames() < 2) return fail("reference: the policy needs at least 2 frames");
   std::unique_ptr<physics::TrackingEnv> env;
   {
-    std::lock_guard lock(pool_mutex_);
-    if (!pool_.empty()) {
-      env = std::move(pool_.back());
-      pool_.pop_back();
+    std::lock_guard lock(state_->pool_mutex);
+    if (!state_->pool.empty()) {
+      env = std::move(state_->pool.back());
+      state_->pool.pop_back();
     }
   }
   if (!env) {
@@ -52,15 +72,16 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
   auto result = [&]() -> Result<physics::Imitation> {
     if (auto s = env->reset(reference, 0); !s) return std::unexpected(s.error());
     const Index o = env->observation_size(), a = env->action_size();
-    const std::span<const float> params(policy_.model.params);
+    const ActingPolicy& policy = state_->policy;
+    const std::span<const float> params(policy.model.params);
     typename control::GaussianPolicy<float>::Workspace ws;
     Matrix<float> raw(1, o);
     std::vector<double> action(static_cast<size_t>(a));
     for (;;) {
       const auto& obs = env->observation();
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
-      const Matrix<float> normalized = policy_.model.obs_normalizer.normalize(raw);
-      const Matrix<float>& mean = policy_.network.mean(params, normalized, ws);
+      const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
+      const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
       for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
       auto step = env->step(action);
       if (!step) return std::unexpected(step.error());
@@ -68,8 +89,8 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
     }
     return env->imitation();
   }();
-  std::lock_guard lock(pool_mutex_);
-  pool_.push_back(std::move(env));
+  std::lock_guard lock(state_->pool_mutex);
+  state_->pool.push_back(std::move(env));
   return result;
 }
 

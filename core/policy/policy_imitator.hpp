@@ -5,17 +5,21 @@
 // returns is the environment's record (TrackingEnv::imitation): the imitated motion, the
 // residual wrench, body distance, self-contact force and the first failed frame; the
 // simulation runs on after a fall, as the tracking controller's does.
+//
+// The header names no MuJoCo type (the environments live in policy_imitator.cpp), so code
+// that scores through a learned imitator needs no MuJoCo header, as with the tracker.
 
 #include <memory>
-#include <mutex>
 #include <string>
-#include <vector>
 
 #include "core/common/error.hpp"
 #include "core/control/policy_file.hpp"
 #include "core/physics/imitator.hpp"
-#include "core/physics/tracking_env.hpp"
-#include "core/policy/rollout.hpp"
+#include "core/physics/tracking_env_config.hpp"
+
+namespace dancerl::physics {
+class Humanoid;  // humanoid.hpp (MuJoCo's model)
+}  // namespace dancerl::physics
 
 namespace dancerl::policy {
 
@@ -33,22 +37,24 @@ class PolicyImitator final : public physics::Imitator {
                                                       const motion::Skeleton& skeleton,
                                                       const physics::TrackingEnvConfig& base = {});
 
+  ~PolicyImitator() override;
+
   // Needs a reference of at least 2 frames at the rate the policy acts (one control step a
   // frame); safe to call from several threads at once (an environment per caller).
   Result<physics::Imitation> imitate(const motion::Motion& reference) const override;
 
   const physics::Humanoid& humanoid() const { return *humanoid_; }
-  const control::PolicyModel& model() const { return policy_.model; }
+  const control::PolicyModel& model() const;
 
  private:
+  struct State;  // the acting policy and the pool of environments (policy_imitator.cpp)
+
   PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid, control::PolicyModel model,
                  const physics::TrackingEnvConfig& config);
 
   std::shared_ptr<const physics::Humanoid> humanoid_;
   physics::TrackingEnvConfig config_;
-  ActingPolicy policy_;
-  mutable std::mutex pool_mutex_;
-  mutable std::vector<std::unique_ptr<physics::TrackingEnv>> pool_;
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace dancerl::policy

@@ -4,10 +4,12 @@
 #include "core/physics/imitator.hpp"
 #include "core/physics/rewards.hpp"
 #include "core/physics/score.hpp"
+#include "core/physics/tracking_env_config.hpp"
 #include "core/physics/tracking_imitator.hpp"
 
 #ifdef mjVERSION_HEADER
-#error "imitator.hpp, tracking_imitator.hpp, rewards.hpp or score.hpp includes mujoco.h"
+#error \
+    "imitator.hpp, tracking_imitator.hpp, rewards.hpp, score.hpp or tracking_env_config.hpp includes mujoco.h"
 #endif
 
 #include <gtest/gtest.h>
