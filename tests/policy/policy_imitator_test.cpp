@@ -3,6 +3,11 @@
 
 #include "core/policy/policy_imitator.hpp"
 
+// Its header names no MuJoCo type, as the tracker's does.
+#ifdef mjVERSION_HEADER
+#error "policy_imitator.hpp includes mujoco.h"
+#endif
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
