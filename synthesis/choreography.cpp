@@ -71,6 +71,24 @@ DancerProfile make_dancer(uint64_t corpus_seed, int index) {
   return d;
 }
 
+namespace {
+
+// An arm's frame flips where its direction meets the twist hint, blends snap at move
+// changes: cap how fast the upper body's joints turn (before clearance, and again after
+// it, whose per-frame arm IK can jump between neighbouring frames). The legs are left
+// alone: grounding pins their feet.
+void smooth_and_clear_arms(Dance& dance, const motion::Skeleton& skeleton, double fps) {
+  limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / fps);
+  // Blends of arm poses can cross the arms or put a hand into the body: push them out.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t f = 0; f < dance.poses.size(); ++f)
+      separate_arms(dance.poses[f], dance.roots[f], skeleton);
+    if (pass == 0) limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / fps);
+  }
+}
+
+}  // namespace
+
 Dance synthesize_dance(const DanceRequest& request, const motion::Skeleton& skeleton) {
   const TrackSpec& track = request.track;
   const DancerProfile& dancer = request.dancer;
@@ -207,17 +225,7 @@ Dance synthesize_dance(const DanceRequest& request, const motion::Skeleton& skel
 
   dance.poses = grounder.poses();
   dance.roots = grounder.roots();
-  // An arm's frame flips where its direction meets the twist hint, blends snap at move
-  // changes: cap how fast the upper body's joints turn (before clearance, and again after
-  // it, whose per-frame arm IK can jump between neighbouring frames). The legs are left
-  // alone: grounding pins their feet.
-  limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / request.fps);
-  // Blends of arm poses can cross the arms or put a hand into the body: push them out.
-  for (int pass = 0; pass < 2; ++pass) {
-    for (size_t f = 0; f < dance.poses.size(); ++f)
-      separate_arms(dance.poses[f], dance.roots[f], skeleton);
-    if (pass == 0) limit_turn_rates(dance.poses, kUpperBodyJoints, kMaxTurnRate / request.fps);
-  }
+  smooth_and_clear_arms(dance, skeleton, request.fps);
   dance.planted = grounder.planted();
   dance.airborne = grounder.airborne();
   dance.max_plant_yaw_error = grounder.max_plant_yaw_error();
