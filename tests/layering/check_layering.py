@@ -4,12 +4,12 @@
     check_layering.py ROOT [ALLOW_LIST]
 
 Rules, over every C++ source and header (.cpp .hpp .h .cc .in):
-  1. nothing under actor/ learner/ evaluator/ monitor/ core/ storage/ idl/ includes a
-     cli/ header: cli/ is the dispatcher, the only layer above the roles;
+  1. nothing under actor/ learner/ evaluator/ monitor/ core/ storage/ synthesis/ plot/ idl/
+     includes a cli/ header: cli/ is the dispatcher, the only layer above the roles;
   2. a role folder (actor, learner, evaluator, monitor) includes no other role's header:
      roles meet on the bus, not in the code;
-  3. core/ includes no idl/, storage/ or role header: the domain code knows no DDS, no
-     SQLite and no process.
+  3. core/ includes no idl/, storage/, synthesis/, plot/ or role header: the domain code
+     knows no DDS, no SQLite, no corpus files and no process.
 ALLOW_LIST names known violations, one a line: `FILE INCLUDE: why it is allowed for now`
 (# starts a comment). A violation not on the list is printed as FILE:LINE: what is wrong and
 makes the exit code 1; an entry that no longer matches a violation is printed as a warning so
@@ -20,7 +20,8 @@ import re
 import sys
 
 ROLES = ("actor", "learner", "evaluator", "monitor")
-CHECKED = ROLES + ("core", "storage", "idl")
+CHECKED = ROLES + ("core", "storage", "synthesis", "plot", "idl")
+BELOW_CORE = ("idl", "storage", "synthesis", "plot")  # what core/ may not include
 SOURCES = (".cpp", ".hpp", ".h", ".cc", ".in")
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 
@@ -34,7 +35,7 @@ def rule_broken(folder, header):
         return f"{folder}/ includes a cli/ header (only cli/ may)"
     if folder in ROLES and top in ROLES and top != folder:
         return f"role {folder}/ includes role {top}/'s header"
-    if folder == "core" and top in ("idl", "storage") + ROLES:
+    if folder == "core" and top in BELOW_CORE + ROLES:
         return f"core/ includes a header of {top}/"
     return None
 

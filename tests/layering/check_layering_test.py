@@ -20,8 +20,9 @@ def main():
         write(root, "actor/a.cpp", '#include "actor/b.hpp"\n#include "core/x.hpp"\n'
               '#include "learner/l.hpp"\n')
         write(root, "core/m/x.hpp", '#include <vector>\n#include "storage/s.hpp"\n'
-              '  #  include <idl/bus/bus.hpp>\n#include "core/y.hpp"\n')
+              '  #  include <idl/bus/bus.hpp>\n#include "core/y.hpp"\n#include "synthesis/c.hpp"\n')
         write(root, "storage/s.cpp", '#include "cli/command.hpp"\n#include "idl/z.hpp"\n')
+        write(root, "synthesis/g.cpp", '#include "cli/command.hpp"\n#include "storage/s.hpp"\n')
         write(root, "learner/l.cpp", '#include "monitor/m.hpp"\n#include "storage/s.hpp"\n')
         write(root, "cli/c.cpp", '#include "learner/l.hpp"\n#include "actor/a.hpp"\n')
         write(root, "core/notes.txt", '#include "cli/ignored.hpp"\n')
@@ -33,8 +34,10 @@ def main():
         ("actor/a.cpp", 3, "role actor/ includes role learner/'s header"),
         ("core/m/x.hpp", 2, "core/ includes a header of storage/"),
         ("core/m/x.hpp", 3, "core/ includes a header of idl/"),
+        ("core/m/x.hpp", 5, "core/ includes a header of synthesis/"),
         ("learner/l.cpp", 1, "role learner/ includes role monitor/'s header"),
         ("storage/s.cpp", 1, "storage/ includes a cli/ header (only cli/ may)"),
+        ("synthesis/g.cpp", 1, "synthesis/ includes a cli/ header (only cli/ may)"),
     ])
     ok = got == want and not errors and allowed == {("storage/s.cpp", "cli/command.hpp"),
                                                     ("core/m/x.hpp", "storage/gone.hpp")}
