@@ -11,8 +11,10 @@
 #include "actor/task_choice.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/motion/edge_frame.hpp"
+#include "core/motion/skeleton.hpp"
 #include "core/nn/random.hpp"
 #include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
@@ -59,6 +61,13 @@ double mean_task_s(double sample_s, double score_s, double published) {
 
 Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
   if (o.threads < 1) return fail("actor: --threads must be at least 1");
+  physics::Scorer scorer;
+  if (!o.imitator.empty()) {  // refused before the actor joins the domain
+    auto imitator =
+        policy::PolicyImitator::load(o.imitator, motion::make_skeleton(scorer.config().height_m));
+    if (!imitator) return std::unexpected(imitator.error());
+    scorer.set_imitator(std::move(*imitator));
+  }
   auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl actor", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
   auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_reader");
@@ -84,7 +93,6 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   const std::string actor_id = wire::process_id();
   const auto started = Clock::now();
   nn::ThreadPool pool(o.threads);
-  physics::Scorer scorer;
   ActorReport report;
   std::optional<msg::Catalog> catalog;
   std::optional<Current> current;

@@ -25,6 +25,9 @@ struct ActorOptions {
   // "finetune": the dance model's fine-tuning (run_actor); "policy": the imitation policy's
   // training (policy_actor.hpp, run_policy_actor).
   std::string job = "finetune";
+  // --imitator FILE: a policy file (dancerl policy train) imitates every sample instead of
+  // the PD tracker (core/policy/policy_imitator.hpp); empty: the PD tracker.
+  std::string imitator;
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")
 };
 

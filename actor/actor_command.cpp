@@ -31,6 +31,9 @@ void add_actor_commands(CLI::App& app) {
   cmd->add_option("--job", o->job, "finetune: sample and score dances; policy: rollouts for the imitation policy")
       ->check(CLI::IsMember({"finetune", "policy"}))
       ->capture_default_str();
+  cmd->add_option(
+      "--imitator", o->imitator,
+      "A policy file (dancerl policy train) scores the samples instead of the PD tracker");
   add_security_options(cmd, o->security, "actor");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_actor_signal);

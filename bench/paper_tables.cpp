@@ -53,6 +53,7 @@
 #include "core/nn/random.hpp"
 #include "core/nn/thread_pool.hpp"
 #include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "evaluator/evaluation.hpp"
 #include "learner/rl_state.hpp"
 #include "storage/corpus/manifest.hpp"
@@ -71,6 +72,7 @@ struct Options {
   double guidance = 2;
   double proj_friction = physics::HumanoidConfig{}.floor_friction;
   std::vector<double> proj_residuals = {physics::ImitatorConfig{}.residual_force_max_bw};
+  std::string imitator;  // a policy file scores (and projects) instead of the PD tracker
 };
 
 // Per-dance values of one row, in the column order below.
@@ -232,6 +234,15 @@ int run(const Options& o) {
   physics::ScoreConfig score_config;
   score_config.features = false;
   physics::Scorer scorer(score_config);
+  // --imitator: the learned policy scores every row and projects "Base w/ Proj"; the rows of
+  // another --proj-residual or --proj-friction stay the PD tracker's (the policy's bounds
+  // are its environment's).
+  if (!o.imitator.empty()) {
+    auto imitator = policy::PolicyImitator::load(o.imitator, scorer.humanoid().skeleton());
+    if (!imitator)
+      return std::fprintf(stderr, "paper_tables: %s\n", imitator.error().message.c_str()), 1;
+    scorer.set_imitator(std::move(*imitator));
+  }
   // One projection per residual bound, each with its own humanoid only when that differs
   // from the scoring one (otherwise the base row's imitation is the projection).
   struct Projection {
@@ -251,7 +262,8 @@ int run(const Options& o) {
       proj_config.imitator.residual_torque_max_bw_h = residual;
       p.scorer.emplace(proj_config);
       char suffix[96];
-      std::snprintf(suffix, sizeof suffix, " (friction %g, residual %g)", o.proj_friction, residual);
+      std::snprintf(suffix, sizeof suffix, " (%sfriction %g, residual %g)",
+                    o.imitator.empty() ? "" : "PD tracker, ", o.proj_friction, residual);
       p.row.name += suffix;
     }
   }
@@ -378,11 +390,13 @@ int run(const Options& o) {
     for (const std::string& c : kPfcParts) md += " | " + cell(row, c);
     md += " |\n";
   }
-  char footer[256];
+  char footer[512];
   std::snprintf(footer, sizeof footer,
                 "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
+                "scored by %s; "
                 "%.0f s of wall time.\n",
                 tracks.size(), o.seeds, o.seconds, o.steps, o.guidance,
+                o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(),
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   md += footer;
   std::fputs(md.c_str(), stdout);
@@ -416,6 +430,9 @@ int main(int argc, char** argv) {
                  "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator; "
                  "repeatable: a projection row for each")
       ->capture_default_str();
+  app.add_option("--imitator", o.imitator,
+                 "A policy file (dancerl policy train) scores every row and projects the base "
+                 "instead of the PD tracker");
   CLI11_PARSE(app, argc, argv);
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;

@@ -33,7 +33,9 @@
 # PAPER_SEEDS (seeds per test track, default 8), PAPER_BETA (the first run's anti-freezing
 # weight; default 0.5, or 1 with PAPER_METHOD=paper) and PAPER_LAUNCH_OPTIONS (more `launch
 # local` options for both runs, e.g. "--seed 2" or "--lr 3e-5"; an option the method or the
-# evaluation (--eval-windows 8 --eval-every 5) already sets is refused as given twice).
+# evaluation (--eval-windows 8 --eval-every 5) already sets is refused as given twice) and
+# PAPER_IMITATOR (a policy file, e.g. models/policy-small.model: the actors, the evaluator and
+# the table score with the learned policy, and it projects "Base w/ Proj"; unset: the PD tracker).
 set -euo pipefail
 build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
@@ -73,13 +75,18 @@ read -r -a extra <<< "${PAPER_LAUNCH_OPTIONS:-}"
 # The held-out evaluation behind the PNG: 8 fixed 5 s windows per test track every 5 versions
 # (the launch's default of 4 rests on a few windows that penetrate a lot).
 eval_options=(--eval-windows 8 --eval-every 5)
+imitator_options=()
+if [ -n "${PAPER_IMITATOR:-}" ]; then
+  [ -f "$PAPER_IMITATOR" ] || { echo "paper_tables: PAPER_IMITATOR: $PAPER_IMITATOR: not found" >&2; exit 2; }
+  imitator_options=(--imitator "$PAPER_IMITATOR")
+fi
 
 echo "== fine-tuning with imitation + anti-freezing rewards (PAPER_METHOD=$method, beta $beta, $iterations iterations)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-anti" --db "$db" \
-  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${extra[@]}"
+  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" "${extra[@]}"
 echo "== fine-tuning without the anti-freezing reward (beta = 0)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-only" --db "$db" \
-  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${extra[@]}"
+  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" "${extra[@]}"
 finetune_end=$(date +%s)
 
 echo "== the table"
@@ -87,7 +94,7 @@ echo "== the table"
   --model "$with_anti=runs/paper-$stamp-imit-anti/learner.state" \
   --model "$without_anti=runs/paper-$stamp-imit-only/learner.state" \
   --proj-residual 0.2 --proj-residual 1 \
-  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md"
+  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md" "${imitator_options[@]}"
 end=$(date +%s)
 
 "$dancerl" plot --db "$db" --metric eval.penetration_rate --metric eval.magnitude \
@@ -107,7 +114,7 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }bench/paper_tables.sh $build $iterations\`;"
+  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
   both="${method_options[*]}${extra[*]:+ ${extra[*]}}"
   echo "Both runs: \`launch local --actors 2 --iterations $iterations${both:+ ${both# }}\`, the first with"

@@ -28,6 +28,7 @@ struct GenerateOptions {
   int steps = 50;
   double guidance = 2.0;
   double eta = 1.0;
+  int start_frame = 0;  // the dance starts at this frame of the music (30 fps)
 };
 
 int run_generate(const GenerateOptions& o) {
@@ -44,8 +45,15 @@ int run_generate(const GenerateOptions& o) {
     return report(Error{"generate: " + ok.error().message});
   const auto ck = learner::load_model(o.checkpoint);
   if (!ck) return report(ck.error());
-  const auto features = music::load_music_features(o.music);
+  auto features = music::load_music_features(o.music);
   if (!features) return report(features.error());
+  if (o.start_frame > 0) {  // the music from that frame on, as an actor's task window
+    if (o.start_frame >= features->frames)
+      return report(Error{o.music + ": --start-frame " + std::to_string(o.start_frame) +
+                          " is past its " + std::to_string(features->frames) + " frames"});
+    features->frames -= o.start_frame;
+    features->values = music::FeatureMatrix(features->values.bottomRows(features->frames));
+  }
   const auto frames = dance::dance_frames(o.music, *features, o.seconds, *ck);
   if (!frames) return report(frames.error());
   const auto dance = dance::sample_dance(*ck, *features, *frames, sampling);
@@ -77,6 +85,10 @@ void add_diffusion_commands(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
+  cmd->add_option("--start-frame", o->start_frame,
+                  "Dance the music from this frame on (30 fps; an RL task's window starts there)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads")
       ->check(CLI::Range(1, cli::kMaxThreads))
       ->capture_default_str();

@@ -29,6 +29,9 @@
 
 #include "cli/command.hpp"
 #include "core/common/number.hpp"
+#include "core/motion/skeleton.hpp"
+#include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/wire/wire.hpp"
@@ -73,6 +76,9 @@ struct LaunchOptions {
   int actor_threads = 1;
   int learner_threads = 2;
   int ddim_steps = 50;
+  // --imitator FILE: the evaluator and every actor score with this policy file instead of
+  // the PD tracker (empty: the PD tracker).
+  std::string imitator;
   // --secure DIR: every role gets it and uses its own identity there; this process is "launch".
   bus::SecurityOptions security{.identity = "launch"};
 };
@@ -224,6 +230,11 @@ int run_local(LaunchOptions o) {
   std::vector<std::string> needed;
   if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
   needed.push_back(o.corpus);
+  if (!o.imitator.empty()) {  // a file that does not fit is refused before any process starts
+    auto imitator = policy::PolicyImitator::load(
+        o.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));
+    if (!imitator) return report(imitator.error());
+  }
   for (const std::string& path : needed)
     if (!std::filesystem::exists(path))
       return report(Error{path + ": not found (the base model comes from `dancerl pretrain`, the corpus "
@@ -274,10 +285,27 @@ int run_local(LaunchOptions o) {
     children.push_back(*c);
     return true;
   };
-  bool ok = start("evaluator", {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
-                                o.corpus, "--eval-every", std::to_string(o.eval_every),
-                                "--exit-after-version", std::to_string(o.iterations),
-                                "--windows-per-track", std::to_string(o.eval_windows)});
+  std::vector<std::string> evaluator_args = {"evaluator",
+                                             "--db",
+                                             o.db,
+                                             "--domain",
+                                             domain,
+                                             "--run",
+                                             o.run,
+                                             "--corpus",
+                                             o.corpus,
+                                             "--eval-every",
+                                             std::to_string(o.eval_every),
+                                             "--exit-after-version",
+                                             std::to_string(o.iterations),
+                                             "--windows-per-track",
+                                             std::to_string(o.eval_windows)};
+  // The evaluator and the actors score with the same imitator.
+  const std::vector<std::string> imitator_args =
+      o.imitator.empty() ? std::vector<std::string>{}
+                         : std::vector<std::string>{"--imitator", o.imitator};
+  evaluator_args.insert(evaluator_args.end(), imitator_args.begin(), imitator_args.end());
+  bool ok = start("evaluator", evaluator_args);
   std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
                                            "--domain", domain, "--state", state_path,
                                            "--samples-per-iter", std::to_string(o.samples_per_iter),
@@ -299,9 +327,12 @@ int run_local(LaunchOptions o) {
   if (o.shuffle_advantages) learner_args.push_back("--shuffle-advantages");
   if (o.rank_advantages) learner_args.push_back("--rank-advantages");
   ok = ok && start("learner", learner_args);
-  for (int i = 0; ok && i < o.actors; ++i)
-    ok = start("actor" + std::to_string(i), {"actor", "--domain", domain, "--run", o.run, "--threads",
-                                             std::to_string(o.actor_threads)});
+  for (int i = 0; ok && i < o.actors; ++i) {
+    std::vector<std::string> actor_args = {
+        "actor", "--domain", domain, "--run", o.run, "--threads", std::to_string(o.actor_threads)};
+    actor_args.insert(actor_args.end(), imitator_args.begin(), imitator_args.end());
+    ok = start("actor" + std::to_string(i), actor_args);
+  }
   auto stop_all = [&](int sig) {
     for (Child& c : children)
       if (c.running) kill(c.pid, sig);
@@ -492,6 +523,9 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--learner-threads", o->learner_threads, "Learner threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
+  local->add_option("--imitator", o->imitator,
+                    "A policy file (dancerl policy train): the actors and the evaluator score with "
+                    "it instead of the PD tracker");
   local->add_option("--secure", o->security.dir,
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
   on_run(local, [o] { return run_local(*o); });

@@ -126,6 +126,7 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   const diffusion::Denoiser<float> denoiser(model.config);
   diffusion::Sampler<float> sampler(denoiser, pool, model.sampler);
   physics::Scorer scorer;
+  if (o.imitator) scorer.set_imitator(o.imitator);
   std::map<std::string, std::pair<double, int>> sums;
   auto add = [&](const std::string& name, double v) {
     sums[name].first += v;

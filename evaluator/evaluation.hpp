@@ -4,11 +4,13 @@
 // (the same at every version), sampled with the version's weights, scored in MuJoCo, and
 // the full metric suite over the set. No DDS here: the evaluator role calls it.
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/common/error.hpp"
 #include "core/nn/thread_pool.hpp"
+#include "core/physics/imitator.hpp"
 #include "idl/rl.h"
 #include "idl/wire/wire.hpp"
 #include "storage/metrics/records.hpp"
@@ -19,6 +21,9 @@ struct EvaluationOptions {
   int windows_per_track = 4;
   uint64_t seed = 7;
   std::string corpus_dir;  // ground truth for Div/FID (test clips); empty: those are skipped
+  // Imitates the samples instead of the PD tracker (a learned policy, core/policy), as the
+  // actors of the run do; null: the PD tracker.
+  std::shared_ptr<const physics::Imitator> imitator;
 };
 
 // Kinetic and geometric features of the corpus's test clips, cut in 5 s windows.

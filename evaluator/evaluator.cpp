@@ -11,6 +11,9 @@
 #include <thread>
 
 #include "core/common/number.hpp"
+#include "core/motion/skeleton.hpp"
+#include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "evaluator/archive_writer.hpp"
 #include "evaluator/evaluation.hpp"
 #include "idl/bus/bus.hpp"
@@ -271,6 +274,14 @@ void finish_report(EvaluatorReport& report, const ArchiveWriter& writer) {
 
 Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atomic<bool>& stop) {
   if (o.db.empty()) return fail("evaluator: --db names the database file");
+  EvaluationOptions evaluation{.windows_per_track = o.windows_per_track,
+                               .corpus_dir = o.corpus_dir};
+  if (!o.imitator.empty()) {
+    auto imitator = policy::PolicyImitator::load(
+        o.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));
+    if (!imitator) return std::unexpected(imitator.error());
+    evaluation.imitator = std::move(*imitator);
+  }
   auto store = metrics_store::MetricsStore::open(o.db);
   if (!store) return std::unexpected(store.error());
   std::optional<GroundTruth> truth;
@@ -296,8 +307,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   if (!status_writer) return std::unexpected(status_writer.error());
 
   ArchiveWriter writer(std::move(*store), o.queue_capacity);
-  EvaluationWorker worker(o.threads, {.windows_per_track = o.windows_per_track, .corpus_dir = o.corpus_dir},
-                          truth ? &*truth : nullptr);
+  EvaluationWorker worker(o.threads, std::move(evaluation), truth ? &*truth : nullptr);
   Intake in(o, writer);
   auto last_flush = Clock::now();
   auto last_beat = Clock::now() - std::chrono::seconds(10);

@@ -34,6 +34,7 @@ struct EvaluatorOptions {
   size_t queue_capacity = 4096;       // records waiting for the file at most (archive_writer.hpp)
   double drain_s = 15;                // at exit: how long a failing file (not a lock) is retried
   double lock_wait_s = 600;           // at exit: how long a locked file is waited for
+  std::string imitator;  // --imitator FILE: a policy file scores (empty: the PD tracker)
   bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
 };
 

@@ -39,6 +39,9 @@ void add_evaluator_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
   cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
+  cmd->add_option(
+      "--imitator", o->imitator,
+      "A policy file (dancerl policy train) scores the evaluation instead of the PD tracker");
   add_security_options(cmd, o->security, "evaluator");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_evaluator_signal);

@@ -4,3 +4,7 @@ dancerl_test(integration_tests SOURCES rl_loop_test.cpp learner_drops_test.cpp a
           policy_job_test.cpp
   DEPS dancerl_metrics_store dancerl_wire dancerl_bus dancerl_common SQLite::SQLite3)
 add_dependencies(integration_tests dancerl)
+# Fine-tuning scored by the shipped imitation policy (launch local --imitator).
+dancerl_test(imitator_run_tests SOURCES imitator_run_test.cpp
+  DEPS dancerl_metrics_store dancerl_common nlohmann_json::nlohmann_json SQLite::SQLite3)
+add_dependencies(imitator_run_tests dancerl)
