@@ -7,7 +7,8 @@
 //                     (the paper's "EDGE w/ Proj"); its r_imit is that of imitating the
 //                     projected motion again; one row per --proj-residual
 //   NAME              each --model NAME=FILE (a learner state or any checkpoint)
-// Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, BAS (the
+// Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, FGD (the
+// foot-ground deviation: the lowest joint's mean distance to the floor, cm), BAS (the
 // track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
 // magnitude of motion, mean r_imit, falls; the means carry their standard error, the
 // penetration rate also its median (a few dances penetrate a lot, most not at all), and the
@@ -76,7 +77,8 @@ struct Options {
 };
 
 // Per-dance values of one row, in the column order below.
-const std::vector<std::string> kColumns = {"penetration_rate", "pfc", "bas", "magnitude", "r_imit"};
+const std::vector<std::string> kColumns = {"penetration_rate", "pfc",   "fgd", "bas",
+                                           "magnitude",        "r_imit"};
 // PFC's parts per dance (core/metrics/foot_contact.hpp): the mean normalised root
 // acceleration a_n, what it is normalised by (max |a|, m/s^2), the mean product of the two
 // feet's horizontal steps m_L m_R (x 10^4, PFC's scale) and the mean horizontal step of the
@@ -361,19 +363,25 @@ int run(const Options& o) {
 
   // The table.
   std::string md;
-  md += "| Method | Penetration rate ↓ | (median) | PFC ↓ | BAS ↑ | Div_k → | Div_g → | Magnitude | mean r_imit ↑ | falls | dances |\n";
-  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "| Method | Penetration rate ↓ | (median) | PFC ↓ | FGD (cm) ↓ | BAS ↑ | Div_k → | Div_g → | "
+      "Magnitude | mean r_imit ↑ | falls | dances |\n";
+  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const Row& row : rows) {
-    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " + median_cell(row, "penetration_rate") +
-          " | " + cell(row, "pfc") + " | " +
-          cell(row, "bas") + " | " + distribution_cell(row, "div_k") + " | " + distribution_cell(row, "div_g") +
-          " | " + cell(row, "magnitude") + " | " + cell(row, "r_imit") + " | " + std::to_string(row.falls) +
-          " | " + std::to_string(row.dances.size()) + " |\n";
+    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " +
+          median_cell(row, "penetration_rate") + " | " + cell(row, "pfc") + " | " +
+          cell(row, "fgd") + " | " + cell(row, "bas") + " | " + distribution_cell(row, "div_k") +
+          " | " + distribution_cell(row, "div_g") + " | " + cell(row, "magnitude") + " | " +
+          cell(row, "r_imit") + " | " + std::to_string(row.falls) + " | " +
+          std::to_string(row.dances.size()) + " |\n";
   }
   // Against the base (rows[1]).
-  md += "\nChange against the base model (means; in brackets the change over the standard error of the "
-        "paired per-dance differences, same track and seed: |t| < 2 is within noise):\n\n"
-        "| Method | Penetration rate | PFC | BAS | Magnitude | mean r_imit |\n| --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "\nChange against the base model (means; in brackets the change over the standard error of "
+      "the "
+      "paired per-dance differences, same track and seed: |t| < 2 is within noise):\n\n"
+      "| Method | Penetration rate | PFC | FGD | BAS | Magnitude | mean r_imit |\n| --- | --- | "
+      "--- | --- | --- | --- | --- |\n";
   const Row& base = rows[1];
   for (size_t i = 2; i < rows.size(); ++i) {
     md += "| " + rows[i].name + " |";

@@ -130,11 +130,11 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   "$dancerl" query --db "$db" eval --csv | python3 -c '
 import csv, sys
 rows = list(csv.DictReader(sys.stdin))
-cols = ["penetration_rate", "pfc", "bas", "magnitude", "mean_r_imit", "mean_r_anti", "div_k", "div_g"]
+cols = ["penetration_rate", "pfc", "fgd", "bas", "magnitude", "mean_r_imit", "mean_r_anti", "div_k", "div_g"]
 print("| run | version | " + " | ".join(cols) + " |")
 print("| --- | --- |" + " --- |" * len(cols))
 for r in rows:
-    print("| " + r["run_id"] + " | " + r["version"] + " | " + " | ".join("%.4g" % float(r[c]) for c in cols) + " |")
+    print("| " + r["run_id"] + " | " + r["version"] + " | " + " | ".join("%.4g" % float(r.get(c) or "nan") for c in cols) + " |")
 '
   echo
   echo "![penetration rate and magnitude over fine-tuning](paper_tables.png)"

@@ -29,6 +29,8 @@ int run_dance(const dance::DanceOptions& options) {
   std::printf("  %-18s %.4f   (faces inside another part per frame; red in the video)\n",
               "penetration", s.penetration_rate);
   std::printf("  %-18s %.4f   (physical foot contact, lower is better)\n", "PFC", s.pfc);
+  std::printf("  %-18s %.4f   (foot-ground deviation: lowest joint to the floor, cm)\n", "FGD",
+              s.fgd);
   std::printf("  %-18s %.4f   (beat alignment)\n", "BAS", s.bas);
   std::printf("  %-18s %.4f   (the simulated humanoid's imitation, eq. 5, max 1)%s\n", "r_imit",
               s.r_imit, s.failed ? "; it fell" : "");

@@ -353,12 +353,15 @@ int run_local(LaunchOptions o) {
         for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
         uint64_t dropped = 0;
         for (const msg::Count& c : it.dropped()) dropped += c.value();
-        std::printf("iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
-                    "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
-                    it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
-                    m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
-                    m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        std::printf(
+            "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, fgd %.3g, "
+            "|g| %.3g%s, "
+            "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
+            it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
+            m["mean_penetration_rate"], m["mean_fgd"], m["grad_norm"],
+            it.skipped() ? " SKIPPED" : "", m["wait_s"], m["gradient_s"],
+            static_cast<unsigned long long>(dropped),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         std::fflush(stdout);
       }
       bool any_failed = false;

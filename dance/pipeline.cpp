@@ -63,6 +63,7 @@ std::string summary_json(const DanceSummary& s) {
   j["beats"] = s.beats;
   j["penetration_rate"] = s.penetration_rate;
   j["pfc"] = s.pfc;
+  j["fgd"] = s.fgd;
   j["bas"] = s.bas;
   j["magnitude"] = s.magnitude;
   j["r_imit"] = s.r_imit;
@@ -127,6 +128,7 @@ Result<DanceSummary> make_dance(const DanceOptions& options, const ProgressFn& p
   s.failed = score->failed;
   s.penetration_rate = metric(*score, "penetration_rate");
   s.pfc = metric(*score, "pfc");
+  s.fgd = metric(*score, "fgd");
   s.bas = metric(*score, "bas");
   s.magnitude = metric(*score, "magnitude");
 

@@ -35,7 +35,7 @@ struct DanceSummary {
   int frames = 0;
   double tempo_bpm = 0;
   int beats = 0;
-  double penetration_rate = 0, pfc = 0, bas = 0, magnitude = 0;
+  double penetration_rate = 0, pfc = 0, fgd = 0, bas = 0, magnitude = 0;
   double r_imit = 0, r_anti = 0;
   bool failed = false;  // the humanoid fell while imitating
   bool video_has_music = false;

@@ -69,6 +69,7 @@ const std::vector<std::pair<std::string, std::string>>& training_metrics() {
       {"iter.mean_r_anti", "r_anti, mean of the iteration's samples (eq. 6)"},
       {"sample.penetration_rate", "penetration rate of the samples"},
       {"sample.pfc", "PFC of the samples"},
+      {"sample.fgd", "foot-ground deviation of the samples (cm)"},
       {"sample.magnitude", "magnitude of motion of the samples"},
       {"sample.failed", "share of samples the humanoid fell on"},
       {"iter.objective", "policy-gradient objective"},
@@ -82,6 +83,7 @@ const std::vector<std::pair<std::string, std::string>>& evaluation_metrics() {
   static const std::vector<std::pair<std::string, std::string>> metrics = {
       {"eval.penetration_rate", "penetration rate (held-out)"},
       {"eval.pfc", "PFC (held-out)"},
+      {"eval.fgd", "foot-ground deviation, cm (held-out)"},
       {"eval.magnitude", "magnitude of motion (held-out)"},
       {"eval.mean_r_imit", "r_imit (held-out)"},
       {"eval.bas", "BAS, beat alignment (held-out)"},

@@ -103,7 +103,7 @@ std::string chart_grid(const std::string& id, const std::vector<Chart>& charts, 
 // Lower is better for these (penetration, foot skating, distance to the data); higher for
 // the rewards, beat alignment, diversity; magnitude has no better side (freezing is low).
 const char* direction(const std::string& metric) {
-  for (const char* lower : {"penetration_rate", "pfc", "fid_k", "fid_g", "fall_rate",
+  for (const char* lower : {"penetration_rate", "pfc", "fgd", "fid_k", "fid_g", "fall_rate",
                             "mean_residual_force", "max_residual_force", "self_contact_force"})
     if (metric == lower) return "lower";
   for (const char* higher :

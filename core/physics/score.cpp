@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/metrics/foot_contact.hpp"
+#include "core/metrics/foot_ground.hpp"
 #include "core/metrics/geometric_features.hpp"
 #include "core/metrics/kinetic_features.hpp"
 #include "core/motion/fk.hpp"
@@ -135,6 +136,9 @@ Result<Score> Scorer::score(const motion::Motion& reference, std::span<const dou
   auto pfc = metrics::physical_foot_contact(kinematics.positions, reference.fps);
   if (!pfc) return std::unexpected(pfc.error());
   m.emplace_back("pfc", pfc->pfc);
+  auto fgd = metrics::foot_ground_deviation(kinematics.positions);
+  if (!fgd) return std::unexpected(fgd.error());
+  m.emplace_back("fgd", fgd->fgd_cm);
   if (!beat_times_s.empty()) {
     const auto beats = metrics::beat_frames_from_times(beat_times_s, reference.fps);
     // BAS is undefined when no beat lies in the clip: the metric is left out then.

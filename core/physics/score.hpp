@@ -11,6 +11,8 @@
 //   penetration_rate        faces inside a non-adjacent part per frame, of the reference
 //                           (core/metrics/penetration.hpp)
 //   pfc                     EDGE's physical foot contact of the reference (foot_contact.hpp)
+//   fgd                     foot-ground deviation of the reference, cm: mean over frames of
+//                           |lowest joint's height - the floor's| (foot_ground.hpp)
 //   bas                     Bailando's beat alignment, only when beats were given and one
 //                           falls inside the clip (beat_alignment.hpp)
 //   magnitude               magnitude of motion of the reference (magnitude.hpp)
