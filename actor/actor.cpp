@@ -61,6 +61,8 @@ double mean_task_s(double sample_s, double score_s, double published) {
 
 Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
   if (o.threads < 1) return fail("actor: --threads must be at least 1");
+  if (auto ok = diffusion::check_foot_guidance(o.foot_guidance); !ok)
+    return fail("actor: " + ok.error().message);
   physics::Scorer scorer;
   if (!o.imitator.empty()) {  // refused before the actor joins the domain
     auto imitator =
@@ -286,7 +288,17 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
         wire::track_features(*track).middleRows(task.start_frame(), config.frames);
     const Matrix<float> music = wire::music_input(current->model, features);
     diffusion::Sampler<float> sampler(*current->denoiser, pool, current->model.sampler);
-    const diffusion::Chain<float> chain = sampler.sample(current->model.params, music, task.seed());
+    diffusion::SampleOptions<float> sample_options;
+    std::optional<diffusion::FootGuidance> guidance;
+    if (o.foot_guidance.weight > 0) {
+      guidance.emplace(motion::make_skeleton(scorer.config().height_m),
+                       current->model.motion_normalizer, o.foot_guidance);
+      sample_options.guide = [&guidance](int, const Matrix<float>& x0, Matrix<float>& dx0) {
+        guidance->prediction_step(x0, dx0);
+      };
+    }
+    const diffusion::Chain<float> chain =
+        sampler.sample(current->model.params, music, task.seed(), sample_options);
     const double sample_s = seconds_since(t_sample);
 
     const auto t_score = Clock::now();
@@ -295,7 +307,11 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     // which is ~2 cm of per-frame jitter of the root and would be scored as foot sliding.
     const motion::RowMatrixXd frames =
         current->model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval());
-    const motion::DecodedFrames decoded = motion::decode(frames, 30.0);
+    motion::DecodedFrames decoded = motion::decode(frames, 30.0);
+    if (o.hold_contacts)  // part of the reward's function of the sample, not of its chain
+      diffusion::hold_contacts(decoded.motion, decoded.contacts,
+                               motion::make_skeleton(scorer.config().height_m),
+                               o.foot_guidance.contact_threshold);
     const auto score = scorer.score(decoded.motion, wire::window_beats(*track, task.start_frame(), config.frames));
     const double score_s = seconds_since(t_score);
     if (!score) {
@@ -323,6 +339,10 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     for (const Matrix<float>& x : chain.latents) latents.insert(latents.end(), x.data(), x.data() + x.size());
     t.latents(std::move(latents));
     t.log_probs(chain.log_probs);
+    std::vector<float> shifts;  // empty without guidance
+    for (const Matrix<float>& s : chain.mean_shifts)
+      shifts.insert(shifts.end(), s.data(), s.data() + s.size());
+    t.mean_shifts(std::move(shifts));
     t.r_imit(score->r_imit);
     t.r_anti(score->r_anti);
     t.r_policy(score->r_policy);

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "idl/bus/security.hpp"
 
 namespace dancerl::actor {
@@ -28,6 +29,11 @@ struct ActorOptions {
   // --imitator FILE: a policy file (dancerl policy train) imitates every sample instead of
   // the PD tracker (core/policy/policy_imitator.hpp); empty: the PD tracker.
   std::string imitator;
+  // The foot-ground guidance of every sample's chain and the contact hold of its dance
+  // (core/diffusion/foot_guidance.hpp); weight 0 and false, the defaults: neither. A guided
+  // chain's trajectory carries its mean shifts, with which the learner replays it exactly.
+  diffusion::FootGuidanceConfig foot_guidance;
+  bool hold_contacts = false;
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")
 };
 

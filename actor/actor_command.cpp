@@ -34,6 +34,11 @@ void add_actor_commands(CLI::App& app) {
   cmd->add_option(
       "--imitator", o->imitator,
       "A policy file (dancerl policy train) scores the samples instead of the PD tracker");
+  cmd->add_option("--fgd-guidance", o->foot_guidance.weight,
+                  "Foot-ground guidance weight of every sample's chain (0: off)")
+      ->capture_default_str();
+  cmd->add_flag("--hold-contacts", o->hold_contacts,
+                "Hold feet still while their predicted contact lasts");
   add_security_options(cmd, o->security, "actor");
   on_run(cmd, [o] {
     std::signal(SIGINT, on_actor_signal);

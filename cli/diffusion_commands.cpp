@@ -29,6 +29,9 @@ struct GenerateOptions {
   double guidance = 2.0;
   double eta = 1.0;
   int start_frame = 0;  // the dance starts at this frame of the music (30 fps)
+  double fgd_guidance = 0;  // diffusion::FootGuidanceConfig::weight
+  double contact_threshold = 0.95;
+  bool hold_contacts = false;
 };
 
 int run_generate(const GenerateOptions& o) {
@@ -40,7 +43,11 @@ int run_generate(const GenerateOptions& o) {
   const dance::SampleOptions sampling{
       .sampler = {.steps = o.steps, .eta = o.eta, .guidance = o.guidance},
       .threads = o.threads,
-      .seed = o.seed};
+      .seed = o.seed,
+      .foot_guidance = {.weight = o.fgd_guidance, .contact_threshold = o.contact_threshold},
+      .hold_contacts = o.hold_contacts};
+  if (auto ok = diffusion::check_foot_guidance(sampling.foot_guidance); !ok)
+    return report(Error{"generate: " + ok.error().message});
   if (auto ok = diffusion::check_sampler_config(sampling.sampler); !ok)
     return report(Error{"generate: " + ok.error().message});
   const auto ck = learner::load_model(o.checkpoint);
@@ -85,6 +92,16 @@ void add_diffusion_commands(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
+  cmd->add_option(
+         "--fgd-guidance", o->fgd_guidance,
+         "Foot-ground guidance weight: steer each step's prediction toward feet on the floor where "
+         "the model's contact labels say a foot is down (0: off)")
+      ->capture_default_str();
+  cmd->add_flag("--hold-contacts", o->hold_contacts,
+                "Hold each foot still (horizontally) while its predicted contact lasts");
+  cmd->add_option("--contact-threshold", o->contact_threshold,
+                  "A contact label above this is a foot down (guidance and hold)")
+      ->capture_default_str();
   cmd->add_option("--start-frame", o->start_frame,
                   "Dance the music from this frame on (30 fps; an RL task's window starts there)")
       ->check(CLI::NonNegativeNumber)

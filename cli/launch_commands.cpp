@@ -29,6 +29,7 @@
 
 #include "cli/command.hpp"
 #include "core/common/number.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/motion/skeleton.hpp"
 #include "core/physics/score.hpp"
 #include "core/policy/policy_imitator.hpp"
@@ -65,6 +66,7 @@ struct LaunchOptions {
   double alpha = 1, beta = 1;  // weights of the imitation and anti-freezing advantages
   double contact_weight = 0;   // learner::LearnerOptions::contact_weight
   double magnitude_weight = 0; // learner::LearnerOptions::magnitude_weight
+  double fgd_weight = 0;       // learner::LearnerOptions::fgd_weight
   std::string anti_freezing = "r_anti";  // learner::LearnerOptions::anti_freezing
   std::string imitation = "r_imit";      // learner::LearnerOptions::imitation
   bool shuffle_advantages = false;       // learner::LearnerOptions::shuffle_advantages
@@ -79,6 +81,9 @@ struct LaunchOptions {
   // --imitator FILE: the evaluator and every actor score with this policy file instead of
   // the PD tracker (empty: the PD tracker).
   std::string imitator;
+  // --fgd-guidance W, --hold-contacts: the actors and the evaluator sample with them.
+  double fgd_guidance = 0;
+  bool hold_contacts = false;
   // --secure DIR: every role gets it and uses its own identity there; this process is "launch".
   bus::SecurityOptions security{.identity = "launch"};
 };
@@ -230,6 +235,8 @@ int run_local(LaunchOptions o) {
   std::vector<std::string> needed;
   if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
   needed.push_back(o.corpus);
+  if (auto ok = diffusion::check_foot_guidance({.weight = o.fgd_guidance}); !ok)
+    return report(Error{"launch: " + ok.error().message});
   if (!o.imitator.empty()) {  // a file that does not fit is refused before any process starts
     auto imitator = policy::PolicyImitator::load(
         o.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));
@@ -301,25 +308,56 @@ int run_local(LaunchOptions o) {
                                              "--windows-per-track",
                                              std::to_string(o.eval_windows)};
   // The evaluator and the actors score with the same imitator.
-  const std::vector<std::string> imitator_args =
-      o.imitator.empty() ? std::vector<std::string>{}
-                         : std::vector<std::string>{"--imitator", o.imitator};
+  std::vector<std::string> imitator_args = o.imitator.empty()
+                                               ? std::vector<std::string>{}
+                                               : std::vector<std::string>{"--imitator", o.imitator};
+  if (o.fgd_guidance != 0)
+    imitator_args.insert(imitator_args.end(), {"--fgd-guidance", shortest_number(o.fgd_guidance)});
+  if (o.hold_contacts) imitator_args.push_back("--hold-contacts");
   evaluator_args.insert(evaluator_args.end(), imitator_args.begin(), imitator_args.end());
   bool ok = start("evaluator", evaluator_args);
-  std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
-                                           "--domain", domain, "--state", state_path,
-                                           "--samples-per-iter", std::to_string(o.samples_per_iter),
-                                           "--samples-per-track", std::to_string(o.samples_per_track),
-                                           "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
-                                           "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
-                                           "--magnitude-weight", shortest_number(o.magnitude_weight),
-                                           "--anti-freezing", o.anti_freezing,
-                                           "--imitation", o.imitation, "--seed", std::to_string(o.seed),
-                                           "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
-                                           "--threads", std::to_string(o.learner_threads),
-                                           "--ddim-steps", std::to_string(o.ddim_steps),
-                                           "--skip-final-steps", std::to_string(o.skip_final_steps),
-                                           "--wait-for-evaluator", kEvaluatorWaitS};
+  std::vector<std::string> learner_args = {
+      "learner",
+      "--run",
+      o.run,
+      "--corpus",
+      o.corpus,
+      "--domain",
+      domain,
+      "--state",
+      state_path,
+      "--samples-per-iter",
+      std::to_string(o.samples_per_iter),
+      "--samples-per-track",
+      std::to_string(o.samples_per_track),
+      "--lr",
+      shortest_number(o.lr),
+      "--alpha",
+      shortest_number(o.alpha),
+      "--beta",
+      shortest_number(o.beta),
+      "--contact-weight",
+      shortest_number(o.contact_weight),
+      "--magnitude-weight",
+      shortest_number(o.magnitude_weight),
+      "--fgd-weight",
+      shortest_number(o.fgd_weight),
+      "--anti-freezing",
+      o.anti_freezing,
+      "--imitation",
+      o.imitation,
+      "--seed",
+      std::to_string(o.seed),
+      "--iterations",
+      std::to_string(o.iterations - static_cast<int>(saved_version)),
+      "--threads",
+      std::to_string(o.learner_threads),
+      "--ddim-steps",
+      std::to_string(o.ddim_steps),
+      "--skip-final-steps",
+      std::to_string(o.skip_final_steps),
+      "--wait-for-evaluator",
+      kEvaluatorWaitS};
   if (o.resume)
     learner_args.push_back("--resume");
   else
@@ -502,6 +540,10 @@ void add_launch_commands(CLI::App& app) {
                     "The learner's weight of a further anti-freezing advantage beyond the paper, from the "
                     "magnitude of motion (beside --anti-freezing's; 0: the paper's method)")
       ->capture_default_str();
+  local
+      ->add_option("--fgd-weight", o->fgd_weight,
+                   "Weight gamma of the learner's FGD advantage (0: the paper's eq. 4)")
+      ->capture_default_str();
   local->add_option("--anti-freezing", o->anti_freezing,
                     "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")
       ->check(CLI::IsMember(learner::anti_freezing_sources()))
@@ -526,6 +568,14 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--learner-threads", o->learner_threads, "Learner threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
+  local
+      ->add_option(
+          "--fgd-guidance", o->fgd_guidance,
+          "Foot-ground guidance weight of the actors' and the evaluator's sampling (0: off)")
+      ->capture_default_str();
+  local->add_flag(
+      "--hold-contacts", o->hold_contacts,
+      "The actors and the evaluator hold feet still while their predicted contact lasts");
   local->add_option("--imitator", o->imitator,
                     "A policy file (dancerl policy train): the actors and the evaluator score with "
                     "it instead of the PD tracker");

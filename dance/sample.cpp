@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "core/motion/edge_frame.hpp"
 #include "core/nn/thread_pool.hpp"
@@ -39,15 +40,25 @@ Result<motion::Motion> sample_dance(const diffusion::Checkpoint& model,
   if (auto ok = diffusion::check_sampler_config(options.sampler); !ok)
     return std::unexpected(ok.error());
   if (options.threads < 1) return fail("--threads must be positive");
+  if (auto ok = diffusion::check_foot_guidance(options.foot_guidance); !ok)
+    return std::unexpected(ok.error());
+  const motion::Skeleton skeleton = motion::make_skeleton();
+  std::optional<diffusion::FootGuidance> guidance;
+  if (options.foot_guidance.weight > 0)
+    guidance.emplace(skeleton, model.normalizer, options.foot_guidance);
   const nn::Matrix<float> raw = features.values.topRows(frames);
   const diffusion::Denoiser<float> denoiser(model.config);
   nn::ThreadPool pool(options.threads);
   diffusion::Sampler<float> sampler(denoiser, pool, options.sampler);
   const auto dance = diffusion::generate_long_dance(
       sampler, model.inference_params(), model.normalizer, diffusion::music_input(model, raw),
-      options.seed, diffusion::kWindowFrames / 2, on_step);
+      options.seed, diffusion::kWindowFrames / 2, on_step, guidance ? &*guidance : nullptr);
   if (!dance) return std::unexpected(dance.error());
-  return motion::decode(*dance, music::kFps).motion;
+  motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
+  if (options.hold_contacts)
+    diffusion::hold_contacts(decoded.motion, decoded.contacts, skeleton,
+                             options.foot_guidance.contact_threshold);
+  return decoded.motion;
 }
 
 }  // namespace dancerl::dance

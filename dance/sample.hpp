@@ -8,6 +8,7 @@
 
 #include "core/common/error.hpp"
 #include "core/diffusion/checkpoint.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/diffusion/long_dance.hpp"
 #include "core/motion/motion.hpp"
 #include "core/music/features.hpp"
@@ -25,6 +26,10 @@ struct SampleOptions {
   diffusion::SamplerConfig sampler{.steps = 50, .eta = 1.0, .guidance = 2.0};
   int threads = 2;
   uint64_t seed = 0;
+  // The method's foot-ground guidance at every denoising step and the contact hold after it
+  // (core/diffusion/foot_guidance.hpp); weight 0 and false: neither.
+  diffusion::FootGuidanceConfig foot_guidance;
+  bool hold_contacts = false;
 };
 
 // The first `frames` frames of the music, danced (frames x 30 fps).

@@ -1,6 +1,7 @@
 #include "evaluator/evaluation.hpp"
 
 #include <map>
+#include <optional>
 
 #include "core/diffusion/sampler.hpp"
 #include "core/metrics/distribution.hpp"
@@ -127,6 +128,15 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   diffusion::Sampler<float> sampler(denoiser, pool, model.sampler);
   physics::Scorer scorer;
   if (o.imitator) scorer.set_imitator(o.imitator);
+  const motion::Skeleton skeleton = motion::make_skeleton(scorer.config().height_m);
+  std::optional<diffusion::FootGuidance> guidance;
+  diffusion::SampleOptions<float> sample_options{.record_latents = false};
+  if (o.foot_guidance.weight > 0) {
+    guidance.emplace(skeleton, model.motion_normalizer, o.foot_guidance);
+    sample_options.guide = [&guidance](int, const Matrix<float>& x0, Matrix<float>& dx0) {
+      guidance->prediction_step(x0, dx0);
+    };
+  }
   std::map<std::string, std::pair<double, int>> sums;
   auto add = [&](const std::string& name, double v) {
     sums[name].first += v;
@@ -135,10 +145,14 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   std::vector<motion::Motion> generated;
   for (const Item& item : items) {
     const Matrix<float> features = wire::track_features(*item.track).middleRows(item.start, frames);
-    const diffusion::Chain<float> chain = sampler.sample(
-        model.params, wire::music_input(model, features), item.seed, {.record_latents = false});
-    const motion::DecodedFrames decoded = motion::decode(
-        model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval()), 30.0);  // as the actors score
+    const diffusion::Chain<float> chain =
+        sampler.sample(model.params, wire::music_input(model, features), item.seed, sample_options);
+    motion::DecodedFrames decoded =
+        motion::decode(model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval()),
+                       30.0);  // as the actors score
+    if (o.hold_contacts)
+      diffusion::hold_contacts(decoded.motion, decoded.contacts, skeleton,
+                               o.foot_guidance.contact_threshold);
     auto score = scorer.score(decoded.motion, wire::window_beats(*item.track, item.start, frames));
     if (!score) return std::unexpected(score.error());
     add("mean_r_imit", score->r_imit);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/nn/thread_pool.hpp"
 #include "core/physics/imitator.hpp"
 #include "idl/rl.h"
@@ -24,6 +25,9 @@ struct EvaluationOptions {
   // Imitates the samples instead of the PD tracker (a learned policy, core/policy), as the
   // actors of the run do; null: the PD tracker.
   std::shared_ptr<const physics::Imitator> imitator;
+  // Sampled as the run's actors sample (core/diffusion/foot_guidance.hpp; off by default).
+  diffusion::FootGuidanceConfig foot_guidance;
+  bool hold_contacts = false;
 };
 
 // Kinetic and geometric features of the corpus's test clips, cut in 5 s windows.

@@ -274,8 +274,12 @@ void finish_report(EvaluatorReport& report, const ArchiveWriter& writer) {
 
 Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atomic<bool>& stop) {
   if (o.db.empty()) return fail("evaluator: --db names the database file");
+  if (auto ok = diffusion::check_foot_guidance(o.foot_guidance); !ok)
+    return fail("evaluator: " + ok.error().message);
   EvaluationOptions evaluation{.windows_per_track = o.windows_per_track,
-                               .corpus_dir = o.corpus_dir};
+                               .corpus_dir = o.corpus_dir,
+                               .foot_guidance = o.foot_guidance,
+                               .hold_contacts = o.hold_contacts};
   if (!o.imitator.empty()) {
     auto imitator = policy::PolicyImitator::load(
         o.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "idl/bus/security.hpp"
 
 namespace dancerl::evaluator {
@@ -35,6 +36,8 @@ struct EvaluatorOptions {
   double drain_s = 15;                // at exit: how long a failing file (not a lock) is retried
   double lock_wait_s = 600;           // at exit: how long a locked file is waited for
   std::string imitator;  // --imitator FILE: a policy file scores (empty: the PD tracker)
+  diffusion::FootGuidanceConfig foot_guidance;  // --fgd-guidance: sample as the actors do
+  bool hold_contacts = false;                   // --hold-contacts
   bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
 };
 

@@ -40,6 +40,12 @@ void add_evaluator_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("-v,--verbose", o->verbose, "Log every evaluation");
   cmd->add_option(
+         "--fgd-guidance", o->foot_guidance.weight,
+         "Foot-ground guidance weight of the evaluation's sampling, as the actors' (0: off)")
+      ->capture_default_str();
+  cmd->add_flag("--hold-contacts", o->hold_contacts,
+                "Hold feet still while their predicted contact lasts");
+  cmd->add_option(
       "--imitator", o->imitator,
       "A policy file (dancerl policy train) scores the evaluation instead of the PD tracker");
   add_security_options(cmd, o->security, "evaluator");

@@ -1,6 +1,7 @@
 #pragma once
 // Per-track reward normalization (the paper's eq. 3; DDPO's PerPromptStatTracker):
-//   A_i = clip((r_i - mu_i(c)) / (sigma_i(c) + 1e-6), -5, 5),  i in {imit, anti},
+//   A_i = clip((r_i - mu_i(c)) / (sigma_i(c) + 1e-6), -5, 5),  i in {imit, anti} (and FGD,
+//   the method's published version: r_FGD = -fgd, gamma in its eq. 4; LearnerOptions::fgd_weight),
 // with mu, sigma over a buffer of the last `buffer` rewards of track c (this batch's
 // included). Until a track's buffer holds `min_count` rewards, the statistics of the whole
 // current batch stand in for it. Stateful across iterations; saved with the learner.

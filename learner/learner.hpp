@@ -45,6 +45,11 @@ struct LearnerOptions {
   // adds a second anti-freezing term beside A_anti (which --anti-freezing makes of eq. 6 by
   // default), for experiments that mix the two. 0, the default, is the paper's method.
   double magnitude_weight = 0.0;
+  // Weight of the FGD advantage of the method's published version (gamma of its eq. 4:
+  // alpha A_imit + beta A_anti + gamma A_FGD): A_FGD normalized per track like the other two
+  // from minus the sample's fgd metric (the lowest joint's mean distance to the floor, cm).
+  // 0, the default, leaves the paper's eq. 4 as it is.
+  double fgd_weight = 0.0;
   // What A_anti is normalized from: "r_anti", the actor's eq. 6 (the paper's, the default),
   // or, for experiments, a per-sample metric every trajectory carries: "r_anti_velocity"
   // (eq. 6 without its acceleration part) or "magnitude" (the magnitude-of-motion metric,

@@ -58,6 +58,11 @@ void add_learner_commands(CLI::App& app) {
                   "Weight of a further anti-freezing advantage beyond the paper, from the magnitude of motion "
                   "(beside --anti-freezing's; 0: the paper's method)")
       ->capture_default_str();
+  cmd->add_option("--fgd-weight", o->fgd_weight,
+                  "Weight gamma of the FGD advantage (minus the foot-ground deviation, per-track "
+                  "normalized; "
+                  "0: the paper's eq. 4)")
+      ->capture_default_str();
   cmd->add_option("--anti-freezing", o->anti_freezing,
                   "What the anti-freezing advantage is made of: r_anti (eq. 6), or for experiments "
                   "r_anti_velocity (eq. 6 without acceleration) or magnitude (mean absolute change)")

@@ -11,8 +11,8 @@ namespace dancerl::learner {
 
 namespace {
 constexpr std::array<char, 8> kMagic = {'D', 'N', 'C', 'R', 'L', 'S', 'T', '\0'};
-constexpr uint32_t kFormat =
-    4;  // 3: no learner id; 2: no magnitude tracker either; 1: no contact tracker
+constexpr uint32_t kFormat = 5;  // 4: no FGD tracker; 3: no learner id either; 2: no magnitude
+                                 // tracker either; 1: no contact tracker
 constexpr uint32_t kMaxString = 1 << 16;
 
 bool get_string(ByteReader& r, std::string& s) {
@@ -59,6 +59,7 @@ Status save_rl_state(const std::string& path, const RlState& s) {
   put_buffers(w, s.contact_buffers);
   put_buffers(w, s.magnitude_buffers);
   w.put<uint64_t>(s.learner_id);
+  put_buffers(w, s.fgd_buffers);
   w.put<uint32_t>(crc32(w.bytes()));
   return write_file_atomic(path, w.bytes());
 }
@@ -95,6 +96,8 @@ Result<RlState> load_rl_state(const std::string& path) {
     return fail_file(path, "truncated reward statistics");
   if (format >= 4) s.learner_id = r.get<uint64_t>();
   if (!r.ok()) return fail_file(path, "truncated learner id");
+  if (format >= 5 && !get_buffers(r, s.fgd_buffers))
+    return fail_file(path, "truncated FGD statistics");
   if (r.remaining() != 0) return fail_file(path, "unexpected trailing bytes");
   return s;
 }

@@ -4,8 +4,9 @@
 //   magic "DNCRLST\0" | u32 format (4) | run id (u32 n, bytes) | u64 seed | u32 version
 //   | u32 n | diffusion checkpoint bytes (config, normalizers, params, Adam; step = version)
 //   | 4 trackers (imit, anti, contact, magnitude): u32 tracks, per track: id (u32 n, bytes),
-//     u32 k, f64 r[k] | u64 learner id (read still: format 3 without the learner id, format 2
-//     without the magnitude tracker either, format 1 without the contact tracker either)
+//     u32 k, f64 r[k] | u64 learner id | the FGD tracker, as the others (read still: format 4
+//     without the FGD tracker, format 3 without the learner id either, format 2 without the
+//     magnitude tracker either, format 1 without the contact tracker either)
 //   | u32 CRC-32 of every byte before it.
 
 #include <cstdint>
@@ -26,6 +27,7 @@ struct RlState {
   std::map<std::string, std::deque<double>> imit_buffers, anti_buffers;
   std::map<std::string, std::deque<double>> contact_buffers;    // LearnerOptions::contact_weight
   std::map<std::string, std::deque<double>> magnitude_buffers;  // LearnerOptions::magnitude_weight
+  std::map<std::string, std::deque<double>> fgd_buffers;        // LearnerOptions::fgd_weight
   // Weights::learner_id: drawn when the run starts (0 in a state of format 3: a resumed
   // learner draws one then), kept across --resume.
   uint64_t learner_id = 0;

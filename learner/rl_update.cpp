@@ -44,6 +44,13 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
     chain.timesteps = grid;
     chain.latents.assign(steps + 1, Matrix<T>(s_count * frames, model.config().motion_channels));
     chain.log_probs.assign(steps * static_cast<size_t>(s_count), 0.0);
+    // A guided sample's chain replays with its mean shifts (the others' are 0).
+    const bool guided = std::any_of(samples.begin() + static_cast<std::ptrdiff_t>(begin),
+                                    samples.begin() + static_cast<std::ptrdiff_t>(end),
+                                    [](const Sample& s) { return !s.mean_shifts.empty(); });
+    if (guided)
+      chain.mean_shifts.assign(steps,
+                               Matrix<T>::Zero(s_count * frames, model.config().motion_channels));
     Matrix<T> music(s_count * frames, model.config().music_channels);
     std::vector<double> chunk_advantages;
     for (size_t i = begin; i < end; ++i) {
@@ -53,6 +60,8 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
         chain.latents[k].middleRows(row, frames) = s.latents[k].template cast<T>();
       for (size_t k = 0; k < steps; ++k)
         chain.log_probs[k * static_cast<size_t>(s_count) + (i - begin)] = s.log_probs[k];
+      for (size_t k = 0; k < s.mean_shifts.size() && guided; ++k)
+        chain.mean_shifts[k].middleRows(row, frames) = s.mean_shifts[k].template cast<T>();
       music.middleRows(row, frames) = s.music.template cast<T>();
       chunk_advantages.push_back(advantages[i]);
     }

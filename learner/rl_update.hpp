@@ -2,11 +2,11 @@
 // The learner's policy-gradient step (the paper's eq. 4; DDPO without importance ratios,
 // since every sample comes from the current weights):
 //   J = (1/B) sum_s A_s sum_k log p_theta(x_{k+1,s} | x_{k,s}, c_s),
-//   A_s = alpha A_imit,s + beta A_anti,s   (per-track normalized, advantage.hpp)
+//   A_s = alpha A_imit,s + beta A_anti,s (+ gamma A_FGD,s)   (per-track normalized, advantage.hpp)
 // The gradient of J over every denoising step of every sample is accumulated, then one
 // clipped AdamW step on L = -J. Beyond the paper, `skip_final_steps` leaves a chain's last
-// steps out of the sum over k (LearnerOptions::skip_final_steps says why). Samples are replayed in chunks (one ParallelDenoiser batch
-// of `chunk` chains) to bound memory.
+// steps out of the sum over k (LearnerOptions::skip_final_steps says why). Samples are replayed in
+// chunks (one ParallelDenoiser batch of `chunk` chains) to bound memory.
 
 #include <cstdint>
 #include <span>
@@ -27,6 +27,7 @@ struct Sample {
   std::string track_id;
   std::vector<Matrix<float>> latents;  // (K+1) of (F x 151): x_T .. x_0
   std::vector<double> log_probs;       // (K) as the actor recorded them
+  std::vector<Matrix<float>> mean_shifts;  // (K) of (F x 151): its guidance's, or empty
   Matrix<float> music;                 // (F x 35) the model's input (normalized)
   double r_imit = 0;
   double r_anti = 0;

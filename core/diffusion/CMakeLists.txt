@@ -3,5 +3,5 @@
 dancerl_library(dancerl_diffusion
   SOURCES schedule.cpp ddim_step.cpp denoiser.cpp parallel_denoiser.cpp
           frame_kinematics.cpp loss.cpp training.cpp sampler.cpp checkpoint.cpp
-          long_dance.cpp
+          long_dance.cpp foot_guidance.cpp
   DEPS dancerl_common dancerl_nn dancerl_motion)

@@ -76,7 +76,8 @@ Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
                                                 nn::ParamsView<float> params,
                                                 const motion::MinMaxNormalizer& normalizer,
                                                 const Matrix<float>& music, uint64_t seed,
-                                                Index hop, const StepCallback& on_step) {
+                                                Index hop, const StepCallback& on_step,
+                                                const FootGuidance* guidance) {
   const DenoiserConfig& config = sampler.denoiser().config();
   if (music.cols() != config.music_channels)
     return fail("music features have " + std::to_string(music.cols()) + " channels, the model " +
@@ -99,6 +100,10 @@ Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
     if (step + 1 < steps) copy_overlaps(x_prev, *layout);
     if (on_step) on_step(step + 1, steps);
   };
+  if (guidance != nullptr)
+    options.guide = [guidance](int, const Matrix<float>& x0, Matrix<float>& dx0) {
+      guidance->prediction_step(x0, dx0);
+    };
   const Chain<float> chain = sampler.sample(params, windows, seed, options);
   const motion::RowMatrixXd denormalized =
       normalizer.denormalize(motion::RowMatrixXd(chain.x0_hat.cast<double>()));

@@ -12,6 +12,7 @@
 #include <functional>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/motion/normalizer.hpp"
 
@@ -48,12 +49,14 @@ motion::RowMatrixXd stitch_windows(const motion::RowMatrixXd& windows, const Win
 // denormalized EDGE frames (frames x 151), the windows' final clamped predictions stitched.
 // Music with a non-finite value or of the wrong width is an error, not a crash. `on_step`,
 // when set, hears (steps done, steps in all) after each denoising step (a progress bar).
+// `guidance`, when given, steers every window's prediction at every step (foot_guidance.hpp).
 using StepCallback = std::function<void(int done, int total)>;
 Result<motion::RowMatrixXd> generate_long_dance(Sampler<float>& sampler,
                                                 nn::ParamsView<float> params,
                                                 const motion::MinMaxNormalizer& normalizer,
                                                 const Matrix<float>& music, uint64_t seed,
                                                 Index hop = kWindowFrames / 2,
-                                                const StepCallback& on_step = {});
+                                                const StepCallback& on_step = {},
+                                                const FootGuidance* guidance = nullptr);
 
 }  // namespace dancerl::diffusion

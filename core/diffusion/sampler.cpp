@@ -151,6 +151,13 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
     const Matrix<T>& current = options.record_latents ? chain.latents[static_cast<size_t>(k)] : x_t;
     guided_prediction(params, current, t);
     step_mean(c, current);
+    if (options.guide) {
+      options.guide(k, x0_, guide_step_);
+      Matrix<T> shift = static_cast<T>(c.c_x0) * guide_step_;
+      mean_ += shift;
+      if (options.record_latents) chain.mean_shifts.push_back(std::move(shift));
+      if (k + 1 == config_.steps) x0_ += guide_step_;
+    }
     fill_normal(z, seed, kFirstStepStream + static_cast<uint64_t>(k));
     Matrix<T>& x_prev =
         options.record_latents ? chain.latents[static_cast<size_t>(k) + 1] : chain.latents[1];
@@ -178,6 +185,8 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
   DANCERL_NN_CHECK(0 <= steps.begin && steps.begin <= end && end <= config_.steps, "step range");
   DANCERL_NN_CHECK(chain.timesteps == grid_, "chain from another DDIM grid");
   DANCERL_NN_CHECK(chain.latents.size() == grid_.size(), "chain latents");
+  DANCERL_NN_CHECK(chain.mean_shifts.empty() || chain.mean_shifts.size() + 1 == grid_.size(),
+                   "chain mean shifts");
   encode(params, music);
   DANCERL_NN_CHECK(chain.sequences == sequences_ && chain.latents[0].rows() == music.rows(),
                    "chain and music of different sizes");
@@ -199,6 +208,8 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
     const Matrix<T>& x_prev = chain.latents[static_cast<size_t>(k) + 1];
     guided_prediction(params, x_t, t);
     step_mean(c, x_t);
+    if (!chain.mean_shifts.empty())
+      mean_ += chain.mean_shifts[static_cast<size_t>(k)];  // the stored guidance
     append_log_probs(c, x_prev, log_probs);
     if (grads == nullptr) continue;
 

@@ -55,6 +55,12 @@ struct SampleOptions {
   // false keeps only x_T and x_0 in Chain::latents (long dances: the chain of a 3-minute
   // dance would be hundreds of MB); such a chain cannot be replayed.
   bool record_latents = true;
+  // Guidance of the prediction (foot_guidance.hpp): given step k's clamped x0 (S*F x 151),
+  // writes the prediction's step dx0 (same shape). The mean becomes mean + c_x0 dx0 (the DDIM
+  // mean of x0 + dx0), x_prev is drawn around it and its log-probability taken under it; the
+  // shift is kept in Chain::mean_shifts (with record_latents) so the chain replays exactly,
+  // and Chain::x0_hat is the last step's x0 + dx0.
+  std::function<void(int step, const Matrix<T>& x0, Matrix<T>& dx0)> guide;
 };
 
 // Steps begin .. end - 1 of a chain (end -1: to its last step). The learner's gradient may
@@ -75,6 +81,11 @@ struct Chain {
   std::vector<double> log_probs;   // (steps * S): log p(latents[k+1] | latents[k]) of
                                    // sequence s at [k * S + s]; empty when eta = 0
   Matrix<T> x0_hat;                // (S*F x 151) the last step's clamped guided prediction
+                                   // (plus SampleOptions::guide's step when guided)
+  // (steps) of (S*F x 151): c_x0 dx0 that SampleOptions::guide added to step k's mean, or
+  // empty (no guidance). Replaying a chain adds them to the recomputed means: the policy of
+  // a guided chain is N(mean_theta(x_t) + shift_k, sigma_k^2 I), the shift being data.
+  std::vector<Matrix<T>> mean_shifts;
 
   int steps() const { return static_cast<int>(timesteps.size()) - 1; }
   double log_prob(int step, Index sequence) const {
@@ -135,6 +146,7 @@ class Sampler {
   Matrix<T> x0_;               // (S*F x 151) clamped
   Matrix<T> mean_;             // (S*F x 151)
   Matrix<T> d_x0_;             // (S*F x 151)
+  Matrix<T> guide_step_;       // (S*F x 151) SampleOptions::guide's dx0
   Matrix<T> d_batch_;          // (passes*S*F x 151)
   nn::WorkerGradients<T> worker_grads_;
   nn::Buffer<T> reduced_;

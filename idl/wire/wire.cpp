@@ -73,6 +73,8 @@ uint32_t trajectory_checksum(const msg::Trajectory& t) {
   crc.add(std::span<const float>(t.latents()));
   crc.add(std::span<const double>(t.log_probs()));
   for (const double r : {t.r_imit(), t.r_anti(), t.r_policy()}) crc.add_value(r);
+  if (!t.mean_shifts().empty())
+    crc.add(std::span<const float>(t.mean_shifts()));  // guided chains only
   return crc.value();
 }
 
@@ -207,18 +209,26 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
     return Refusal{"wrong_run", what + ": run '" + t.run_id() + "', expected '" + run_id + "'"};
   if (t.latents().size() > max_floats)
     return Refusal{"oversized", what + ": " + std::to_string(t.latents().size()) + " latent values"};
+  if (t.mean_shifts().size() > max_floats)
+    return Refusal{"oversized",
+                   what + ": " + std::to_string(t.mean_shifts().size()) + " mean shifts"};
   if (t.steps() != ddim_steps || t.frames() != config.frames ||
       t.channels() != config.motion_channels ||
-      t.latents().size() != static_cast<size_t>(ddim_steps + 1) * static_cast<size_t>(config.frames) *
+      t.latents().size() != static_cast<size_t>(ddim_steps + 1) *
+                                static_cast<size_t>(config.frames) *
                                 static_cast<size_t>(config.motion_channels) ||
-      t.log_probs().size() != static_cast<size_t>(ddim_steps))
+      t.log_probs().size() != static_cast<size_t>(ddim_steps) ||
+      (!t.mean_shifts().empty() &&
+       t.mean_shifts().size() != static_cast<size_t>(ddim_steps) *
+                                     static_cast<size_t>(config.frames) *
+                                     static_cast<size_t>(config.motion_channels)))
     return Refusal{"shape", what + ": " + std::to_string(t.steps()) + " steps x " +
                                 std::to_string(t.frames()) + " x " + std::to_string(t.channels()) +
                                 " with " + std::to_string(t.latents().size()) + " latent values and " +
                                 std::to_string(t.log_probs().size()) + " log-probs"};
   if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
-  if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !std::isfinite(t.r_imit()) ||
-      !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
+  if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !all_finite(t.mean_shifts()) ||
+      !std::isfinite(t.r_imit()) || !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
     return Refusal{"nan", what + ": a non-finite latent, log-prob or reward"};
   return std::nullopt;
 }
@@ -229,6 +239,19 @@ std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& t) {
   for (long k = 0; k <= t.steps(); ++k) {
     Matrix<float> m(t.frames(), t.channels());
     std::memcpy(m.data(), t.latents().data() + static_cast<size_t>(k) * per, per * sizeof(float));
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+std::vector<Matrix<float>> trajectory_mean_shifts(const msg::Trajectory& t) {
+  std::vector<Matrix<float>> out;
+  if (t.mean_shifts().empty()) return out;
+  const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
+  for (long k = 0; k < t.steps(); ++k) {
+    Matrix<float> m(t.frames(), t.channels());
+    std::memcpy(m.data(), t.mean_shifts().data() + static_cast<size_t>(k) * per,
+                per * sizeof(float));
     out.push_back(std::move(m));
   }
   return out;

@@ -81,6 +81,8 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const
 
 // The latents of a checked trajectory: (K+1) of (F x C).
 std::vector<Matrix<float>> trajectory_latents(const msg::Trajectory& trajectory);
+// Its guidance's mean shifts: K of (F x C), or none (an unguided chain).
+std::vector<Matrix<float>> trajectory_mean_shifts(const msg::Trajectory& trajectory);
 
 // The beats of a track inside frames [start, start + frames) at 30 fps, in seconds from the
 // window's start (what the scorer's BAS takes).

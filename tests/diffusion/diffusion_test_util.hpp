@@ -6,10 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 #include <string>
 
 #include "core/diffusion/denoiser.hpp"
+#include "core/diffusion/sampler.hpp"
 #include "core/motion/edge_frame.hpp"
 #include "core/motion/normalizer.hpp"
 #include "core/nn/random.hpp"
@@ -97,6 +99,26 @@ inline TensorCheck check_sampled_gradient(const nn::ParamLayout& layout, Buffer<
         << checks[t].name << " (max |g| " << checks[t].largest << ")";
     if (checks[t].error >= worst.error) worst = checks[t];
   }
+  return worst;
+}
+
+// Sampler::log_prob_gradient of J = sum_i A_(i % S) log p_i (the recorded chain replayed,
+// its mean shifts included) against central differences of J, `per_tensor` entries of each
+// tensor; prints and returns the worst.
+inline TensorCheck check_chain_gradient(Sampler<double>& sampler, const nn::ParamLayout& layout,
+                                        Buffer<double>& params, const Chain<double>& chain,
+                                        const Md& music, const std::vector<double>& advantages) {
+  auto objective = [&] {
+    const std::vector<double> lp = sampler.log_probs(params, chain, music);
+    double j = 0;
+    for (size_t i = 0; i < lp.size(); ++i) j += advantages[i % advantages.size()] * lp[i];
+    return j;
+  };
+  Buffer<double> grads = layout.zeros<double>();
+  sampler.log_prob_gradient(params, chain, music, advantages, grads);
+  const auto worst = check_sampled_gradient(layout, params, grads, objective, /*per_tensor=*/4,
+                                            /*tolerance=*/1e-5);
+  std::printf("  worst tensor %s: relative error %.2e\n", worst.name.c_str(), worst.error);
   return worst;
 }
 

@@ -199,17 +199,7 @@ TEST(Sampler, LogProbGradientMatchesFiniteDifferences) {
               static_cast<long>(chain.x0_hat.size()));
   EXPECT_GT(clamped, chain.x0_hat.size() / 10);
   EXPECT_LT(clamped, 9 * chain.x0_hat.size() / 10);
-  auto objective = [&] {
-    const std::vector<double> lp = sampler.log_probs(params, chain, music);
-    double j = 0;
-    for (size_t i = 0; i < lp.size(); ++i) j += advantages[i % 2] * lp[i];
-    return j;
-  };
-  Buffer<double> grads = model.layout().zeros<double>();
-  sampler.log_prob_gradient(params, chain, music, advantages, grads);
-  const auto worst = testing::check_sampled_gradient(model.layout(), params, grads, objective,
-                                                     /*per_tensor=*/4, /*tolerance=*/1e-5);
-  std::printf("  worst tensor %s: relative error %.2e\n", worst.name.c_str(), worst.error);
+  testing::check_chain_gradient(sampler, model.layout(), params, chain, music, advantages);
 }
 
 }  // namespace

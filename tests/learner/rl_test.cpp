@@ -401,14 +401,15 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     v.insert(v.end(), c, c + 4);
     return v;
   };
-  // Format 3 is format 4 without the learner id (u64).
+  // Format 4 is format 5 without the last (FGD) tracker, format 3 without the learner id (u64)
+  // either.
   auto as_format = [&](uint32_t format) {
     const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
-    const long cut = (format >= 4 ? 0 : 8) + 4 * trackers_cut;
+    const long cut = (format >= 5 ? 0 : 4) + (format >= 4 ? 0 : 8) + 4 * trackers_cut;
     return with_format_and_crc(std::vector<std::byte>(bytes->begin(), bytes->end() - 4 - cut),
                                format);
   };
-  for (const uint32_t format : {1u, 2u, 3u}) {
+  for (const uint32_t format : {1u, 2u, 3u, 4u}) {
     ASSERT_TRUE(write_file_atomic(path, as_format(format)).has_value());
     const auto old = load_rl_state(path);
     ASSERT_TRUE(old.has_value()) << "format " << format << ": " << old.error().message;
@@ -416,7 +417,10 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     EXPECT_EQ(old->imit_buffers.at("t01"), s.imit_buffers.at("t01"));
     EXPECT_TRUE(old->contact_buffers.empty());
     EXPECT_TRUE(old->magnitude_buffers.empty());
-    EXPECT_EQ(old->learner_id, 0u);  // a resumed learner draws one
+    EXPECT_TRUE(old->fgd_buffers.empty());
+    if (format < 4) {
+      EXPECT_EQ(old->learner_id, 0u);  // a resumed learner draws one
+    }
   }
   // A format-2 file read as format 3 lacks the last tracker.
   {
@@ -452,6 +456,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   s.anti_buffers["t01"] = {3.0};
   s.contact_buffers["t02"] = {-0.125, -0.5};
   s.magnitude_buffers["t03"] = {0.375};
+  s.fgd_buffers["t04"] = {-2.5, -0.75};
   s.learner_id = 0xfedcba9876543210ULL;
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   const auto loaded = load_rl_state(path);
@@ -464,6 +469,7 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   EXPECT_EQ(loaded->anti_buffers.at("t01"), s.anti_buffers.at("t01"));
   EXPECT_EQ(loaded->contact_buffers, s.contact_buffers);
   EXPECT_EQ(loaded->magnitude_buffers, s.magnitude_buffers);
+  EXPECT_EQ(loaded->fgd_buffers, s.fgd_buffers);
   EXPECT_EQ(loaded->learner_id, s.learner_id);
 
   auto bytes = read_file_bytes(path);

@@ -1,0 +1,119 @@
+#include "core/diffusion/foot_guidance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/common/number.hpp"
+#include "core/motion/fk.hpp"
+
+namespace dancerl::diffusion {
+
+namespace {
+
+// The first 4 channels of an EDGE frame are the contact labels of kContactJoints.
+constexpr int kContactChannels = 4;
+
+}  // namespace
+
+Status check_foot_guidance(const FootGuidanceConfig& c) {
+  if (!(c.weight >= 0 && c.weight <= kMaxFootGuidance))
+    return fail("the foot-ground guidance weight must be within [0, " +
+                shortest_number(kMaxFootGuidance) + "], got " + shortest_number(c.weight));
+  if (!(c.contact_threshold > 0 && c.contact_threshold < 1))
+    return fail("the contact threshold must be within (0, 1), got " +
+                shortest_number(c.contact_threshold));
+  return {};
+}
+
+FootGuidance::FootGuidance(const motion::Skeleton& skeleton,
+                           const motion::MinMaxNormalizer& normalizer,
+                           const FootGuidanceConfig& config)
+    : normalizer_(normalizer), config_(config), kinematics_(skeleton) {
+  // Rest-pose heights above the soles: the offsets summed along each joint's chain.
+  std::array<double, motion::kNumJoints> z{};
+  for (int j = 0; j < motion::kNumJoints; ++j)
+    z[static_cast<size_t>(j)] =
+        skeleton.offsets(j, 2) +
+        (motion::kParents[static_cast<size_t>(j)] < 0
+             ? 0.0
+             : z[static_cast<size_t>(motion::kParents[static_cast<size_t>(j)])]);
+  for (size_t i = 0; i < standing_.size(); ++i)
+    standing_[i] = z[static_cast<size_t>(motion::kContactJoints[i])];
+}
+
+double FootGuidance::energy(const nn::Matrix<float>& x0) const {
+  const motion::RowMatrixXd frames =
+      normalizer_.denormalize(motion::RowMatrixXd(x0.cast<double>()));
+  typename FrameKinematics<double>::Workspace ws;
+  const nn::Matrix<double>& positions = kinematics_.forward(frames, ws);
+  double g = 0;
+  for (Index f = 0; f < frames.rows(); ++f)
+    for (int i = 0; i < kContactChannels; ++i)
+      if (frames(f, i) > config_.contact_threshold) {
+        const double h = positions(f, 3 * motion::kContactJoints[static_cast<size_t>(i)] + 2) -
+                         standing_[static_cast<size_t>(i)];
+        g += h * h;
+      }
+  return g;
+}
+
+void FootGuidance::prediction_step(const nn::Matrix<float>& x0, nn::Matrix<float>& dx0) const {
+  dx0.setZero(x0.rows(), x0.cols());
+  if (config_.weight == 0) return;
+  const motion::RowMatrixXd frames =
+      normalizer_.denormalize(motion::RowMatrixXd(x0.cast<double>()));
+  typename FrameKinematics<double>::Workspace ws;
+  const nn::Matrix<double>& positions = kinematics_.forward(frames, ws);
+  // dG/dpositions: 2 (h_j - h*_j) on the height of every joint whose label says down.
+  nn::Matrix<double> d_positions = nn::Matrix<double>::Zero(frames.rows(), 3 * motion::kNumJoints);
+  bool any = false;
+  for (Index f = 0; f < frames.rows(); ++f)
+    for (int i = 0; i < kContactChannels; ++i)
+      if (frames(f, i) > config_.contact_threshold) {
+        const int column = 3 * motion::kContactJoints[static_cast<size_t>(i)] + 2;
+        d_positions(f, column) = 2 * (positions(f, column) - standing_[static_cast<size_t>(i)]);
+        any = true;
+      }
+  if (!any) return;
+  const nn::Matrix<double>& d_frames = kinematics_.backward(d_positions, ws);
+  // Into the normalized space: frame = (x + 1) (max - min) / 2 + min, so dG/dx = dG/dframe
+  // (max - min) / 2; a constant channel (range below the normalizer's) does not move.
+  for (Index c = 0; c < x0.cols(); ++c) {
+    const double range = normalizer_.max()(c) - normalizer_.min()(c);
+    if (range < motion::MinMaxNormalizer::kConstantRange) continue;
+    for (Index f = 0; f < x0.rows(); ++f)
+      dx0(f, c) = static_cast<float>(-config_.weight * d_frames(f, c) * 0.5 * range);
+  }
+}
+
+void hold_contacts(motion::Motion& dance, const motion::RowMatrixXd& contacts,
+                   const motion::Skeleton& skeleton, double threshold) {
+  const int frames = dance.frames();
+  if (frames < 2 || contacts.rows() != frames || contacts.cols() < kContactChannels) return;
+  const motion::RowMatrixXd positions = motion::joint_positions(dance, skeleton);  // (frames x 72)
+  // Side s (0 left, 1 right): labels of its ankle (channel s) and foot (channel 2 + s), held at
+  // its foot joint.
+  const std::array<int, 2> foot = {motion::kLeftFoot, motion::kRightFoot};
+  auto down = [&](int t, int s) {
+    return std::max(contacts(t, s), contacts(t, 2 + s)) > threshold;
+  };
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  for (int t = 1; t < frames; ++t) {
+    Eigen::Vector2d step = Eigen::Vector2d::Zero();
+    int held = 0;
+    for (int s = 0; s < 2; ++s) {
+      if (!down(t - 1, s) || !down(t, s)) continue;
+      const int c = 3 * foot[static_cast<size_t>(s)];
+      step += Eigen::Vector2d(positions(t, c) - positions(t - 1, c),
+                              positions(t, c + 1) - positions(t - 1, c + 1));
+      ++held;
+    }
+    // The held foot's corrected position p(t) + offset(t) equals p(t-1) + offset(t-1).
+    if (held > 0) offset -= step / held;
+    dance.root_position(t, 0) += offset.x();
+    dance.root_position(t, 1) += offset.y();
+  }
+}
+
+}  // namespace dancerl::diffusion
