@@ -28,7 +28,6 @@
 // times, --proj-residual gives a projection row for each bound (each with --proj-friction).
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -44,6 +43,7 @@
 #include <vector>
 
 #include "core/diffusion/checkpoint.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/diffusion/long_dance.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/metrics/foot_contact.hpp"
@@ -74,6 +74,10 @@ struct Options {
   double proj_friction = physics::HumanoidConfig{}.floor_friction;
   std::vector<double> proj_residuals = {physics::ImitatorConfig{}.residual_force_max_bw};
   std::string imitator;  // a policy file scores (and projects) instead of the PD tracker
+  // The --model rows sample as their actors did (core/diffusion/foot_guidance.hpp); the base
+  // row stays the plain base model.
+  double fgd_guidance = 0;
+  bool hold_contacts = false;
 };
 
 // Per-dance values of one row, in the column order below.
@@ -313,16 +317,24 @@ int run(const Options& o) {
     const diffusion::Denoiser<float> denoiser(ck->config);
     diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
     Row row{.name = models[mi].name};
+    std::optional<diffusion::FootGuidance> guidance;
+    if (mi > 0 && o.fgd_guidance > 0)
+      guidance.emplace(scorer.humanoid().skeleton(), ck->normalizer,
+                       diffusion::FootGuidanceConfig{.weight = o.fgd_guidance});
     for (const TestTrack& t : tracks) {
       const std::vector<double> beats = beats_within(*t.info, o.seconds);
       for (int s = 0; s < o.seeds; ++s) {
         // The same seeds for every model: differences are the weights', not the noise's.
         const uint64_t seed = nn::random_bits(20261214, std::hash<std::string>{}(t.info->id), static_cast<uint64_t>(s));
         const nn::Matrix<float> music = t.features.topRows(frames);
-        auto dance = diffusion::generate_long_dance(sampler, ck->inference_params(), ck->normalizer,
-                                                    diffusion::music_input(*ck, music), seed);
+        auto dance = diffusion::generate_long_dance(
+            sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, music),
+            seed, diffusion::kWindowFrames / 2, {}, guidance ? &*guidance : nullptr);
         if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
-        const motion::Motion m = motion::decode(*dance, music::kFps).motion;
+        motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
+        if (mi > 0 && o.hold_contacts)
+          diffusion::hold_contacts(decoded.motion, decoded.contacts, scorer.humanoid().skeleton());
+        const motion::Motion m = std::move(decoded.motion);
         motion::Motion imitated;
         if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr); !ok)
           return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
@@ -401,10 +413,11 @@ int run(const Options& o) {
   char footer[512];
   std::snprintf(footer, sizeof footer,
                 "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
-                "scored by %s; "
+                "scored by %s; fine-tuned rows with foot-ground guidance %g%s; "
                 "%.0f s of wall time.\n",
                 tracks.size(), o.seeds, o.seconds, o.steps, o.guidance,
                 o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(),
+                o.fgd_guidance, o.hold_contacts ? " and the contact hold" : "",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   md += footer;
   std::fputs(md.c_str(), stdout);
@@ -441,7 +454,14 @@ int main(int argc, char** argv) {
   app.add_option("--imitator", o.imitator,
                  "A policy file (dancerl policy train) scores every row and projects the base "
                  "instead of the PD tracker");
+  app.add_option(
+      "--fgd-guidance", o.fgd_guidance,
+      "Foot-ground guidance weight of the --model rows' sampling (as their actors'; 0: off)");
+  app.add_flag("--hold-contacts", o.hold_contacts,
+               "The --model rows' dances hold feet still while their contact lasts");
   CLI11_PARSE(app, argc, argv);
+  if (auto ok = diffusion::check_foot_guidance({.weight = o.fgd_guidance}); !ok)
+    return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
   if (!(o.proj_friction > 0) ||

@@ -35,7 +35,10 @@
 # local` options for both runs, e.g. "--seed 2" or "--lr 3e-5"; an option the method or the
 # evaluation (--eval-windows 8 --eval-every 5) already sets is refused as given twice) and
 # PAPER_IMITATOR (a policy file, e.g. models/policy-small.model: the actors, the evaluator and
-# the table score with the learned policy, and it projects "Base w/ Proj"; unset: the PD tracker).
+# the table score with the learned policy, and it projects "Base w/ Proj"; unset: the PD tracker),
+# PAPER_FGD_WEIGHT, PAPER_FGD_GUIDANCE and PAPER_HOLD_CONTACTS=1 (the method's published version:
+# the FGD advantage's weight, the foot-ground guidance's weight and the contact hold, given to
+# both runs and, for the guidance and the hold, to the fine-tuned rows of the table; unset: off).
 set -euo pipefail
 build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
@@ -80,13 +83,20 @@ if [ -n "${PAPER_IMITATOR:-}" ]; then
   [ -f "$PAPER_IMITATOR" ] || { echo "paper_tables: PAPER_IMITATOR: $PAPER_IMITATOR: not found" >&2; exit 2; }
   imitator_options=(--imitator "$PAPER_IMITATOR")
 fi
+published_options=()
+sampling_options=()
+[ -z "${PAPER_FGD_WEIGHT:-}" ] || published_options+=(--fgd-weight "$PAPER_FGD_WEIGHT")
+[ -z "${PAPER_FGD_GUIDANCE:-}" ] || sampling_options+=(--fgd-guidance "$PAPER_FGD_GUIDANCE")
+[ -z "${PAPER_HOLD_CONTACTS:-}" ] || sampling_options+=(--hold-contacts)
 
 echo "== fine-tuning with imitation + anti-freezing rewards (PAPER_METHOD=$method, beta $beta, $iterations iterations)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-anti" --db "$db" \
-  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" "${extra[@]}"
+  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" \
+  "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}"
 echo "== fine-tuning without the anti-freezing reward (beta = 0)"
 "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-only" --db "$db" \
-  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" "${extra[@]}"
+  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" \
+  "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}"
 finetune_end=$(date +%s)
 
 echo "== the table"
@@ -94,7 +104,7 @@ echo "== the table"
   --model "$with_anti=runs/paper-$stamp-imit-anti/learner.state" \
   --model "$without_anti=runs/paper-$stamp-imit-only/learner.state" \
   --proj-residual 0.2 --proj-residual 1 \
-  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md" "${imitator_options[@]}"
+  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md" "${imitator_options[@]}" "${sampling_options[@]}"
 end=$(date +%s)
 
 "$dancerl" plot --db "$db" --metric eval.penetration_rate --metric eval.magnitude \
@@ -114,7 +124,7 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }bench/paper_tables.sh $build $iterations\`;"
+  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }${PAPER_FGD_WEIGHT:+PAPER_FGD_WEIGHT=$PAPER_FGD_WEIGHT }${PAPER_FGD_GUIDANCE:+PAPER_FGD_GUIDANCE=$PAPER_FGD_GUIDANCE }${PAPER_HOLD_CONTACTS:+PAPER_HOLD_CONTACTS=$PAPER_HOLD_CONTACTS }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
   both="${method_options[*]}${extra[*]:+ ${extra[*]}}"
   echo "Both runs: \`launch local --actors 2 --iterations $iterations${both:+ ${both# }}\`, the first with"
