@@ -126,7 +126,8 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
   echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }${PAPER_FGD_WEIGHT:+PAPER_FGD_WEIGHT=$PAPER_FGD_WEIGHT }${PAPER_FGD_GUIDANCE:+PAPER_FGD_GUIDANCE=$PAPER_FGD_GUIDANCE }${PAPER_HOLD_CONTACTS:+PAPER_HOLD_CONTACTS=$PAPER_HOLD_CONTACTS }bench/paper_tables.sh $build $iterations\`;"
   echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
-  both="${method_options[*]}${extra[*]:+ ${extra[*]}}"
+  run_options=("${method_options[@]}" "${imitator_options[@]}" "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}")
+  both="${run_options[*]}"
   echo "Both runs: \`launch local --actors 2 --iterations $iterations${both:+ ${both# }}\`, the first with"
   echo "\`--beta $beta\`, the second with \`--beta 0\`."
   echo
