@@ -167,7 +167,7 @@ TEST_F(ImitatorRun, GuidedActorsSampleWhatGenerateSamples) {
   EXPECT_LT(metric(iterations->front().metrics, "max_log_prob_diff"), 1e-3);
 }
 
-TEST_F(ImitatorRun, LaunchRefusesAPolicyFileThatDoesNotLoad) {
+TEST_F(ImitatorRun, LaunchRefusesAPolicyFileThatDoesNotLoadAndABadGuidanceWeight) {
   const fs::path bad = dir_ / "bad.model";
   {
     std::ofstream out(bad);
@@ -182,6 +182,23 @@ TEST_F(ImitatorRun, LaunchRefusesAPolicyFileThatDoesNotLoad) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("dancerl: error: " + bad.string()), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "bad")) << "launch started the run";
+  // A guidance weight out of range: one line naming it, before anything runs.
+  for (const std::string& cmd :
+       {"launch local --iterations 1 --run bad --base " + (dir_ / "tiny.ckpt").string() +
+            " --corpus " + (dir_ / "corpus").string() + " --fgd-guidance -1",
+        "generate --ckpt " + (dir_ / "tiny.ckpt").string() + " --music " +
+            (dir_ / "corpus" / "music" / "t00.wav").string() + " --seconds 5 --out " +
+            (dir_ / "never.motion").string() + " --fgd-guidance 20",
+        std::string("actor --fgd-guidance 50 --exit-idle 1")}) {
+    const auto refused = run_dancerl(cmd);
+    EXPECT_NE(refused.exit_code, 0) << cmd;
+    EXPECT_NE(refused.output.find("error: "), std::string::npos) << refused.output;
+    EXPECT_NE(refused.output.find("foot-ground guidance weight must be within [0, 10]"),
+              std::string::npos)
+        << refused.output;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "never.motion"));
+  EXPECT_FALSE(fs::exists(dir_ / "runs" / "bad"));
 }
 
 }  // namespace
