@@ -292,72 +292,32 @@ int run_local(LaunchOptions o) {
     children.push_back(*c);
     return true;
   };
-  std::vector<std::string> evaluator_args = {"evaluator",
-                                             "--db",
-                                             o.db,
-                                             "--domain",
-                                             domain,
-                                             "--run",
-                                             o.run,
-                                             "--corpus",
-                                             o.corpus,
-                                             "--eval-every",
-                                             std::to_string(o.eval_every),
-                                             "--exit-after-version",
-                                             std::to_string(o.iterations),
-                                             "--windows-per-track",
-                                             std::to_string(o.eval_windows)};
-  // The evaluator and the actors score with the same imitator.
-  std::vector<std::string> imitator_args = o.imitator.empty()
-                                               ? std::vector<std::string>{}
-                                               : std::vector<std::string>{"--imitator", o.imitator};
-  if (o.fgd_guidance != 0)
-    imitator_args.insert(imitator_args.end(), {"--fgd-guidance", shortest_number(o.fgd_guidance)});
+  std::vector<std::string> evaluator_args = {"evaluator", "--db", o.db, "--domain", domain, "--run", o.run, "--corpus",
+                                             o.corpus, "--eval-every", std::to_string(o.eval_every),
+                                             "--exit-after-version", std::to_string(o.iterations),
+                                             "--windows-per-track", std::to_string(o.eval_windows)};
+  // The evaluator and the actors score with the same imitator and sample with the same guidance.
+  std::vector<std::string> imitator_args =
+      o.imitator.empty() ? std::vector<std::string>{} : std::vector<std::string>{"--imitator", o.imitator};
+  if (o.fgd_guidance != 0) imitator_args.insert(imitator_args.end(), {"--fgd-guidance", shortest_number(o.fgd_guidance)});
   if (o.hold_contacts) imitator_args.push_back("--hold-contacts");
   evaluator_args.insert(evaluator_args.end(), imitator_args.begin(), imitator_args.end());
   bool ok = start("evaluator", evaluator_args);
-  std::vector<std::string> learner_args = {
-      "learner",
-      "--run",
-      o.run,
-      "--corpus",
-      o.corpus,
-      "--domain",
-      domain,
-      "--state",
-      state_path,
-      "--samples-per-iter",
-      std::to_string(o.samples_per_iter),
-      "--samples-per-track",
-      std::to_string(o.samples_per_track),
-      "--lr",
-      shortest_number(o.lr),
-      "--alpha",
-      shortest_number(o.alpha),
-      "--beta",
-      shortest_number(o.beta),
-      "--contact-weight",
-      shortest_number(o.contact_weight),
-      "--magnitude-weight",
-      shortest_number(o.magnitude_weight),
-      "--fgd-weight",
-      shortest_number(o.fgd_weight),
-      "--anti-freezing",
-      o.anti_freezing,
-      "--imitation",
-      o.imitation,
-      "--seed",
-      std::to_string(o.seed),
-      "--iterations",
-      std::to_string(o.iterations - static_cast<int>(saved_version)),
-      "--threads",
-      std::to_string(o.learner_threads),
-      "--ddim-steps",
-      std::to_string(o.ddim_steps),
-      "--skip-final-steps",
-      std::to_string(o.skip_final_steps),
-      "--wait-for-evaluator",
-      kEvaluatorWaitS};
+  std::vector<std::string> learner_args = {"learner", "--run", o.run, "--corpus", o.corpus,
+                                           "--domain", domain, "--state", state_path,
+                                           "--samples-per-iter", std::to_string(o.samples_per_iter),
+                                           "--samples-per-track", std::to_string(o.samples_per_track),
+                                           "--lr", shortest_number(o.lr), "--alpha", shortest_number(o.alpha),
+                                           "--beta", shortest_number(o.beta), "--contact-weight", shortest_number(o.contact_weight),
+                                           "--magnitude-weight", shortest_number(o.magnitude_weight),
+                                           "--fgd-weight", shortest_number(o.fgd_weight),
+                                           "--anti-freezing", o.anti_freezing,
+                                           "--imitation", o.imitation, "--seed", std::to_string(o.seed),
+                                           "--iterations", std::to_string(o.iterations - static_cast<int>(saved_version)),
+                                           "--threads", std::to_string(o.learner_threads),
+                                           "--ddim-steps", std::to_string(o.ddim_steps),
+                                           "--skip-final-steps", std::to_string(o.skip_final_steps),
+                                           "--wait-for-evaluator", kEvaluatorWaitS};
   if (o.resume)
     learner_args.push_back("--resume");
   else
@@ -391,15 +351,12 @@ int run_local(LaunchOptions o) {
         for (const msg::NamedValue& v : it.metrics()) m[v.name()] = v.value();
         uint64_t dropped = 0;
         for (const msg::Count& c : it.dropped()) dropped += c.value();
-        std::printf(
-            "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, fgd %.3g, "
-            "|g| %.3g%s, "
-            "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
-            it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
-            m["mean_penetration_rate"], m["mean_fgd"], m["grad_norm"],
-            it.skipped() ? " SKIPPED" : "", m["wait_s"], m["gradient_s"],
-            static_cast<unsigned long long>(dropped),
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        std::printf("iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, fgd %.3g, |g| %.3g%s, "
+                    "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
+                    it.version() + 1, o.iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
+                    m["mean_penetration_rate"], m["mean_fgd"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
+                    m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         std::fflush(stdout);
       }
       bool any_failed = false;
@@ -540,9 +497,7 @@ void add_launch_commands(CLI::App& app) {
                     "The learner's weight of a further anti-freezing advantage beyond the paper, from the "
                     "magnitude of motion (beside --anti-freezing's; 0: the paper's method)")
       ->capture_default_str();
-  local
-      ->add_option("--fgd-weight", o->fgd_weight,
-                   "Weight gamma of the learner's FGD advantage (0: the paper's eq. 4)")
+  local->add_option("--fgd-weight", o->fgd_weight, "Weight gamma of the learner's FGD advantage (0: the paper's eq. 4)")
       ->capture_default_str();
   local->add_option("--anti-freezing", o->anti_freezing,
                     "The learner's anti-freezing reward: r_anti (eq. 6), r_anti_velocity or magnitude")
@@ -568,17 +523,13 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--actor-threads", o->actor_threads, "Threads per actor")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--learner-threads", o->learner_threads, "Learner threads")->check(CLI::Range(1, cli::kMaxThreads))->capture_default_str();
   local->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
-  local
-      ->add_option(
-          "--fgd-guidance", o->fgd_guidance,
-          "Foot-ground guidance weight of the actors' and the evaluator's sampling (0: off)")
+  local->add_option("--fgd-guidance", o->fgd_guidance,
+                    "Foot-ground guidance weight of the actors' and the evaluator's sampling (0: off)")
       ->capture_default_str();
-  local->add_flag(
-      "--hold-contacts", o->hold_contacts,
-      "The actors and the evaluator hold feet still while their predicted contact lasts");
+  local->add_flag("--hold-contacts", o->hold_contacts,
+                  "The actors and the evaluator hold feet still while their predicted contact lasts");
   local->add_option("--imitator", o->imitator,
-                    "A policy file (dancerl policy train): the actors and the evaluator score with "
-                    "it instead of the PD tracker");
+                    "A policy file (dancerl policy train): the actors and the evaluator score with it instead of the PD tracker");
   local->add_option("--secure", o->security.dir,
                     "DDS-Security for every role: the folder made by deploy/security/make-certs.sh");
   on_run(local, [o] { return run_local(*o); });

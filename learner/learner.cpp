@@ -354,8 +354,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     int fallbacks = 0;
   };
   std::array<ExtraTerm, 3> extra = {
-      ExtraTerm{"self_contact_force", -1.0, o.contact_weight, "no_self_contact_metric",
-                "fallback_contact", &rl.contact_buffers, StatTracker(advantage_config)},
+      ExtraTerm{"self_contact_force", -1.0, o.contact_weight, "no_self_contact_metric", "fallback_contact",
+                &rl.contact_buffers, StatTracker(advantage_config)},
       ExtraTerm{"magnitude", 1.0, o.magnitude_weight, "no_magnitude_metric", "fallback_magnitude",
                 &rl.magnitude_buffers, StatTracker(advantage_config)},
       ExtraTerm{"fgd", -1.0, o.fgd_weight, "no_fgd_metric", "fallback_fgd", &rl.fgd_buffers,
@@ -392,26 +392,16 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   } joiner{beating, heart};
 
   const std::vector<std::pair<std::string, double>> params = {
-      {"samples_per_iter", o.samples_per_iter},
-      {"samples_per_track", o.samples_per_track},
-      {"lr", o.learning_rate},
-      {"alpha", o.alpha},
-      {"beta", o.beta},
-      {"contact_weight", o.contact_weight},
-      {"magnitude_weight", o.magnitude_weight},
-      {"fgd_weight", o.fgd_weight},
-      {"anti_freezing_source",
-       static_cast<double>(*anti_source)},  // 0 r_anti, 1 velocity, 2 magnitude
-      {"imitation_source",
-       static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
+      {"samples_per_iter", o.samples_per_iter}, {"samples_per_track", o.samples_per_track},
+      {"lr", o.learning_rate}, {"alpha", o.alpha}, {"beta", o.beta}, {"contact_weight", o.contact_weight},
+      {"magnitude_weight", o.magnitude_weight}, {"fgd_weight", o.fgd_weight},
+      {"anti_freezing_source", static_cast<double>(*anti_source)},  // 0 r_anti, 1 velocity, 2 magnitude
+      {"imitation_source", static_cast<double>(*imitation_source)},  // 0 r_imit, 1 penetration, 2 self_contact
       {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
       {"rank_advantages", o.rank_advantages ? 1.0 : 0.0},
       {"skip_final_steps", o.skip_final_steps},
-      {"max_grad_norm", o.max_grad_norm},
-      {"ddim_steps", o.ddim_steps},
-      {"eta", o.eta},
-      {"guidance", o.guidance},
-      {"seed", static_cast<double>(rl.seed)},
+      {"max_grad_norm", o.max_grad_norm}, {"ddim_steps", o.ddim_steps}, {"eta", o.eta},
+      {"guidance", o.guidance}, {"seed", static_cast<double>(rl.seed)},
       {"width", static_cast<double>(rl.model.config.width)},
       {"layers", static_cast<double>(rl.model.config.layers)}};
 
