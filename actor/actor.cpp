@@ -11,10 +11,13 @@
 #include "actor/intake.hpp"
 #include "actor/sample_task.hpp"
 #include "actor/task_choice.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/motion/edge_frame.hpp"
+#include "core/motion/skeleton.hpp"
 #include "core/nn/random.hpp"
 #include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
@@ -71,8 +74,10 @@ Result<Topics> open_topics(const std::shared_ptr<bus::Participant>& participant)
       bus::Reader<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_reader");
   if (!status_reader)
     std::fprintf(stderr,
-                 "dancerl actor: cannot read dancerl/status (%s): going on without knowing which tasks the other "
-                 "actors work on (with --secure: make the certificates again with deploy/security/make-certs.sh)\n",
+                 "dancerl actor: cannot read dancerl/status (%s): going on without knowing which "
+                 "tasks the other "
+                 "actors work on (with --secure: make the certificates again with "
+                 "deploy/security/make-certs.sh)\n",
                  status_reader.error().message.c_str());
   else
     t.peers = std::move(*status_reader);
@@ -119,14 +124,24 @@ std::optional<size_t> pick_task(const std::vector<const msg::Task*>& open, const
 
 Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track& track,
                                               const msg::Task& task, nn::ThreadPool& pool,
-                                              physics::Scorer& scorer) {
+                                              physics::Scorer& scorer, const ActorOptions& o) {
   const diffusion::DenoiserConfig& config = current.model.config;
   const auto t_sample = Clock::now();
   const Matrix<float> features =
       wire::track_features(track).middleRows(task.start_frame(), config.frames);
   const Matrix<float> music = wire::music_input(current.model, features);
   diffusion::Sampler<float> sampler(*current.denoiser, pool, current.model.sampler);
-  diffusion::Chain<float> chain = sampler.sample(current.model.params, music, task.seed());
+  diffusion::SampleOptions<float> sample_options;
+  std::optional<diffusion::FootGuidance> guidance;
+  if (o.foot_guidance.weight > 0) {
+    guidance.emplace(motion::make_skeleton(scorer.config().height_m),
+                     current.model.motion_normalizer, o.foot_guidance);
+    sample_options.guide = [&guidance](int, const Matrix<float>& x0, Matrix<float>& dx0) {
+      guidance->prediction_step(x0, dx0);
+    };
+  }
+  diffusion::Chain<float> chain =
+      sampler.sample(current.model.params, music, task.seed(), sample_options);
   const double sample_s = seconds_since(t_sample);
 
   const auto t_score = Clock::now();
@@ -135,7 +150,11 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   // which is ~2 cm of per-frame jitter of the root and would be scored as foot sliding.
   const motion::RowMatrixXd frames =
       current.model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval());
-  const motion::DecodedFrames decoded = motion::decode(frames, 30.0);
+  motion::DecodedFrames decoded = motion::decode(frames, 30.0);
+  if (o.hold_contacts)  // part of the reward's function of the sample, not of its chain
+    diffusion::hold_contacts(decoded.motion, decoded.contacts,
+                             motion::make_skeleton(scorer.config().height_m),
+                             o.foot_guidance.contact_threshold);
   const auto score =
       scorer.score(decoded.motion, wire::window_beats(track, task.start_frame(), config.frames));
   const double score_s = seconds_since(t_score);
@@ -149,6 +168,7 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   d.seed = task.seed();
   d.latents = std::move(chain.latents);
   d.log_probs = std::move(chain.log_probs);
+  d.mean_shifts = std::move(chain.mean_shifts);
   d.r_imit = score->r_imit;
   d.r_anti = score->r_anti;
   d.r_policy = score->r_policy;
@@ -161,6 +181,15 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
 
 Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
   if (o.threads < 1) return fail("actor: --threads must be at least 1");
+  if (auto ok = diffusion::check_foot_guidance(o.foot_guidance); !ok)
+    return fail("actor: " + ok.error().message);
+  physics::Scorer scorer;
+  if (!o.imitator.empty()) {  // refused before the actor joins the domain
+    auto imitator =
+        policy::PolicyImitator::load(o.imitator, motion::make_skeleton(scorer.config().height_m));
+    if (!imitator) return std::unexpected(imitator.error());
+    scorer.set_imitator(std::move(*imitator));
+  }
   auto participant = bus::Participant::create(
       {.domain = o.domain, .name = "dancerl actor", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
@@ -171,7 +200,6 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   const std::string actor_id = wire::process_id();
   const auto started = Clock::now();
   nn::ThreadPool pool(o.threads);
-  physics::Scorer scorer;
   ActorReport report;
   Intake in(o, actor_id, report);
   uint64_t heartbeat = 0;
@@ -237,15 +265,17 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
             std::erase_if(current->mine, [&](uint32_t id) { return current->done.count(id) == 0; });
         last_published = Clock::now();
         if (redo > 0) {
-          std::fprintf(stderr, "dancerl actor %s: %zu tasks of v%u not accepted after %.0f s: redoing them\n",
-                       actor_id.c_str(), redo, current->version, kRedoAfterS);
+          std::fprintf(
+              stderr,
+              "dancerl actor %s: %zu tasks of v%u not accepted after %.0f s: redoing them\n",
+              actor_id.c_str(), redo, current->version, kRedoAfterS);
           continue;
         }
       }
       // Open tasks left means every one is in other hands (task_choice.hpp).
       state = !open.empty() ? "waiting for the last tasks"
-              : ready      ? "waiting for new weights"
-                           : "waiting for the catalog and weights";
+              : ready       ? "waiting for new weights"
+                            : "waiting for the catalog and weights";
       const auto idle = Clock::now();
       bus.weights->wait(std::chrono::milliseconds(100));
       report.idle_s += seconds_since(idle);
@@ -263,7 +293,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     state = "sampling v" + std::to_string(current->version);
     working_on = task.id();
     send_heartbeat();  // tells the other actors at once (task_choice.hpp)
-    auto made = sample_and_score(*current, *track, task, pool, scorer);
+    auto made = sample_and_score(*current, *track, task, pool, scorer, o);
     if (!made) {
       in.log_once("score", made.error().message);
       current->mine.insert(task.id());

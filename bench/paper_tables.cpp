@@ -7,7 +7,8 @@
 //                     (the paper's "EDGE w/ Proj"); its r_imit is that of imitating the
 //                     projected motion again; one row per --proj-residual
 //   NAME              each --model NAME=FILE (a learner state or any checkpoint)
-// Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, BAS (the
+// Columns: penetration rate (faces inside a non-adjacent part per frame), PFC, FGD (the
+// foot-ground deviation: the lowest joint's mean distance to the floor, cm), BAS (the
 // track's beats), Div_k / Div_g (5 s windows, against the test clips' 5 s windows),
 // magnitude of motion, mean r_imit, falls; the means carry their standard error, the
 // penetration rate also its median (a few dances penetrate a lot, most not at all), and the
@@ -27,7 +28,6 @@
 // times, --proj-residual gives a projection row for each bound (each with --proj-friction).
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "core/diffusion/checkpoint.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "core/diffusion/long_dance.hpp"
 #include "core/diffusion/sampler.hpp"
 #include "core/metrics/foot_contact.hpp"
@@ -54,6 +55,7 @@
 #include "core/nn/thread_pool.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "evaluator/evaluation.hpp"
 #include "learner/rl_state.hpp"
 #include "storage/corpus/manifest.hpp"
@@ -72,10 +74,16 @@ struct Options {
   double guidance = 2;
   double proj_friction = physics::HumanoidConfig{}.floor_friction;
   std::vector<double> proj_residuals = {physics::ImitatorConfig{}.residual_force_max_bw};
+  std::string imitator;  // a policy file scores (and projects) instead of the PD tracker
+  // The --model rows sample as their actors did (core/diffusion/foot_guidance.hpp); the base
+  // row stays the plain base model.
+  double fgd_guidance = 0;
+  bool hold_contacts = false;
 };
 
 // Per-dance values of one row, in the column order below.
-const std::vector<std::string> kColumns = {"penetration_rate", "pfc", "bas", "magnitude", "r_imit"};
+const std::vector<std::string> kColumns = {"penetration_rate", "pfc",   "fgd", "bas",
+                                           "magnitude",        "r_imit"};
 // PFC's parts per dance (core/metrics/foot_contact.hpp): the mean normalised root
 // acceleration a_n, what it is normalised by (max |a|, m/s^2), the mean product of the two
 // feet's horizontal steps m_L m_R (x 10^4, PFC's scale) and the mean horizontal step of the
@@ -233,6 +241,15 @@ int run(const Options& o) {
   physics::ScoreConfig score_config;
   score_config.features = false;
   physics::Scorer scorer(score_config);
+  // --imitator: the learned policy scores every row and projects "Base w/ Proj"; the rows of
+  // another --proj-residual or --proj-friction stay the PD tracker's (the policy's bounds
+  // are its environment's).
+  if (!o.imitator.empty()) {
+    auto imitator = policy::PolicyImitator::load(o.imitator, scorer.humanoid().skeleton());
+    if (!imitator)
+      return std::fprintf(stderr, "paper_tables: %s\n", imitator.error().message.c_str()), 1;
+    scorer.set_imitator(std::move(*imitator));
+  }
   // One projection per residual bound, each with its own humanoid only when that differs
   // from the scoring one (otherwise the base row's imitation is the projection).
   struct Projection {
@@ -252,7 +269,8 @@ int run(const Options& o) {
       proj_config.imitator.residual_torque_max_bw_h = residual;
       p.scorer.emplace(proj_config);
       char suffix[96];
-      std::snprintf(suffix, sizeof suffix, " (friction %g, residual %g)", o.proj_friction, residual);
+      std::snprintf(suffix, sizeof suffix, " (%sfriction %g, residual %g)",
+                    o.imitator.empty() ? "" : "PD tracker, ", o.proj_friction, residual);
       p.row.name += suffix;
     }
   }
@@ -300,16 +318,24 @@ int run(const Options& o) {
     const diffusion::Denoiser<float> denoiser(ck->config);
     diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
     Row row{.name = models[mi].name};
+    std::optional<diffusion::FootGuidance> guidance;
+    if (mi > 0 && o.fgd_guidance > 0)
+      guidance.emplace(scorer.humanoid().skeleton(), ck->normalizer,
+                       diffusion::FootGuidanceConfig{.weight = o.fgd_guidance});
     for (const TestTrack& t : tracks) {
       const std::vector<double> beats = beats_within(*t.info, o.seconds);
       for (int s = 0; s < o.seeds; ++s) {
         // The same seeds for every model: differences are the weights', not the noise's.
         const uint64_t seed = nn::random_bits(20261214, std::hash<std::string>{}(t.info->id), static_cast<uint64_t>(s));
         const nn::Matrix<float> music = t.features.topRows(frames);
-        auto dance = diffusion::generate_long_dance(sampler, ck->inference_params(), ck->normalizer,
-                                                    diffusion::music_input(*ck, music), seed);
+        auto dance = diffusion::generate_long_dance(
+            sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, music),
+            seed, diffusion::kWindowFrames / 2, {}, guidance ? &*guidance : nullptr);
         if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
-        const motion::Motion m = motion::decode(*dance, music::kFps).motion;
+        motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
+        if (mi > 0 && o.hold_contacts)
+          diffusion::hold_contacts(decoded.motion, decoded.contacts, scorer.humanoid().skeleton());
+        const motion::Motion m = std::move(decoded.motion);
         motion::Motion imitated;
         if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr); !ok)
           return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
@@ -350,19 +376,25 @@ int run(const Options& o) {
 
   // The table.
   std::string md;
-  md += "| Method | Penetration rate ↓ | (median) | PFC ↓ | BAS ↑ | Div_k → | Div_g → | Magnitude | mean r_imit ↑ | falls | dances |\n";
-  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "| Method | Penetration rate ↓ | (median) | PFC ↓ | FGD (cm) ↓ | BAS ↑ | Div_k → | Div_g → | "
+      "Magnitude | mean r_imit ↑ | falls | dances |\n";
+  md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const Row& row : rows) {
-    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " + median_cell(row, "penetration_rate") +
-          " | " + cell(row, "pfc") + " | " +
-          cell(row, "bas") + " | " + distribution_cell(row, "div_k") + " | " + distribution_cell(row, "div_g") +
-          " | " + cell(row, "magnitude") + " | " + cell(row, "r_imit") + " | " + std::to_string(row.falls) +
-          " | " + std::to_string(row.dances.size()) + " |\n";
+    md += "| " + row.name + " | " + cell(row, "penetration_rate") + " | " +
+          median_cell(row, "penetration_rate") + " | " + cell(row, "pfc") + " | " +
+          cell(row, "fgd") + " | " + cell(row, "bas") + " | " + distribution_cell(row, "div_k") +
+          " | " + distribution_cell(row, "div_g") + " | " + cell(row, "magnitude") + " | " +
+          cell(row, "r_imit") + " | " + std::to_string(row.falls) + " | " +
+          std::to_string(row.dances.size()) + " |\n";
   }
   // Against the base (rows[1]).
-  md += "\nChange against the base model (means; in brackets the change over the standard error of the "
-        "paired per-dance differences, same track and seed: |t| < 2 is within noise):\n\n"
-        "| Method | Penetration rate | PFC | BAS | Magnitude | mean r_imit |\n| --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "\nChange against the base model (means; in brackets the change over the standard error of "
+      "the "
+      "paired per-dance differences, same track and seed: |t| < 2 is within noise):\n\n"
+      "| Method | Penetration rate | PFC | FGD | BAS | Magnitude | mean r_imit |\n| --- | --- | "
+      "--- | --- | --- | --- | --- |\n";
   const Row& base = rows[1];
   for (size_t i = 2; i < rows.size(); ++i) {
     md += "| " + rows[i].name + " |";
@@ -379,11 +411,14 @@ int run(const Options& o) {
     for (const std::string& c : kPfcParts) md += " | " + cell(row, c);
     md += " |\n";
   }
-  char footer[256];
+  char footer[512];
   std::snprintf(footer, sizeof footer,
                 "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
+                "scored by %s; fine-tuned rows with foot-ground guidance %g%s; "
                 "%.0f s of wall time.\n",
                 tracks.size(), o.seeds, o.seconds, o.steps, o.guidance,
+                o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(),
+                o.fgd_guidance, o.hold_contacts ? " and the contact hold" : "",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   md += footer;
   std::fputs(md.c_str(), stdout);
@@ -417,7 +452,17 @@ int main(int argc, char** argv) {
                  "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator; "
                  "repeatable: a projection row for each")
       ->capture_default_str();
+  app.add_option("--imitator", o.imitator,
+                 "A policy file (dancerl policy train) scores every row and projects the base "
+                 "instead of the PD tracker");
+  app.add_option(
+      "--fgd-guidance", o.fgd_guidance,
+      "Foot-ground guidance weight of the --model rows' sampling (as their actors'; 0: off)");
+  app.add_flag("--hold-contacts", o.hold_contacts,
+               "The --model rows' dances hold feet still while their contact lasts");
   CLI11_PARSE(app, argc, argv);
+  if (auto ok = diffusion::check_foot_guidance({.weight = o.fgd_guidance}); !ok)
+    return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
   if (!(o.proj_friction > 0) ||

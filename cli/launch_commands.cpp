@@ -32,6 +32,10 @@
 #include "cli/launch_policy.hpp"
 #include "cli/role_options.hpp"
 #include "core/common/number.hpp"
+#include "core/diffusion/foot_guidance.hpp"
+#include "core/motion/skeleton.hpp"
+#include "core/physics/score.hpp"
+#include "core/policy/policy_imitator.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
 #include "idl/wire/wire.hpp"
@@ -82,11 +86,12 @@ void print_iteration(const msg::Iteration& it, int iterations,
   uint64_t dropped = 0;
   for (const msg::Count& c : it.dropped()) dropped += c.value();
   std::printf(
-      "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, |g| %.3g%s, "
+      "iteration %u/%d: %u samples, r_imit %.4f, r_anti %.4f, penetration %.3g, fgd %.3g, "
+      "|g| %.3g%s, "
       "wait %.1f s, update %.1f s, %llu dropped, %.0f s elapsed\n",
       it.version() + 1, iterations, it.samples(), m["mean_r_imit"], m["mean_r_anti"],
-      m["mean_penetration_rate"], m["grad_norm"], it.skipped() ? " SKIPPED" : "", m["wait_s"],
-      m["gradient_s"], static_cast<unsigned long long>(dropped),
+      m["mean_penetration_rate"], m["mean_fgd"], m["grad_norm"], it.skipped() ? " SKIPPED" : "",
+      m["wait_s"], m["gradient_s"], static_cast<unsigned long long>(dropped),
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   std::fflush(stdout);
 }
@@ -117,6 +122,10 @@ ChildOptions child_options(const LaunchOptions& o, const std::string& state_path
   c.learner.resume = o.resume;
   if (!o.resume) c.learner.base = o.base;  // a resumed learner starts from its state file
   c.learner.security.dir = o.security.dir;
+  // The evaluator scores with the actors' imitator and samples with their guidance.
+  c.evaluator.imitator = o.actor.imitator;
+  c.evaluator.foot_guidance = o.actor.foot_guidance;
+  c.evaluator.hold_contacts = o.actor.hold_contacts;
   c.actor.domain = o.domain;
   c.actor.run = o.run;
   c.actor.security.dir = o.security.dir;
@@ -134,6 +143,13 @@ int run_local(LaunchOptions o) {
   std::vector<std::string> needed;
   if (!o.resume) needed.push_back(o.base);  // a resumed learner starts from its state file
   needed.push_back(o.corpus);
+  if (auto ok = diffusion::check_foot_guidance(o.actor.foot_guidance); !ok)
+    return report(Error{"launch: " + ok.error().message});
+  if (!o.actor.imitator.empty()) {  // a file that does not fit is refused before any process starts
+    auto imitator = policy::PolicyImitator::load(
+        o.actor.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));
+    if (!imitator) return report(imitator.error());
+  }
   for (const std::string& path : needed)
     if (!std::filesystem::exists(path))
       return report(Error{path +
@@ -257,6 +273,8 @@ void add_launch_commands(CLI::App& app) {
   local->add_option("--db", o->db, "Metrics database (default runs/RUN/metrics.db)");
   local->add_option("--domain", o->domain, "DDS domain (default 100 + pid % 100)");
   learner_options().declare(local, o->learner, learner_training_flags());
+  // The actors' scoring and sampling, which the evaluator shares (child_options).
+  actor_options().declare(local, o->actor, {"--imitator", "--fgd-guidance", "--hold-contacts"});
   local
       ->add_option("--eval-every", o->evaluator.eval_every, "Versions between held-out evaluations")
       ->capture_default_str();

@@ -46,6 +46,24 @@ class OptionTable {
     return *this;
   }
 
+  // `--name VALUE` setting the field `inner` of the struct `outer` of the options.
+  template <class Outer, class T>
+  OptionTable& option(std::string names, Outer Options::*outer, T Outer::*inner, std::string help,
+                      ShowDefault shown = ShowDefault::kYes, Check check = {}) {
+    const std::string flag = long_name(names);
+    entries_.push_back({flag,
+                        [=](CLI::App* command, Options& o) {
+                          CLI::Option* option = command->add_option(names, (o.*outer).*inner, help);
+                          if (check) check(option);
+                          if (shown == ShowDefault::kYes) option->capture_default_str();
+                        },
+                        [=](const Options& o, std::vector<std::string>& args) {
+                          if ((o.*outer).*inner == (Options{}.*outer).*inner)
+                            return;  // the child's default already
+                          args.push_back(flag + "=" + text((o.*outer).*inner));
+                        }});
+    return *this;
+  }
   // A switch: `--name` sets `member` to true.
   OptionTable& flag(std::string names, bool Options::*member, std::string help) {
     const std::string flag = long_name(names);

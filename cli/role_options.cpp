@@ -21,6 +21,13 @@ const OptionTable<actor::ActorOptions>& actor_options() {
              ShowDefault::kYes, [](CLI::Option* o) {
                o->check(CLI::IsMember({"finetune", "policy"}));
              });
+    t.option("--imitator", &O::imitator,
+             "A policy file (dancerl policy train) scores the samples instead of the PD tracker",
+             ShowDefault::kNo);
+    t.option("--fgd-guidance", &O::foot_guidance, &diffusion::FootGuidanceConfig::weight,
+             "Foot-ground guidance weight of every sample's chain (0: off)");
+    t.flag("--hold-contacts", &O::hold_contacts,
+           "Hold feet still while their predicted contact lasts");
     t.security(&O::security, "actor");
     return t;
   }();
@@ -50,6 +57,9 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
              "Weight of a further anti-freezing advantage beyond the paper, from the magnitude of "
              "motion "
              "(beside --anti-freezing's; 0: the paper's method)");
+    t.option("--fgd-weight", &O::fgd_weight,
+             "Weight gamma of the FGD advantage (minus the foot-ground deviation, per-track "
+             "normalized; 0: the paper's eq. 4)");
     t.option("--anti-freezing", &O::anti_freezing,
              "What the anti-freezing advantage is made of: r_anti (eq. 6), or for experiments "
              "r_anti_velocity (eq. 6 without acceleration) or magnitude (mean absolute change)",
@@ -106,6 +116,7 @@ const std::set<std::string>& learner_training_flags() {
                                               "--beta",
                                               "--contact-weight",
                                               "--magnitude-weight",
+                                              "--fgd-weight",
                                               "--anti-freezing",
                                               "--imitation",
                                               "--seed",
@@ -138,6 +149,13 @@ const OptionTable<evaluator::EvaluatorOptions>& evaluator_options() {
     t.option("--lock-wait", &O::lock_wait_s, "At exit: seconds to wait out a lock on the database",
              ShowDefault::kYes, [](CLI::Option* o) { o->check(CLI::Range(0.0, 86400.0)); });
     t.flag("-v,--verbose", &O::verbose, "Log every evaluation");
+    t.option("--fgd-guidance", &O::foot_guidance, &diffusion::FootGuidanceConfig::weight,
+             "Foot-ground guidance weight of the evaluation's sampling, as the actors' (0: off)");
+    t.flag("--hold-contacts", &O::hold_contacts,
+           "Hold feet still while their predicted contact lasts");
+    t.option("--imitator", &O::imitator,
+             "A policy file (dancerl policy train) scores the evaluation instead of the PD tracker",
+             ShowDefault::kNo);
     t.security(&O::security, "evaluator");
     return t;
   }();

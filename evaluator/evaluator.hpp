@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/foot_guidance.hpp"
 #include "idl/bus/security.hpp"
 
 namespace dancerl::evaluator {
@@ -34,6 +35,9 @@ struct EvaluatorOptions {
   size_t queue_capacity = 4096;       // records waiting for the file at most (archive_writer.hpp)
   double drain_s = 15;                // at exit: how long a failing file (not a lock) is retried
   double lock_wait_s = 600;           // at exit: how long a locked file is waited for
+  std::string imitator;  // --imitator FILE: a policy file scores (empty: the PD tracker)
+  diffusion::FootGuidanceConfig foot_guidance;  // --fgd-guidance: sample as the actors do
+  bool hold_contacts = false;                   // --hold-contacts
   bus::SecurityOptions security;      // --secure DIR: DDS-Security (identity "evaluator")
   bool operator==(const EvaluatorOptions&) const = default;  // a flag round trip (cli/) compares
 };

@@ -118,7 +118,8 @@ Result<RewardSources> check_learner_options(const LearnerOptions& o) {
     return fail("learner: " + ok.error().message);
   for (const auto& [name, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--beta", o.beta},
                                     std::pair{"--contact-weight", o.contact_weight},
-                                    std::pair{"--magnitude-weight", o.magnitude_weight}})
+                                    std::pair{"--magnitude-weight", o.magnitude_weight},
+                                    std::pair{"--fgd-weight", o.fgd_weight}})
     if (!std::isfinite(value))
       return fail("learner: " + std::string(name) + " must be finite, got " +
                   std::to_string(value));
@@ -143,6 +144,8 @@ RewardTerms::RewardTerms(const LearnerOptions& o, RlState& rl)
                       StatTracker(AdvantageConfig{.ranks = o.rank_advantages})},
             ExtraTerm{"magnitude", 1.0, o.magnitude_weight, "no_magnitude_metric",
                       "fallback_magnitude", &rl.magnitude_buffers,
+                      StatTracker(AdvantageConfig{.ranks = o.rank_advantages})},
+            ExtraTerm{"fgd", -1.0, o.fgd_weight, "no_fgd_metric", "fallback_fgd", &rl.fgd_buffers,
                       StatTracker(AdvantageConfig{.ranks = o.rank_advantages})}} {
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
@@ -240,6 +243,7 @@ bool Collection::offer(const msg::Trajectory& t) {
   s.track_id = data->track_id;
   s.latents = std::move(data->latents);
   s.log_probs = data->log_probs;
+  s.mean_shifts = std::move(data->mean_shifts);
   s.music = diffusion::music_input(
       rl_.model, Matrix<float>(music_.features.at(data->track_id)
                                    .middleRows(data->start_frame, rl_.model.config.frames)));
@@ -355,6 +359,7 @@ NamedValues run_params(const LearnerOptions& o, const RlState& rl, const RewardS
           {"beta", o.beta},
           {"contact_weight", o.contact_weight},
           {"magnitude_weight", o.magnitude_weight},
+          {"fgd_weight", o.fgd_weight},
           {"anti_freezing_source",
            static_cast<double>(sources.anti_freezing)},  // 0 r_anti, 1 velocity, 2 magnitude
           {"imitation_source",

@@ -66,7 +66,7 @@ struct RewardTerms {
   RewardTerms(const LearnerOptions& o, RlState& rl);
   void save_to(RlState& rl) const;  // the statistics into the state
   StatTracker imit, anti;
-  std::array<ExtraTerm, 2> extra;  // A_contact, A_magnitude
+  std::array<ExtraTerm, 3> extra;  // A_contact, A_magnitude, A_FGD
 };
 
 // Every drop of the run, by kind and by the trajectory's actor (the heartbeat's figures);

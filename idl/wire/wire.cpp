@@ -43,7 +43,9 @@ bool all_finite(const std::vector<T>& v) {
 
 }  // namespace
 
-uint32_t params_checksum(std::span<const float> params) { return crc32(std::as_bytes(params)); }
+uint32_t params_checksum(std::span<const float> params) {
+  return crc32(std::as_bytes(params));
+}
 
 uint32_t catalog_checksum(const msg::Catalog& catalog) {
   Crc crc;
@@ -73,6 +75,8 @@ uint32_t trajectory_checksum(const msg::Trajectory& t) {
   crc.add(std::span<const float>(t.latents()));
   crc.add(std::span<const double>(t.log_probs()));
   for (const double r : {t.r_imit(), t.r_anti(), t.r_policy()}) crc.add_value(r);
+  if (!t.mean_shifts().empty())
+    crc.add(std::span<const float>(t.mean_shifts()));  // guided chains only
   return crc.value();
 }
 
@@ -124,10 +128,12 @@ Result<WireModel> read_weights(const msg::Weights& w) {
   c.music_encoder_layers = w.music_encoder_layers();
   c.time_hidden_multiplier = w.time_hidden_multiplier();
   c.dropout = w.dropout();
-  for (const long long v : {w.frames(), w.width(), w.layers(), w.heads(), w.feedforward(),
-                            w.time_hidden_multiplier()})
-    if (v <= 0 || v > (1 << 20)) return fail(what + ": implausible model size " + std::to_string(v));
-  if (c.motion_channels != diffusion::kMotionChannels || c.music_channels != diffusion::kMusicChannels)
+  for (const long long v :
+       {w.frames(), w.width(), w.layers(), w.heads(), w.feedforward(), w.time_hidden_multiplier()})
+    if (v <= 0 || v > (1 << 20))
+      return fail(what + ": implausible model size " + std::to_string(v));
+  if (c.motion_channels != diffusion::kMotionChannels ||
+      c.music_channels != diffusion::kMusicChannels)
     return fail(what + ": a model of " + std::to_string(c.motion_channels) + "/" +
                 std::to_string(c.music_channels) + " channels, this build knows 151/35");
   if (auto valid = c.validate(); !valid) return fail(what + ": " + valid.error().message);
@@ -141,7 +147,8 @@ Result<WireModel> read_weights(const msg::Weights& w) {
   if (params_checksum(w.params()) != w.params_checksum()) return fail(what + ": bad checksum");
   if (!all_finite(w.params())) return fail(what + ": a parameter is not finite");
   auto normalizer = motion::MinMaxNormalizer::from_bytes(
-      std::as_bytes(std::span<const uint8_t>(w.motion_normalizer())), what + " (motion normalizer)");
+      std::as_bytes(std::span<const uint8_t>(w.motion_normalizer())),
+      what + " (motion normalizer)");
   if (!normalizer) return std::unexpected(normalizer.error());
   if (normalizer->channels() != diffusion::kMotionChannels)
     return fail(what + ": the motion normalizer has " + std::to_string(normalizer->channels()) +
@@ -149,7 +156,8 @@ Result<WireModel> read_weights(const msg::Weights& w) {
   m.motion_normalizer = std::move(*normalizer);
   if (!w.music_normalizer().empty()) {
     auto music = motion::MinMaxNormalizer::from_bytes(
-        std::as_bytes(std::span<const uint8_t>(w.music_normalizer())), what + " (music normalizer)");
+        std::as_bytes(std::span<const uint8_t>(w.music_normalizer())),
+        what + " (music normalizer)");
     if (!music) return std::unexpected(music.error());
     if (music->channels() != diffusion::kMusicChannels)
       return fail(what + ": the music normalizer has " + std::to_string(music->channels()) +
@@ -158,9 +166,11 @@ Result<WireModel> read_weights(const msg::Weights& w) {
   }
   // What the actor's sampler accepts (steps 1000 used to pass here and abort the sampler),
   // with eta > 0: the trajectory needs log-probabilities.
-  if (auto ok = diffusion::check_sampler_config({.steps = w.ddim_steps(), .eta = w.eta(), .guidance = w.guidance()});
+  if (auto ok = diffusion::check_sampler_config(
+          {.steps = w.ddim_steps(), .eta = w.eta(), .guidance = w.guidance()});
       !ok || !(w.eta() > 0))
-    return fail(what + ": bad sampler settings: " + (ok ? std::string("eta must be > 0") : ok.error().message));
+    return fail(what + ": bad sampler settings: " +
+                (ok ? std::string("eta must be > 0") : ok.error().message));
   m.sampler.steps = w.ddim_steps();
   m.sampler.eta = w.eta();
   m.sampler.guidance = w.guidance();
@@ -202,23 +212,34 @@ const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id)
 std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::string& run_id,
                                         const diffusion::DenoiserConfig& config, int ddim_steps,
                                         size_t max_floats) {
-  const std::string what = "trajectory of task " + std::to_string(t.task_id()) + " from " + t.actor_id();
+  const std::string what =
+      "trajectory of task " + std::to_string(t.task_id()) + " from " + t.actor_id();
   if (t.run_id() != run_id)
     return Refusal{"wrong_run", what + ": run '" + t.run_id() + "', expected '" + run_id + "'"};
   if (t.latents().size() > max_floats)
-    return Refusal{"oversized", what + ": " + std::to_string(t.latents().size()) + " latent values"};
+    return Refusal{"oversized",
+                   what + ": " + std::to_string(t.latents().size()) + " latent values"};
+  if (t.mean_shifts().size() > max_floats)
+    return Refusal{"oversized",
+                   what + ": " + std::to_string(t.mean_shifts().size()) + " mean shifts"};
   if (t.steps() != ddim_steps || t.frames() != config.frames ||
       t.channels() != config.motion_channels ||
-      t.latents().size() != static_cast<size_t>(ddim_steps + 1) * static_cast<size_t>(config.frames) *
+      t.latents().size() != static_cast<size_t>(ddim_steps + 1) *
+                                static_cast<size_t>(config.frames) *
                                 static_cast<size_t>(config.motion_channels) ||
-      t.log_probs().size() != static_cast<size_t>(ddim_steps))
+      t.log_probs().size() != static_cast<size_t>(ddim_steps) ||
+      (!t.mean_shifts().empty() &&
+       t.mean_shifts().size() != static_cast<size_t>(ddim_steps) *
+                                     static_cast<size_t>(config.frames) *
+                                     static_cast<size_t>(config.motion_channels)))
     return Refusal{"shape", what + ": " + std::to_string(t.steps()) + " steps x " +
                                 std::to_string(t.frames()) + " x " + std::to_string(t.channels()) +
-                                " with " + std::to_string(t.latents().size()) + " latent values and " +
-                                std::to_string(t.log_probs().size()) + " log-probs"};
+                                " with " + std::to_string(t.latents().size()) +
+                                " latent values and " + std::to_string(t.log_probs().size()) +
+                                " log-probs"};
   if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
-  if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !std::isfinite(t.r_imit()) ||
-      !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
+  if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !all_finite(t.mean_shifts()) ||
+      !std::isfinite(t.r_imit()) || !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
     return Refusal{"nan", what + ": a non-finite latent, log-prob or reward"};
   return std::nullopt;
 }
@@ -244,6 +265,20 @@ std::vector<std::pair<std::string, double>> value_pairs(
   return out;
 }
 
+// A guided chain's mean shifts: K of (F x C) back to back in the message, or none.
+std::vector<Matrix<float>> mean_shifts_of(const msg::Trajectory& t) {
+  std::vector<Matrix<float>> out;
+  if (t.mean_shifts().empty()) return out;
+  const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
+  for (long k = 0; k < t.steps(); ++k) {
+    Matrix<float> m(t.frames(), t.channels());
+    std::memcpy(m.data(), t.mean_shifts().data() + static_cast<size_t>(k) * per,
+                per * sizeof(float));
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 }  // namespace
 
 msg::Trajectory make_trajectory(const TrajectoryData& d) {
@@ -265,6 +300,10 @@ msg::Trajectory make_trajectory(const TrajectoryData& d) {
     latents.insert(latents.end(), x.data(), x.data() + x.size());
   t.latents(std::move(latents));
   t.log_probs(d.log_probs);
+  std::vector<float> shifts;  // empty without guidance
+  for (const Matrix<float>& x : d.mean_shifts)
+    shifts.insert(shifts.end(), x.data(), x.data() + x.size());
+  t.mean_shifts(std::move(shifts));
   t.r_imit(d.r_imit);
   t.r_anti(d.r_anti);
   t.r_policy(d.r_policy);
@@ -301,6 +340,7 @@ std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
     d.latents.push_back(std::move(m));
   }
   d.log_probs = t.log_probs();
+  d.mean_shifts = mean_shifts_of(t);
   d.r_imit = t.r_imit();
   d.r_anti = t.r_anti();
   d.r_policy = t.r_policy();
@@ -392,7 +432,9 @@ std::string host_name() {
   return name;
 }
 
-std::string process_id() { return host_name() + ":" + std::to_string(getpid()); }
+std::string process_id() {
+  return host_name() + ":" + std::to_string(getpid());
+}
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();

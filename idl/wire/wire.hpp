@@ -76,7 +76,8 @@ const msg::Track* find_track(const msg::Catalog& catalog, const std::string& id)
 // Checks a trajectory against what its version's weights say: run id, shapes, sizes,
 // finite values, checksum. Returns the refusal or nothing. More than `max_floats` latent
 // values is "oversized" (no model makes that many), checked before anything is read.
-std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory, const std::string& run_id,
+std::optional<Refusal> check_trajectory(const msg::Trajectory& trajectory,
+                                        const std::string& run_id,
                                         const diffusion::DenoiserConfig& config, int ddim_steps,
                                         size_t max_floats = kMaxTrajectoryFloats);
 
@@ -91,8 +92,11 @@ struct TrajectoryData {
   std::string track_id;
   int32_t start_frame = 0;
   uint64_t seed = 0;
-  std::vector<Matrix<float>> latents;                   // (K+1) of (F x C): x_T first, x_0 last
-  std::vector<double> log_probs;                        // (K)
+  std::vector<Matrix<float>> latents;  // (K+1) of (F x C): x_T first, x_0 last
+  std::vector<double> log_probs;       // (K)
+  // The foot-ground guidance's shift of each step's mean: K of (F x C), empty for an
+  // unguided chain; the learner replays each step as N(mu_theta + shift, sigma^2).
+  std::vector<Matrix<float>> mean_shifts;
   double r_imit = 0, r_anti = 0, r_policy = 0;          // eq. 5, eq. 6, eq. 1
   bool failed = false;                                  // the imitation fell
   std::vector<std::pair<std::string, double>> metrics;  // per-sample metrics
