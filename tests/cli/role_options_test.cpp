@@ -37,6 +37,7 @@ TEST(RoleOptions, LearnerRoundTripOfEveryFlag) {
   o.beta = 0.1 + 0.2;  // 0.30000000000000004, to the last bit
   o.contact_weight = 0.5;
   o.magnitude_weight = 0.25;
+  o.fgd_weight = 0.125;
   o.anti_freezing = "r_anti_velocity";
   o.imitation = "penetration";
   o.shuffle_advantages = true;
@@ -87,6 +88,9 @@ TEST(RoleOptions, ActorAndEvaluatorRoundTrip) {
   a.exit_idle_s = 2.5;
   a.verbose = true;
   a.job = "policy";
+  a.imitator = "models/policy small.model";
+  a.foot_guidance.weight = 1.5;  // a nested field
+  a.hold_contacts = true;
   a.security.dir = "certs";
   a.security.identity = "actor";  // the role's default, which the command sets
   EXPECT_TRUE(parsed(actor_options(), actor_options().argv(a)) == a);
@@ -103,6 +107,9 @@ TEST(RoleOptions, ActorAndEvaluatorRoundTrip) {
   e.verbose = true;
   e.queue_capacity = 64;
   e.lock_wait_s = 0.25;
+  e.imitator = "p.model";
+  e.foot_guidance.weight = 0.5;
+  e.hold_contacts = true;
   e.security.identity = "evaluator";
   const std::vector<std::string> args = evaluator_options().argv(e);
   EXPECT_NE(std::find(args.begin(), args.end(), "--exit-after-version=0"), args.end());
