@@ -22,8 +22,8 @@ packages=(
   # PyTorch's BLAS for bench/diffusion_vs_torch.sh (the reference BLAS is ~25x slower; the
   # script selects it for the torch process through LD_LIBRARY_PATH)
   libopenblas0-pthread
-  # multi-host tests (network namespaces, nftables), plotting
-  iproute2 nftables procps openssl
+  # multi-host tests (network namespaces, nftables), plotting, benchmarks' CPU time
+  iproute2 nftables procps openssl time
   # dancerl launch cluster (ssh, scp); its test runs an sshd of its own
   openssh-client openssh-server
   # dancerl launch slurm (sbatch, scontrol, sinfo, srun); its test runs a Slurm of its own
