@@ -25,8 +25,8 @@ packages=(
   # dancerl's large matrix products (core/nn/gemm.hpp): OpenBLAS's headers and the pthread
   # build (thread-safe when core/nn's workers call it at once; set to 1 thread per call)
   libopenblas-pthread-dev
-  # multi-host tests (network namespaces, nftables), plotting
-  iproute2 nftables procps openssl
+  # multi-host tests (network namespaces, nftables), plotting, benchmarks' CPU time
+  iproute2 nftables procps openssl time
   # dancerl launch cluster (ssh, scp); its test runs an sshd of its own
   openssh-client openssh-server
   # dancerl launch slurm (sbatch, scontrol, sinfo, srun); its test runs a Slurm of its own
