@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
     sample.latents = chain.latents;
     sample.log_probs = chain.log_probs;
     batch.push_back(std::move(sample));
-    advantages.push_back(0.5 * s - 0.25 * samples);  // spread around 0, as normalized ones
+    advantages.push_back(0.5 * s - 0.25 * samples);  // spread about zero, as normalized ones
   }
   std::printf("cpp samples %d\ncpp threads %d\ncpp chunk %d\ncpp steps %d\n", samples, threads,
               chunk, steps);
