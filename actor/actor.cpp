@@ -179,17 +179,28 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   return d;
 }
 
-Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
-  if (o.threads < 1) return fail("actor: --threads must be at least 1");
+namespace {
+
+// The guidance's check and the policy file of --imitator in `scorer`, before the actor joins
+// the domain.
+Status set_up_scoring(const ActorOptions& o, physics::Scorer& scorer) {
   if (auto ok = diffusion::check_foot_guidance(o.foot_guidance); !ok)
     return fail("actor: " + ok.error().message);
-  physics::Scorer scorer;
-  if (!o.imitator.empty()) {  // refused before the actor joins the domain
+  if (!o.imitator.empty()) {
     auto imitator =
         policy::PolicyImitator::load(o.imitator, motion::make_skeleton(scorer.config().height_m));
     if (!imitator) return std::unexpected(imitator.error());
     scorer.set_imitator(std::move(*imitator));
   }
+  return {};
+}
+
+}  // namespace
+
+Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
+  if (o.threads < 1) return fail("actor: --threads must be at least 1");
+  physics::Scorer scorer;
+  if (auto ok = set_up_scoring(o, scorer); !ok) return std::unexpected(ok.error());
   auto participant = bus::Participant::create(
       {.domain = o.domain, .name = "dancerl actor", .security = o.security});
   if (!participant) return std::unexpected(participant.error());

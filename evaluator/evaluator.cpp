@@ -81,8 +81,11 @@ void finish_report(EvaluatorReport& report, const ArchiveWriter& writer) {
 
 }  // namespace
 
-Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atomic<bool>& stop) {
-  if (o.db.empty()) return fail("evaluator: --db names the database file");
+namespace {
+
+// What the evaluations sample and score with: the options' windows, guidance and contact
+// hold, and the policy file of --imitator (refused before the evaluator joins the domain).
+Result<EvaluationOptions> evaluation_options(const EvaluatorOptions& o) {
   if (auto ok = diffusion::check_foot_guidance(o.foot_guidance); !ok)
     return fail("evaluator: " + ok.error().message);
   EvaluationOptions evaluation{.windows_per_track = o.windows_per_track,
@@ -95,6 +98,15 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
     if (!imitator) return std::unexpected(imitator.error());
     evaluation.imitator = std::move(*imitator);
   }
+  return evaluation;
+}
+
+}  // namespace
+
+Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atomic<bool>& stop) {
+  if (o.db.empty()) return fail("evaluator: --db names the database file");
+  auto evaluation = evaluation_options(o);
+  if (!evaluation) return std::unexpected(evaluation.error());
   auto store = metrics_store::MetricsStore::open(o.db);
   if (!store) return std::unexpected(store.error());
   std::optional<GroundTruth> truth;
@@ -103,20 +115,26 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
     if (!gt) return std::unexpected(gt.error());
     truth = std::move(*gt);
   }
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl evaluator", .security = o.security});
+  auto participant = bus::Participant::create(
+      {.domain = o.domain, .name = "dancerl evaluator", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
-  auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(*participant, wire::kCatalogTopic, "catalog_reader");
+  auto catalog_reader = bus::Reader<msg::CatalogPubSubType>::create(
+      *participant, wire::kCatalogTopic, "catalog_reader");
   if (!catalog_reader) return std::unexpected(catalog_reader.error());
-  auto weights_reader = bus::Reader<msg::WeightsPubSubType>::create(*participant, wire::kWeightsTopic, "weights_reader");
+  auto weights_reader = bus::Reader<msg::WeightsPubSubType>::create(
+      *participant, wire::kWeightsTopic, "weights_reader");
   if (!weights_reader) return std::unexpected(weights_reader.error());
   auto trajectory_reader = bus::Reader<msg::TrajectoryPubSubType>::create(
       *participant, wire::kTrajectoriesTopic, "trajectory_reader", /*best_effort=*/true);
   if (!trajectory_reader) return std::unexpected(trajectory_reader.error());
-  auto iteration_reader = bus::Reader<msg::IterationPubSubType>::create(*participant, wire::kIterationsTopic, "iteration_reader");
+  auto iteration_reader = bus::Reader<msg::IterationPubSubType>::create(
+      *participant, wire::kIterationsTopic, "iteration_reader");
   if (!iteration_reader) return std::unexpected(iteration_reader.error());
-  auto status_reader = bus::Reader<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_reader");
+  auto status_reader =
+      bus::Reader<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_reader");
   if (!status_reader) return std::unexpected(status_reader.error());
-  auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
+  auto status_writer =
+      bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
 
   // The policy job's held-out tracking evaluations (policy_archive.hpp).
@@ -130,7 +148,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   if (!policy) return std::unexpected(policy.error());
 
   ArchiveWriter writer(std::move(*store), o.queue_capacity);
-  EvaluationWorker worker(o.threads, std::move(evaluation), truth ? &*truth : nullptr);
+  EvaluationWorker worker(o.threads, std::move(*evaluation), truth ? &*truth : nullptr);
   Intake in(o, writer);
   auto last_flush = Clock::now();
   auto last_beat = Clock::now() - std::chrono::seconds(10);
@@ -169,8 +187,9 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
                      done->error().message.c_str());
       } else {
         in.runs[(*done)->run_id].evaluated.insert(static_cast<uint32_t>((*done)->version));
-        if (o.verbose) std::fprintf(stderr, "dancerl evaluator: evaluated v%lld of %s\n",
-                                    static_cast<long long>((*done)->version), (*done)->run_id.c_str());
+        if (o.verbose)
+          std::fprintf(stderr, "dancerl evaluator: evaluated v%lld of %s\n",
+                       static_cast<long long>((*done)->version), (*done)->run_id.c_str());
         ArchiveJob job;
         job.kind = ArchiveJob::Kind::kEvaluation;
         job.evaluation = std::move(**done);

@@ -22,8 +22,8 @@ Matrix<float> gather(const Matrix<float>& m, std::span<const Index> rows) {
 }
 
 // V(s) of every row, in blocks so the hidden activations stay small.
-std::vector<float> values_of(const control::ValueFunction<float>& value, std::span<const float> params,
-                             const Matrix<float>& obs) {
+std::vector<float> values_of(const control::ValueFunction<float>& value,
+                             std::span<const float> params, const Matrix<float>& obs) {
   constexpr Index kBlock = 4096;
   std::vector<float> out(static_cast<size_t>(obs.rows()));
   typename control::ValueFunction<float>::Workspace ws;
@@ -59,7 +59,8 @@ Result<control::TrainingState> initial_state(const NetworkConfig& networks, Inde
                                           .log_std_init = networks.log_std,
                                           .learn_log_std = networks.learn_log_std};
   if (auto v = s.policy_config.validate(); !v) return std::unexpected(v.error());
-  s.value_config = control::MlpConfig{.in = observation_size, .out = 1, .hidden = networks.value_hidden};
+  s.value_config =
+      control::MlpConfig{.in = observation_size, .out = 1, .hidden = networks.value_hidden};
   if (auto v = s.value_config.validate(); !v) return std::unexpected(v.error());
   const control::GaussianPolicy<float> policy(s.policy_config);
   const control::ValueFunction<float> value(s.value_config);
@@ -141,8 +142,31 @@ Result<Matrix<float>> reference_transitions(const ReferenceSet& references) {
   return out;
 }
 
+namespace {
+
+// Each rollout's mean r_S (0 without AMP: `style` empty) and mean r over its steps, in the
+// batch's order.
+void add_rollout_means(std::span<const Rollout> rollouts, const std::vector<double>& style,
+                       const std::vector<float>& reward, IterationStats& stats) {
+  Index row = 0;
+  for (const Rollout& r : rollouts) {
+    double style_sum = 0, reward_sum = 0;
+    for (Index i = row; i < row + r.steps(); ++i) {
+      if (!style.empty()) style_sum += style[static_cast<size_t>(i)];
+      reward_sum += reward[static_cast<size_t>(i)];
+    }
+    const double t = static_cast<double>(std::max<Index>(1, r.steps()));
+    stats.rollout_style_reward.push_back(style_sum / t);
+    stats.rollout_reward.push_back(reward_sum / t);
+    row += r.steps();
+  }
+}
+
+}  // namespace
+
 Result<IterationStats> train_iteration(const TrainerConfig& config, control::TrainingState& state,
-                                       std::span<const Rollout> rollouts, const Matrix<float>& real) {
+                                       std::span<const Rollout> rollouts,
+                                       const Matrix<float>& real) {
   const auto t0 = std::chrono::steady_clock::now();
   const Index o = state.policy_config.observations, a = state.policy_config.actions;
   const bool amp = state.discriminator_config.has_value();
@@ -220,20 +244,7 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
     stats.mean_goal_reward += goal[i];
     stats.mean_reward += reward[i];
   }
-  {
-    Index row = 0;
-    for (const Rollout& r : rollouts) {
-      double style_sum = 0, reward_sum = 0;
-      for (Index i = row; i < row + r.steps(); ++i) {
-        if (amp) style_sum += style[static_cast<size_t>(i)];
-        reward_sum += reward[static_cast<size_t>(i)];
-      }
-      const double t = static_cast<double>(std::max<Index>(1, r.steps()));
-      stats.rollout_style_reward.push_back(style_sum / t);
-      stats.rollout_reward.push_back(reward_sum / t);
-      row += r.steps();
-    }
-  }
+  add_rollout_means(rollouts, style, reward, stats);
   stats.mean_goal_reward /= static_cast<double>(n);
   stats.mean_reward /= static_cast<double>(n);
 
@@ -249,11 +260,11 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
       bootstrap.assign(static_cast<size_t>(t), 0.f);
       for (Index i = 0; i < t; ++i)
         if (truncated[row + i]) bootstrap[i] = final_values[frow++];
-      const auto g = control::gae<float>(
-          config.gae, std::span<const float>(reward).subspan(row, t),
-          std::span<const float>(values).subspan(row, t),
-          std::span<const uint8_t>(terminal).subspan(row, t),
-          std::span<const uint8_t>(truncated).subspan(row, t), bootstrap);
+      const auto g =
+          control::gae<float>(config.gae, std::span<const float>(reward).subspan(row, t),
+                              std::span<const float>(values).subspan(row, t),
+                              std::span<const uint8_t>(terminal).subspan(row, t),
+                              std::span<const uint8_t>(truncated).subspan(row, t), bootstrap);
       for (Index i = 0; i < t; ++i) {
         batch.old_values(row + i) = values[row + i];
         batch.advantages(row + i) = static_cast<float>(g.advantages[i]);
@@ -274,8 +285,10 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
         fake_rows(static_cast<size_t>(config.disc_minibatch));
     control::DiscStats sum;
     for (int k = 0; k < config.disc_steps; ++k) {
-      for (auto& r : real_rows) r = static_cast<Index>(state.rng.next_below(static_cast<uint64_t>(real.rows())));
-      for (auto& r : fake_rows) r = static_cast<Index>(state.rng.next_below(static_cast<uint64_t>(n)));
+      for (auto& r : real_rows)
+        r = static_cast<Index>(state.rng.next_below(static_cast<uint64_t>(real.rows())));
+      for (auto& r : fake_rows)
+        r = static_cast<Index>(state.rng.next_below(static_cast<uint64_t>(n)));
       const Matrix<float> real_batch = state.disc_normalizer.normalize(gather(real, real_rows));
       const Matrix<float> fake_batch = gather(fake_normalized, fake_rows);
       const control::DiscStats d = control::discriminator_update(
@@ -294,7 +307,8 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
   }
   state.obs_normalizer.update(raw_obs);
   ++state.iteration;
-  stats.train_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.train_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
 
