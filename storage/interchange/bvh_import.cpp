@@ -203,6 +203,60 @@ Result<BvhImport> import_bvh(const std::string& path, const BvhImportOptions& op
   return import_bvh_clip(*clip, path, options);
 }
 
+namespace {
+
+// The source joints that SMPL-24 lacks, as warnings: composed into a mapped joint below them,
+// or ignored.
+void warn_unmapped_joints(const BvhClip& clip, const std::array<int, kNumJoints>& src,
+                          std::vector<std::string>& warnings) {
+  std::vector<bool> used(clip.joints.size(), false);
+  for (const int s : src)
+    if (s >= 0) used[s] = true;
+  std::string composed, dropped;
+  for (size_t j = 0; j < clip.joints.size(); ++j) {
+    if (used[j]) continue;
+    bool has_mapped_below = false;
+    for (const int s : src) has_mapped_below |= s >= 0 && is_below(clip, s, static_cast<int>(j));
+    (has_mapped_below ? composed : dropped) += (std::string(" ") + clip.joints[j].name);
+  }
+  if (!composed.empty())
+    warnings.push_back("joints not in SMPL-24, composed into the joints below them:" + composed);
+  if (!dropped.empty()) warnings.push_back("joints not in SMPL-24, ignored:" + dropped);
+}
+
+// Metres per file unit into `out`: --scale, or the unit that puts the hips nearest an
+// adult's ~0.9 m (refused when none is within a factor 2.5).
+Status choose_unit(const BvhClip& clip, const std::string& path, const BvhImportOptions& options,
+                   double hip_height, BvhImport& out) {
+  if (options.scale_m_per_unit) {
+    if (!(*options.scale_m_per_unit > 0) || !std::isfinite(*options.scale_m_per_unit))
+      return fail("--scale must be a positive number of metres per file unit");
+    out.scale_m_per_unit = *options.scale_m_per_unit;
+    out.unit = "--scale";
+    return {};
+  }
+  static constexpr UnitGuess kUnits[] = {{1.0, "m"},
+                                         {0.01, "cm"},
+                                         {0.001, "mm"},
+                                         {0.0254, "inch"},
+                                         {0.0254 / 0.45, "CMU unit (1/0.45 inch)"}};
+  double best = INFINITY;
+  for (const UnitGuess& u : kUnits) {
+    const double miss = std::abs(std::log(hip_height * u.scale / 0.9));  // adult hips ~0.9 m
+    if (miss < best) {
+      best = miss;
+      out.scale_m_per_unit = u.scale;
+      out.unit = u.name;
+    }
+  }
+  if (!(best < std::log(2.5)))
+    return fail(where(path, clip.root_line) + "cannot tell the unit from the hip height (" +
+                std::to_string(hip_height) + " file units); pass --scale (metres per unit)");
+  return {};
+}
+
+}  // namespace
+
 Result<BvhImport> import_bvh_clip(const BvhClip& clip, const std::string& path,
                                   const BvhImportOptions& options) {
   const auto mapped = map_joints(clip, path);
@@ -218,22 +272,7 @@ Result<BvhImport> import_bvh_clip(const BvhClip& clip, const std::string& path,
     else
       out.warnings.push_back("no source joint for " + std::string(motion::kJointNames[s]) +
                              ": identity rotation");
-  {
-    std::vector<bool> used(clip.joints.size(), false);
-    for (const int s : src)
-      if (s >= 0) used[s] = true;
-    std::string composed, dropped;
-    for (size_t j = 0; j < clip.joints.size(); ++j) {
-      if (used[j]) continue;
-      bool has_mapped_below = false;
-      for (const int s : src) has_mapped_below |= s >= 0 && is_below(clip, s, static_cast<int>(j));
-      (has_mapped_below ? composed : dropped) += (std::string(" ") + clip.joints[j].name);
-    }
-    if (!composed.empty())
-      out.warnings.push_back("joints not in SMPL-24, composed into the joints below them:" +
-                             composed);
-    if (!dropped.empty()) out.warnings.push_back("joints not in SMPL-24, ignored:" + dropped);
-  }
+  warn_unmapped_joints(clip, src, out.warnings);
 
   // Rest pose of the source (all channels zero, y up) and its body frame B, which maps our
   // rest body axes (x left, y up, z forward in BVH's frame) onto the source's.
@@ -264,30 +303,8 @@ Result<BvhImport> import_bvh_clip(const BvhClip& clip, const std::string& path,
                             (rest[src[J::kPelvis]] - rest[j] - *clip.joints[j].end_site).dot(up));
   }
   out.source_hip_height = hip_height;
-  if (options.scale_m_per_unit) {
-    if (!(*options.scale_m_per_unit > 0) || !std::isfinite(*options.scale_m_per_unit))
-      return fail("--scale must be a positive number of metres per file unit");
-    out.scale_m_per_unit = *options.scale_m_per_unit;
-    out.unit = "--scale";
-  } else {
-    static constexpr UnitGuess kUnits[] = {{1.0, "m"},
-                                           {0.01, "cm"},
-                                           {0.001, "mm"},
-                                           {0.0254, "inch"},
-                                           {0.0254 / 0.45, "CMU unit (1/0.45 inch)"}};
-    double best = INFINITY;
-    for (const UnitGuess& u : kUnits) {
-      const double miss = std::abs(std::log(hip_height * u.scale / 0.9));  // adult hips ~0.9 m
-      if (miss < best) {
-        best = miss;
-        out.scale_m_per_unit = u.scale;
-        out.unit = u.name;
-      }
-    }
-    if (!(best < std::log(2.5)))
-      return fail(where(path, clip.root_line) + "cannot tell the unit from the hip height (" +
-                  std::to_string(hip_height) + " file units); pass --scale (metres per unit)");
-  }
+  if (auto ok = choose_unit(clip, path, options, hip_height, out); !ok)
+    return std::unexpected(ok.error());
 
   // A_j: our rest bone direction (after B) turned onto the source's.
   const motion::Skeleton ours = motion::make_skeleton();
