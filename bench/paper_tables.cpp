@@ -88,7 +88,8 @@ const std::vector<std::string> kColumns = {"penetration_rate", "pfc",   "fgd", "
 // acceleration a_n, what it is normalised by (max |a|, m/s^2), the mean product of the two
 // feet's horizontal steps m_L m_R (x 10^4, PFC's scale) and the mean horizontal step of the
 // slower foot min(m_L, m_R) (cm per frame).
-const std::vector<std::string> kPfcParts = {"pfc.mean_a_n", "pfc.max_a", "pfc.mean_mL_mR", "pfc.slower_foot_cm"};
+const std::vector<std::string> kPfcParts = {"pfc.mean_a_n", "pfc.max_a", "pfc.mean_mL_mR",
+                                            "pfc.slower_foot_cm"};
 
 struct Row {
   std::string name;
@@ -171,7 +172,9 @@ std::string cell(const Row& row, const std::string& column) {
   return text;
 }
 
-double row_mean(const Row& row, const std::string& column) { return mean(column_values(row, column)); }
+double row_mean(const Row& row, const std::string& column) {
+  return mean(column_values(row, column));
+}
 
 std::string distribution_cell(const Row& row, const std::string& name) {
   for (const auto& [n, v] : row.distribution)
@@ -213,49 +216,14 @@ std::string paired_t(const Row& now, const Row& before, const std::string& colum
   return text;
 }
 
-int run(const Options& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto corpus = corpus::load_corpus(o.corpus);
-  if (!corpus) return std::fprintf(stderr, "paper_tables: %s\n", corpus.error().message.c_str()), 1;
-  auto truth = evaluator::load_ground_truth(o.corpus);
-  if (!truth) return std::fprintf(stderr, "paper_tables: %s\n", truth.error().message.c_str()), 1;
-  const auto frames = static_cast<Eigen::Index>(std::lround(o.seconds * music::kFps));
+// One projection per residual bound, each with its own humanoid only when that differs
+// from the scoring one (otherwise the base row's imitation is the projection).
+struct Projection {
+  std::optional<physics::Scorer> scorer;
+  Row row;
+};
 
-  std::vector<TestTrack> tracks;
-  for (const corpus::TrackInfo& info : corpus->tracks) {
-    if (info.split != corpus::Split::kTest) continue;
-    auto f = music::load_music_features(corpus->track_path(info));
-    if (!f) return std::fprintf(stderr, "paper_tables: %s\n", f.error().message.c_str()), 1;
-    if (f->frames < frames) {
-      std::fprintf(stderr, "paper_tables: test track %s is %.1f s, shorter than --seconds; skipped\n",
-                   info.id.c_str(), f->frames / static_cast<double>(music::kFps));
-      continue;
-    }
-    tracks.push_back({&info, f->values});
-  }
-  std::sort(tracks.begin(), tracks.end(),
-            [](const TestTrack& a, const TestTrack& b) { return a.info->id < b.info->id; });
-  if (tracks.empty()) return std::fprintf(stderr, "paper_tables: no test track of --seconds\n"), 1;
-  if (!o.motions.empty()) std::filesystem::create_directories(o.motions);
-
-  physics::ScoreConfig score_config;
-  score_config.features = false;
-  physics::Scorer scorer(score_config);
-  // --imitator: the learned policy scores every row and projects "Base w/ Proj"; the rows of
-  // another --proj-residual or --proj-friction stay the PD tracker's (the policy's bounds
-  // are its environment's).
-  if (!o.imitator.empty()) {
-    auto imitator = policy::PolicyImitator::load(o.imitator, scorer.humanoid().skeleton());
-    if (!imitator)
-      return std::fprintf(stderr, "paper_tables: %s\n", imitator.error().message.c_str()), 1;
-    scorer.set_imitator(std::move(*imitator));
-  }
-  // One projection per residual bound, each with its own humanoid only when that differs
-  // from the scoring one (otherwise the base row's imitation is the projection).
-  struct Projection {
-    std::optional<physics::Scorer> scorer;
-    Row row;
-  };
+std::vector<Projection> projections_of(const Options& o, const physics::ScoreConfig& score_config) {
   std::vector<Projection> projections;
   for (const double residual : o.proj_residuals) {
     Projection& p = projections.emplace_back();
@@ -274,107 +242,54 @@ int run(const Options& o) {
       p.row.name += suffix;
     }
   }
-  // The scoring humanoid's imitation is kept from the base row when a projection uses it.
-  const bool keep_imitation = std::any_of(projections.begin(), projections.end(),
-                                          [](const Projection& p) { return !p.scorer; });
-  nn::ThreadPool pool(o.threads);
-  std::vector<Row> rows;
+  return projections;
+}
 
-  // Ground truth: the clean test clips.
-  {
-    Row gt{.name = "Ground truth (test clips)"};
-    for (const corpus::ClipInfo& clip : corpus->clips) {
-      const corpus::TrackInfo* track = corpus->find_track(clip.track);
-      if (track == nullptr || track->split != corpus::Split::kTest || !clip.artifacts.empty()) continue;
-      auto m = motion::read_motion(corpus->clip_path(clip));
-      if (!m) return std::fprintf(stderr, "paper_tables: %s\n", m.error().message.c_str()), 1;
-      const int n = std::min(m->frames(), static_cast<int>(frames));
-      if (auto ok = add_scored(gt, scorer, motion::slice(*m, 0, n), beats_within(*track, n / 30.0), nullptr); !ok)
-        return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+// The test split's tracks of at least `frames` frames (shorter ones skipped, said), by id.
+Result<std::vector<TestTrack>> test_tracks(const corpus::Corpus& corpus, Eigen::Index frames) {
+  std::vector<TestTrack> tracks;
+  for (const corpus::TrackInfo& info : corpus.tracks) {
+    if (info.split != corpus::Split::kTest) continue;
+    auto f = music::load_music_features(corpus.track_path(info));
+    if (!f) return std::unexpected(f.error());
+    if (f->frames < frames) {
+      std::fprintf(stderr,
+                   "paper_tables: test track %s is %.1f s, shorter than --seconds; skipped\n",
+                   info.id.c_str(), f->frames / static_cast<double>(music::kFps));
+      continue;
     }
-    std::fprintf(stderr, "paper_tables: ground truth, %zu clean test clips scored\n", gt.dances.size());
-    rows.push_back(std::move(gt));
+    tracks.push_back({&info, f->values});
   }
+  std::sort(tracks.begin(), tracks.end(),
+            [](const TestTrack& a, const TestTrack& b) { return a.info->id < b.info->id; });
+  return tracks;
+}
 
-  struct Model {
-    std::string name, file;
-  };
-  std::vector<Model> models = {{"Base", o.base}};
-  for (const std::string& spec : o.models) {
-    const size_t eq = spec.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
-      return std::fprintf(stderr, "paper_tables: --model takes NAME=FILE, got '%s'\n", spec.c_str()), 1;
-    models.push_back({spec.substr(0, eq), spec.substr(eq + 1)});
+// The ground truth's row: the clean test clips' first `frames` frames, scored.
+Result<Row> ground_truth_row(const corpus::Corpus& corpus, physics::Scorer& scorer,
+                             Eigen::Index frames) {
+  Row gt{.name = "Ground truth (test clips)"};
+  for (const corpus::ClipInfo& clip : corpus.clips) {
+    const corpus::TrackInfo* track = corpus.find_track(clip.track);
+    if (track == nullptr || track->split != corpus::Split::kTest || !clip.artifacts.empty())
+      continue;
+    auto m = motion::read_motion(corpus.clip_path(clip));
+    if (!m) return std::unexpected(m.error());
+    const int n = std::min(m->frames(), static_cast<int>(frames));
+    if (auto ok = add_scored(gt, scorer, motion::slice(*m, 0, n), beats_within(*track, n / 30.0),
+                             nullptr);
+        !ok)
+      return std::unexpected(ok.error());
   }
-  auto file_name = [](std::string s) {
-    for (char& c : s)
-      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    return s;
-  };
+  std::fprintf(stderr, "paper_tables: ground truth, %zu clean test clips scored\n",
+               gt.dances.size());
+  return gt;
+}
 
-  for (size_t mi = 0; mi < models.size(); ++mi) {
-    auto ck = learner::load_model(models[mi].file);
-    if (!ck) return std::fprintf(stderr, "paper_tables: %s\n", ck.error().message.c_str()), 1;
-    const diffusion::Denoiser<float> denoiser(ck->config);
-    diffusion::Sampler<float> sampler(denoiser, pool, {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
-    Row row{.name = models[mi].name};
-    std::optional<diffusion::FootGuidance> guidance;
-    if (mi > 0 && o.fgd_guidance > 0)
-      guidance.emplace(scorer.humanoid().skeleton(), ck->normalizer,
-                       diffusion::FootGuidanceConfig{.weight = o.fgd_guidance});
-    for (const TestTrack& t : tracks) {
-      const std::vector<double> beats = beats_within(*t.info, o.seconds);
-      for (int s = 0; s < o.seeds; ++s) {
-        // The same seeds for every model: differences are the weights', not the noise's.
-        const uint64_t seed = nn::random_bits(20261214, std::hash<std::string>{}(t.info->id), static_cast<uint64_t>(s));
-        const nn::Matrix<float> music = t.features.topRows(frames);
-        auto dance = diffusion::generate_long_dance(
-            sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, music),
-            seed, diffusion::kWindowFrames / 2, {}, guidance ? &*guidance : nullptr);
-        if (!dance) return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
-        motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
-        if (mi > 0 && o.hold_contacts)
-          diffusion::hold_contacts(decoded.motion, decoded.contacts, scorer.humanoid().skeleton());
-        const motion::Motion m = std::move(decoded.motion);
-        motion::Motion imitated;
-        if (auto ok = add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr); !ok)
-          return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
-        // Projections of the base model's dances, each scored by the scoring humanoid.
-        for (Projection& p : mi == 0 ? std::span(projections) : std::span<Projection>()) {
-          const motion::Motion* projected = &imitated;
-          std::optional<physics::Score> own;
-          if (p.scorer) {
-            auto projection = p.scorer->score(m, beats);
-            if (!projection) return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()), 1;
-            own = std::move(*projection);
-            projected = &own->imitated;
-          }
-          if (auto ok = add_scored(p.row, scorer, *projected, beats, nullptr); !ok)
-            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
-        }
-        if (!o.motions.empty()) {
-          const std::string stem = o.motions + "/" + file_name(models[mi].name) + "-" + t.info->id + "-" + std::to_string(s);
-          if (auto ok = motion::write_motion(stem + ".motion", m); !ok)
-            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
-        }
-        std::fprintf(stderr, "paper_tables: %s, %s seed %d: penetration %.3f, r_imit %.3f (%.0f s elapsed)\n",
-                     models[mi].name.c_str(), t.info->id.c_str(), s, row.values["penetration_rate"].back(),
-                     row.values["r_imit"].back(),
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      }
-    }
-    rows.push_back(std::move(row));
-    if (mi == 0)
-      for (Projection& p : projections) rows.push_back(std::move(p.row));
-  }
-
-  for (Row& row : rows) {
-    std::vector<const motion::Motion*> set;
-    for (const motion::Motion& m : row.dances) set.push_back(&m);
-    if (auto d = evaluator::distribution_against(set, *truth); d) row.distribution = *d;
-  }
-
-  // The table.
+// The table of the rows (rows[1] the base model) in Markdown, with the change of every row
+// against the base and PFC's parts, and a footer of the settings.
+std::string table_markdown(const std::vector<Row>& rows, const Options& o, size_t n_tracks,
+                           double wall_s) {
   std::string md;
   md +=
       "| Method | Penetration rate ↓ | (median) | PFC ↓ | FGD (cm) ↓ | BAS ↑ | Div_k → | Div_g → | "
@@ -399,13 +314,18 @@ int run(const Options& o) {
   for (size_t i = 2; i < rows.size(); ++i) {
     md += "| " + rows[i].name + " |";
     for (const std::string& c : kColumns)
-      md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " (t " + paired_t(rows[i], base, c) + ") |";
+      md += " " + percent_change(row_mean(rows[i], c), row_mean(base, c)) + " (t " +
+            paired_t(rows[i], base, c) + ") |";
     md += "\n";
   }
-  md += "\nPFC's parts (core/metrics/foot_contact.hpp; PFC = 10^4 mean_t m_L m_R a_n): the mean normalised "
-        "root acceleration a_n, max |a| that normalises it (m/s^2), 10^4 x the mean product of the feet's "
-        "horizontal steps m_L m_R, and the mean step of the slower foot (cm per frame):\n\n"
-        "| Method | PFC | mean a_n | max \\|a\\| | 10^4 mean m_L m_R | slower foot |\n| --- | --- | --- | --- | --- | --- |\n";
+  md +=
+      "\nPFC's parts (core/metrics/foot_contact.hpp; PFC = 10^4 mean_t m_L m_R a_n): the mean "
+      "normalised "
+      "root acceleration a_n, max |a| that normalises it (m/s^2), 10^4 x the mean product of the "
+      "feet's "
+      "horizontal steps m_L m_R, and the mean step of the slower foot (cm per frame):\n\n"
+      "| Method | PFC | mean a_n | max \\|a\\| | 10^4 mean m_L m_R | slower foot |\n| --- | --- | "
+      "--- | --- | --- | --- |\n";
   for (const Row& row : rows) {
     md += "| " + row.name + " | " + cell(row, "pfc");
     for (const std::string& c : kPfcParts) md += " | " + cell(row, c);
@@ -416,11 +336,144 @@ int run(const Options& o) {
                 "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
                 "scored by %s; fine-tuned rows with foot-ground guidance %g%s; "
                 "%.0f s of wall time.\n",
-                tracks.size(), o.seeds, o.seconds, o.steps, o.guidance,
+                n_tracks, o.seeds, o.seconds, o.steps, o.guidance,
                 o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(),
-                o.fgd_guidance, o.hold_contacts ? " and the contact hold" : "",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                o.fgd_guidance, o.hold_contacts ? " and the contact hold" : "", wall_s);
   md += footer;
+  return md;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto corpus = corpus::load_corpus(o.corpus);
+  if (!corpus) return std::fprintf(stderr, "paper_tables: %s\n", corpus.error().message.c_str()), 1;
+  auto truth = evaluator::load_ground_truth(o.corpus);
+  if (!truth) return std::fprintf(stderr, "paper_tables: %s\n", truth.error().message.c_str()), 1;
+  const auto frames = static_cast<Eigen::Index>(std::lround(o.seconds * music::kFps));
+
+  auto loaded = test_tracks(*corpus, frames);
+  if (!loaded) return std::fprintf(stderr, "paper_tables: %s\n", loaded.error().message.c_str()), 1;
+  const std::vector<TestTrack>& tracks = *loaded;
+  if (tracks.empty()) return std::fprintf(stderr, "paper_tables: no test track of --seconds\n"), 1;
+  if (!o.motions.empty()) std::filesystem::create_directories(o.motions);
+
+  physics::ScoreConfig score_config;
+  score_config.features = false;
+  physics::Scorer scorer(score_config);
+  // --imitator: the learned policy scores every row and projects "Base w/ Proj"; the rows of
+  // another --proj-residual or --proj-friction stay the PD tracker's (the policy's bounds
+  // are its environment's).
+  if (!o.imitator.empty()) {
+    auto imitator = policy::PolicyImitator::load(o.imitator, scorer.humanoid().skeleton());
+    if (!imitator)
+      return std::fprintf(stderr, "paper_tables: %s\n", imitator.error().message.c_str()), 1;
+    scorer.set_imitator(std::move(*imitator));
+  }
+  std::vector<Projection> projections = projections_of(o, score_config);
+  // The scoring humanoid's imitation is kept from the base row when a projection uses it.
+  const bool keep_imitation = std::any_of(projections.begin(), projections.end(),
+                                          [](const Projection& p) { return !p.scorer; });
+  nn::ThreadPool pool(o.threads);
+  std::vector<Row> rows;
+
+  // Ground truth: the clean test clips.
+  auto gt = ground_truth_row(*corpus, scorer, frames);
+  if (!gt) return std::fprintf(stderr, "paper_tables: %s\n", gt.error().message.c_str()), 1;
+  rows.push_back(std::move(*gt));
+
+  struct Model {
+    std::string name, file;
+  };
+  std::vector<Model> models = {{"Base", o.base}};
+  for (const std::string& spec : o.models) {
+    const size_t eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+      return std::fprintf(stderr, "paper_tables: --model takes NAME=FILE, got '%s'\n",
+                          spec.c_str()),
+             1;
+    models.push_back({spec.substr(0, eq), spec.substr(eq + 1)});
+  }
+  auto file_name = [](std::string s) {
+    for (char& c : s)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    return s;
+  };
+
+  for (size_t mi = 0; mi < models.size(); ++mi) {
+    auto ck = learner::load_model(models[mi].file);
+    if (!ck) return std::fprintf(stderr, "paper_tables: %s\n", ck.error().message.c_str()), 1;
+    const diffusion::Denoiser<float> denoiser(ck->config);
+    diffusion::Sampler<float> sampler(denoiser, pool,
+                                      {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
+    Row row{.name = models[mi].name};
+    std::optional<diffusion::FootGuidance> guidance;
+    if (mi > 0 && o.fgd_guidance > 0)
+      guidance.emplace(scorer.humanoid().skeleton(), ck->normalizer,
+                       diffusion::FootGuidanceConfig{.weight = o.fgd_guidance});
+    for (const TestTrack& t : tracks) {
+      const std::vector<double> beats = beats_within(*t.info, o.seconds);
+      for (int s = 0; s < o.seeds; ++s) {
+        // The same seeds for every model: differences are the weights', not the noise's.
+        const uint64_t seed = nn::random_bits(20261214, std::hash<std::string>{}(t.info->id),
+                                              static_cast<uint64_t>(s));
+        const nn::Matrix<float> music = t.features.topRows(frames);
+        auto dance = diffusion::generate_long_dance(
+            sampler, ck->inference_params(), ck->normalizer, diffusion::music_input(*ck, music),
+            seed, diffusion::kWindowFrames / 2, {}, guidance ? &*guidance : nullptr);
+        if (!dance)
+          return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
+        motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
+        if (mi > 0 && o.hold_contacts)
+          diffusion::hold_contacts(decoded.motion, decoded.contacts, scorer.humanoid().skeleton());
+        const motion::Motion m = std::move(decoded.motion);
+        motion::Motion imitated;
+        if (auto ok =
+                add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr);
+            !ok)
+          return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        // Projections of the base model's dances, each scored by the scoring humanoid.
+        for (Projection& p : mi == 0 ? std::span(projections) : std::span<Projection>()) {
+          const motion::Motion* projected = &imitated;
+          std::optional<physics::Score> own;
+          if (p.scorer) {
+            auto projection = p.scorer->score(m, beats);
+            if (!projection)
+              return std::fprintf(stderr, "paper_tables: %s\n", projection.error().message.c_str()),
+                     1;
+            own = std::move(*projection);
+            projected = &own->imitated;
+          }
+          if (auto ok = add_scored(p.row, scorer, *projected, beats, nullptr); !ok)
+            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        }
+        if (!o.motions.empty()) {
+          const std::string stem = o.motions + "/" + file_name(models[mi].name) + "-" + t.info->id +
+                                   "-" + std::to_string(s);
+          if (auto ok = motion::write_motion(stem + ".motion", m); !ok)
+            return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
+        }
+        std::fprintf(
+            stderr,
+            "paper_tables: %s, %s seed %d: penetration %.3f, r_imit %.3f (%.0f s elapsed)\n",
+            models[mi].name.c_str(), t.info->id.c_str(), s, row.values["penetration_rate"].back(),
+            row.values["r_imit"].back(),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+    }
+    rows.push_back(std::move(row));
+    if (mi == 0)
+      for (Projection& p : projections) rows.push_back(std::move(p.row));
+  }
+
+  for (Row& row : rows) {
+    std::vector<const motion::Motion*> set;
+    for (const motion::Motion& m : row.dances) set.push_back(&m);
+    if (auto d = evaluator::distribution_against(set, *truth); d) row.distribution = *d;
+  }
+
+  const std::string md =
+      table_markdown(rows, o, tracks.size(),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   std::fputs(md.c_str(), stdout);
   if (!o.out.empty()) {
     std::ofstream out(o.out);
@@ -434,11 +487,13 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app("The paper's table on the embedded corpus: ground truth, base, base with projection "
-               "and fine-tuned models on the held-out music");
+  CLI::App app(
+      "The paper's table on the embedded corpus: ground truth, base, base with projection "
+      "and fine-tuned models on the held-out music");
   app.add_option("--corpus", o.corpus, "Corpus folder")->required();
   app.add_option("--base", o.base, "Base model checkpoint")->required();
-  app.add_option("--model", o.models, "NAME=FILE: a fine-tuned model (learner state or checkpoint), repeatable");
+  app.add_option("--model", o.models,
+                 "NAME=FILE: a fine-tuned model (learner state or checkpoint), repeatable");
   app.add_option("--seconds", o.seconds, "Length of each dance")->capture_default_str();
   app.add_option("--seeds", o.seeds, "Dances per test track and model")->capture_default_str();
   app.add_option("--threads", o.threads, "Sampling threads")->capture_default_str();
@@ -446,10 +501,12 @@ int main(int argc, char** argv) {
   app.add_option("--guidance", o.guidance, "Classifier-free guidance w")->capture_default_str();
   app.add_option("--out", o.out, "Markdown table to write");
   app.add_option("--motions", o.motions, "Folder for every generated dance (.motion)");
-  app.add_option("--proj-friction", o.proj_friction, "Floor friction of the humanoid that projects (not the scoring one)")
+  app.add_option("--proj-friction", o.proj_friction,
+                 "Floor friction of the humanoid that projects (not the scoring one)")
       ->capture_default_str();
   app.add_option("--proj-residual", o.proj_residuals,
-                 "Residual force (body weights) and torque (body weights x height) bound of the projecting imitator; "
+                 "Residual force (body weights) and torque (body weights x height) bound of the "
+                 "projecting imitator; "
                  "repeatable: a projection row for each")
       ->capture_default_str();
   app.add_option("--imitator", o.imitator,
@@ -465,10 +522,12 @@ int main(int argc, char** argv) {
     return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   if (o.seconds < 5 || o.seeds < 1 || o.threads < 1)
     return std::fprintf(stderr, "paper_tables: --seconds >= 5, --seeds, --threads >= 1\n"), 1;
-  if (!(o.proj_friction > 0) ||
-      !std::all_of(o.proj_residuals.begin(), o.proj_residuals.end(), [](double b) { return b >= 0; }))
+  if (!(o.proj_friction > 0) || !std::all_of(o.proj_residuals.begin(), o.proj_residuals.end(),
+                                             [](double b) { return b >= 0; }))
     return std::fprintf(stderr, "paper_tables: --proj-friction > 0 and --proj-residual >= 0\n"), 1;
-  if (auto ok = diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance}); !ok)
+  if (auto ok =
+          diffusion::check_sampler_config({.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
+      !ok)
     return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
   return run(o);
 }
