@@ -301,4 +301,18 @@ bool archive_matches(const std::string& db, const std::string& run,
   return !incomplete;
 }
 
+bool wait_for_learner(const bus::Reader<msg::IterationPubSubType>& iterations, double seconds,
+                      const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (iterations.matched() < 1 && !stop.load() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (iterations.matched() >= 1) return true;
+  if (!stop.load())
+    std::fprintf(stderr,
+                 "dancerl launch: this launch does not hear the learner after %g s; starting the "
+                 "actors anyway (its progress lines may be missing)\n",
+                 seconds);
+  return false;
+}
+
 }  // namespace dancerl::cli

@@ -63,6 +63,13 @@ struct RoleStarter {
 std::vector<std::string> evaluator_args(const std::string& db, const std::string& domain,
                                         const std::string& run, const std::string& corpus,
                                         int eval_every, int last, int windows);
+// Waits (up to `seconds`, or until `stop`) until `iterations` is matched with a writer, the
+// learner's just started, and says so when it is not: the actors start after it, so that
+// no iteration record can be made before this launch hears them (a short run could
+// otherwise end before the two processes discover each other, and its progress lines and
+// the archive's check would miss it). False when not matched.
+bool wait_for_learner(const bus::Reader<msg::IterationPubSubType>& iterations, double seconds,
+                      const std::atomic<bool>& stop);
 // "PREFIX-<date>-<time>": the run id of a launch without --run.
 std::string stamped_run_id(const std::string& prefix);
 

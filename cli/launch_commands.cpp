@@ -202,6 +202,7 @@ int run_local(LaunchOptions o) {
   bool ok =
       roles.start("evaluator", command("evaluator", evaluator_options().argv(child.evaluator)));
   ok = ok && roles.start("learner", command("learner", learner_options().argv(child.learner)));
+  if (ok) wait_for_learner(**iterations, 30, g_launch_stop);
   for (int i = 0; ok && i < o.actors; ++i)
     ok = roles.start("actor" + std::to_string(i),
                      command("actor", actor_options().argv(child.actor)));

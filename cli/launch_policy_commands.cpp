@@ -203,6 +203,7 @@ int run_local_policy(PolicyLaunchOptions o) {
     std::fprintf(stderr,
                  "dancerl launch: the evaluator is not up after 30 s; going on without it\n");
   ok = ok && start("learner", policy_learner_args(o, domain, state_path));
+  if (ok) wait_for_learner(**iterations, 30, g_policy_launch_stop);
   for (int i = 0; ok && i < o.actors; ++i)
     ok = start("actor" + std::to_string(i),
                {"actor", "--job", "policy", "--domain", domain, "--run", o.run});
