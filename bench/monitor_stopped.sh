@@ -12,8 +12,10 @@
 #     work shows as CPU time whatever else the machine runs.
 # and prints the mean +- standard error over rounds for each mode and the change.
 # The monitor reads the topics it only counts (weights, progress, trajectories) best
-# effort, so no reliable writer waits for it; once its participant's lease (20 s, Fast
-# DDS's default) has run out, the others stop sending to it at all.
+# effort, and dancerl/iterations too after its first 5 s, so no reliable writer waits for
+# it (the learner waits up to 1 s per iteration for every reliable reader's acknowledgment
+# of the iteration's record); once its participant's lease (20 s, Fast DDS's default) has
+# run out, the others stop sending to it at all.
 #
 #   bench/monitor_stopped.sh [BUILD_DIR] [ITERATIONS] [ROUNDS] [EXTRA LAUNCH OPTIONS...]
 #   e.g. bench/monitor_stopped.sh build 8 2 --samples-per-iter 8 --ddim-steps 20

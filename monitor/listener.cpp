@@ -17,6 +17,13 @@ namespace dds = eprosima::fastdds::dds;
 // A sample whose source timestamp is this much older than the monitor's start was in a
 // durable (transient-local) history, not published while the monitor listened.
 constexpr double kHistorySlack_s = 1.0;
+// How long the monitor reads dancerl/iterations reliably after it starts: long enough to be
+// sent the durable history (the last 16 iterations), after which a best-effort reader takes
+// over. A reliable reader must acknowledge every record, and the learner waits (up to 1 s)
+// for every matched reader's acknowledgment of each iteration's record, so a stopped monitor
+// (Ctrl-Z) with a reliable reader would cost each iteration that second until its lease ran
+// out.
+constexpr double kReliableIterations_s = 5.0;
 
 const TopicSpec& spec(const std::string& topic) {
   for (const TopicSpec& s : topic_specs())
@@ -44,6 +51,7 @@ struct Listener::Impl {
   std::unique_ptr<bus::Reader<msg::ProgressPubSubType>> progress;
   std::unique_ptr<bus::Reader<msg::TrajectoryPubSubType>> trajectories;
   std::unique_ptr<bus::Reader<msg::IterationPubSubType>> iterations;
+  bool iterations_best_effort = false;
   // The policy job's topics (counted; weights and rollouts checked).
   std::unique_ptr<bus::Reader<msg::MotionCatalogPubSubType>> motions;
   std::unique_ptr<bus::Reader<msg::PolicyWeightsPubSubType>> policy_weights;
@@ -170,10 +178,11 @@ void Listener::poll(Tracker& tracker, double now_s) {
       tracker.invalid(wire::kTrajectoriesTopic, "checksum");
     tracker.on_trajectory(m, now_s);
   });
-  s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s, [&](const msg::Iteration& m) {
+  auto on_iteration = [&](const msg::Iteration& m) {
     tracker.on_iteration(m);
     tracker.on_learner(m.run_id(), m.learner_id());
-  });
+  };
+  s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s, on_iteration);
   s.drain(*s.motions, wire::kMotionsTopic, tracker, now_s, [&](const msg::MotionCatalog& m) {
     if (!wire::read_motion_catalog(m)) tracker.invalid(wire::kMotionsTopic, "checksum");
   });
@@ -197,6 +206,17 @@ void Listener::poll(Tracker& tracker, double now_s) {
     if (wire::rollout_checksum(m) != m.checksum())
       tracker.invalid(wire::kRolloutsTopic, "checksum");
   });
+  if (!s.iterations_best_effort && now_s - s.started_s >= kReliableIterations_s) {
+    // The best-effort reader first, then the reliable one goes: a record in between may come
+    // twice (on_iteration keeps the newest per run), none is missed.
+    auto live = reader<msg::IterationPubSubType>(s.participant, wire::kIterationsTopic,
+                                                 /*best_effort=*/true);
+    if (live) {
+      s.drain(*s.iterations, wire::kIterationsTopic, tracker, now_s, on_iteration);
+      s.iterations = std::move(*live);
+    }
+    s.iterations_best_effort = true;  // a reader that cannot be made keeps the reliable one
+  }
   if (s.status_writer && now_s - s.last_beat_s >= 1.0) {
     (void)s.status_writer->write(
         wire::make_status("", "monitor", s.seq++, s.newest_weights, "watching",
