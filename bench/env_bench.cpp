@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cpu_timers.hpp"
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/physics/tracking_imitator.hpp"
@@ -43,24 +44,9 @@ namespace {
 using namespace dancerl;
 using namespace dancerl::physics;
 
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-mjtNum cpu_us() {
-  return 1e6 * thread_cpu_s();
-}
-
-// MuJoCo's own stage timers of one mjData (microseconds), read before a reset clears them.
-double mujoco_us(const mjData* d) {
-  double sum = 0;
-  for (int t : {mjTIMER_POSITION, mjTIMER_VELOCITY, mjTIMER_ACTUATION, mjTIMER_ACCELERATION,
-                mjTIMER_CONSTRAINT})
-    sum += d->timer[t].duration;
-  return sum;
-}
+using bench::cpu_us;
+using bench::mujoco_us;
+using bench::thread_cpu_s;
 
 struct Clip {
   std::string name;

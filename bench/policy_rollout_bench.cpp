@@ -22,6 +22,7 @@
 #include <ctime>
 #include <string>
 
+#include "bench/cpu_timers.hpp"
 #include "core/control/policy_file.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/policy/rollout.hpp"
@@ -31,24 +32,9 @@ namespace {
 
 using namespace dancerl;
 
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-mjtNum cpu_us() {
-  return 1e6 * thread_cpu_s();
-}
-
-// MuJoCo's stage timers of one mjData (microseconds); a reset clears them.
-double mujoco_us(const mjData* d) {
-  double sum = 0;
-  for (int t : {mjTIMER_POSITION, mjTIMER_VELOCITY, mjTIMER_ACTUATION, mjTIMER_ACCELERATION,
-                mjTIMER_CONSTRAINT})
-    sum += d->timer[t].duration;
-  return sum;
-}
+using bench::cpu_us;
+using bench::mujoco_us;
+using bench::thread_cpu_s;
 
 struct Split {
   double policy_s = 0, step_s = 0, mujoco_s = 0, reset_s = 0, total_s = 0;

@@ -265,17 +265,24 @@ std::vector<std::pair<std::string, double>> value_pairs(
   return out;
 }
 
-// A guided chain's mean shifts: K of (F x C) back to back in the message, or none.
-std::vector<Matrix<float>> mean_shifts_of(const msg::Trajectory& t) {
+// `count` (F x C) matrices back to back in `values` (the message's latents or mean shifts).
+std::vector<Matrix<float>> unpack_matrices(const std::vector<float>& values, long count,
+                                           long frames, long channels) {
   std::vector<Matrix<float>> out;
-  if (t.mean_shifts().empty()) return out;
-  const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
-  for (long k = 0; k < t.steps(); ++k) {
-    Matrix<float> m(t.frames(), t.channels());
-    std::memcpy(m.data(), t.mean_shifts().data() + static_cast<size_t>(k) * per,
-                per * sizeof(float));
+  const size_t per = static_cast<size_t>(frames) * static_cast<size_t>(channels);
+  for (long k = 0; k < count; ++k) {
+    Matrix<float> m(frames, channels);
+    std::memcpy(m.data(), values.data() + static_cast<size_t>(k) * per, per * sizeof(float));
     out.push_back(std::move(m));
   }
+  return out;
+}
+
+// The matrices back to back, for the message.
+std::vector<float> pack_matrices(const std::vector<Matrix<float>>& matrices) {
+  std::vector<float> out;
+  out.reserve(matrices.size() * (matrices.empty() ? 0 : static_cast<size_t>(matrices[0].size())));
+  for (const Matrix<float>& x : matrices) out.insert(out.end(), x.data(), x.data() + x.size());
   return out;
 }
 
@@ -293,17 +300,9 @@ msg::Trajectory make_trajectory(const TrajectoryData& d) {
   t.steps(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents.size() - 1));
   t.frames(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents[0].rows()));
   t.channels(d.latents.empty() ? 0 : static_cast<int32_t>(d.latents[0].cols()));
-  std::vector<float> latents;
-  latents.reserve(d.latents.size() *
-                  (d.latents.empty() ? 0 : static_cast<size_t>(d.latents[0].size())));
-  for (const Matrix<float>& x : d.latents)
-    latents.insert(latents.end(), x.data(), x.data() + x.size());
-  t.latents(std::move(latents));
+  t.latents(pack_matrices(d.latents));
   t.log_probs(d.log_probs);
-  std::vector<float> shifts;  // empty without guidance
-  for (const Matrix<float>& x : d.mean_shifts)
-    shifts.insert(shifts.end(), x.data(), x.data() + x.size());
-  t.mean_shifts(std::move(shifts));
+  t.mean_shifts(pack_matrices(d.mean_shifts));  // empty without guidance
   t.r_imit(d.r_imit);
   t.r_anti(d.r_anti);
   t.r_policy(d.r_policy);
@@ -332,15 +331,11 @@ std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
   d.track_id = t.track_id();
   d.start_frame = t.start_frame();
   d.seed = t.seed();
-  // (K+1) of (F x C), back to back in the message.
-  const size_t per = static_cast<size_t>(t.frames()) * static_cast<size_t>(t.channels());
-  for (long k = 0; k <= t.steps(); ++k) {
-    Matrix<float> m(t.frames(), t.channels());
-    std::memcpy(m.data(), t.latents().data() + static_cast<size_t>(k) * per, per * sizeof(float));
-    d.latents.push_back(std::move(m));
-  }
+  // (K+1) latents and K mean shifts (none for an unguided chain) of (F x C).
+  d.latents = unpack_matrices(t.latents(), t.steps() + 1, t.frames(), t.channels());
   d.log_probs = t.log_probs();
-  d.mean_shifts = mean_shifts_of(t);
+  if (!t.mean_shifts().empty())
+    d.mean_shifts = unpack_matrices(t.mean_shifts(), t.steps(), t.frames(), t.channels());
   d.r_imit = t.r_imit();
   d.r_anti = t.r_anti();
   d.r_policy = t.r_policy();
