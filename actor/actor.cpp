@@ -67,36 +67,9 @@ Result<Topics> open_topics(const std::shared_ptr<bus::Participant>& participant)
       bus::Writer<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_writer");
   if (!status_writer) return std::unexpected(status_writer.error());
   t.status = std::move(*status_writer);
-  // The other actors' heartbeats: which task each works on (task_choice.hpp). Without them
-  // (DDS-Security permissions made before actors read dancerl/status) the actor still works,
-  // only blind to the others' tasks.
-  auto status_reader =
-      bus::Reader<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_reader");
-  if (!status_reader)
-    std::fprintf(stderr,
-                 "dancerl actor: cannot read dancerl/status (%s): going on without knowing which "
-                 "tasks the other "
-                 "actors work on (with --secure: make the certificates again with "
-                 "deploy/security/make-certs.sh)\n",
-                 status_reader.error().message.c_str());
-  else
-    t.peers = std::move(*status_reader);
+  // The other actors' heartbeats: which task each works on (peers.hpp).
+  t.peers = open_peer_reader(participant);
   return t;
-}
-
-// The heartbeat's counters: the report's totals, the uptime and the task being worked on (-1:
-// none), which the other actors leave alone (task_choice.hpp).
-wire::Counters counters(const ActorReport& report, double uptime_s, int64_t working_on) {
-  return {{"published", static_cast<double>(report.published)},
-          {"stale", static_cast<double>(report.stale)},
-          {"failed_writes", static_cast<double>(report.failed_writes)},
-          {"refused_weights", static_cast<double>(report.refused_weights)},
-          {"conflicts", static_cast<double>(report.conflicts)},
-          {"sample_s", report.sample_s},
-          {"score_s", report.score_s},
-          {"idle_s", report.idle_s},
-          {"uptime_s", uptime_s},
-          {"task", static_cast<double>(working_on)}};
 }
 
 // The open tasks of the weights held: nobody finished them and this actor has not done them.
@@ -109,15 +82,13 @@ std::vector<const msg::Task*> open_tasks(const Current& current) {
 
 // Which of the open tasks to take (task_choice.hpp), given the tasks the peers announced.
 std::optional<size_t> pick_task(const std::vector<const msg::Task*>& open, const Current& current,
-                                const ActorReport& report, uint64_t random) {
+                                const Peers& peers, const ActorReport& report, uint64_t random) {
   std::vector<uint32_t> ids;
   for (const msg::Task* t : open) ids.push_back(t->id());
-  std::vector<Claim> claims;
-  for (const auto& [peer, p] : current.peers)
-    claims.push_back({p.task, seconds_since(p.since), p.task_s});
   return choose_task(
-      ids, claims,
-      mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)), random);
+      ids, peers.claims(current.run_id, current.version),
+      mean_task_s(report.sample_s, report.score_s, static_cast<double>(report.published)), random,
+      peers.stripe(current.run_id));
 }
 
 }  // namespace
@@ -215,6 +186,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
   Intake in(o, actor_id, report);
   uint64_t heartbeat = 0;
   int64_t working_on = -1;  // the task being sampled and scored, -1 when none
+  int64_t sent = -1;        // the task published last, of the weights held (peers.hpp)
   auto last_heartbeat = Clock::now() - std::chrono::seconds(10);
   auto last_published = Clock::now();  // or the last redo of unaccepted tasks
   std::string state = "waiting for the catalog and weights";
@@ -223,7 +195,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     const msg::Status s =
         wire::make_status(in.current ? in.current->run_id : "", "actor", heartbeat++,
                           in.current ? static_cast<int64_t>(in.current->version) : -1, state,
-                          counters(report, seconds_since(started), working_on));
+                          actor_counters(report, seconds_since(started), working_on, sent));
     (void)bus.status->write(s);
     last_heartbeat = Clock::now();
   };
@@ -237,6 +209,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     std::vector<msg::Weights> weights;
     bus.weights->take(weights);
     for (const msg::Weights& w : weights) changed |= in.on_weights(w);
+    if (changed) sent = -1;
     std::vector<msg::Progress> progress;
     bus.progress->take(progress);
     for (const msg::Progress& p : progress) in.on_progress(p);
@@ -263,7 +236,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     const std::optional<size_t> chosen =
         open.empty()
             ? std::nullopt
-            : pick_task(open, *current, report,
+            : pick_task(open, *current, in.peers, report,
                         nn::random_bits(std::hash<std::string>{}(actor_id), 7, pick_counter++));
     if (!chosen) {  // nothing to take now
       // Tasks this actor published that the learner has not accepted after kRedoAfterS
@@ -327,6 +300,7 @@ Result<ActorReport> run_actor(const ActorOptions& o, const std::atomic<bool>& st
     }
     report.publish_s += seconds_since(t_publish);
     last_published = Clock::now();
+    sent = task.id();
     report.sample_s += made->sample_seconds;
     report.score_s += made->score_seconds;
     ++report.published;

@@ -4,10 +4,6 @@
 
 namespace dancerl::actor {
 
-double mean_task_s(double sample_s, double score_s, double published) {
-  return published > 0 ? (sample_s + score_s) / published : 0.0;
-}
-
 void Intake::log_once(const std::string& kind, const std::string& message) {
   if (logged_.insert(kind).second) std::fprintf(stderr, "dancerl actor: %s\n", message.c_str());
 }
@@ -81,20 +77,7 @@ void Intake::on_progress(const msg::Progress& p) {
 }
 
 void Intake::on_status(const msg::Status& st) {
-  if (!current || st.role() != "actor" || st.run_id() != current->run_id) return;
-  const std::string peer = wire::status_sender(st);
-  if (peer == actor_id_) return;
-  const std::optional<double> task = wire::status_counter(st, "task");
-  if (st.weights_version() != static_cast<int64_t>(current->version) || !task || *task < 0) {
-    current->peers.erase(peer);  // idle, on another version, or an actor without the counter
-    return;
-  }
-  auto [it, fresh] = current->peers.try_emplace(peer);
-  if (fresh || it->second.task != static_cast<uint32_t>(*task))
-    it->second = {static_cast<uint32_t>(*task), Clock::now(), 0.0};
-  it->second.task_s = mean_task_s(wire::status_counter(st, "sample_s").value_or(0),
-                                  wire::status_counter(st, "score_s").value_or(0),
-                                  wire::status_counter(st, "published").value_or(0));
+  peers.on_status(st);
 }
 
 }  // namespace dancerl::actor

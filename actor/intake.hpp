@@ -14,21 +14,13 @@
 #include <vector>
 
 #include "actor/actor.hpp"
+#include "actor/peers.hpp"
 #include "core/diffusion/denoiser.hpp"
 #include "idl/rl.h"
 #include "idl/status.h"
 #include "idl/wire/wire.hpp"
 
 namespace dancerl::actor {
-
-using Clock = std::chrono::steady_clock;
-
-// The task another actor of the same version announced (dancerl/status, counter "task").
-struct PeerTask {
-  uint32_t task = 0;
-  Clock::time_point since;  // when this actor first heard it
-  double task_s = 0;        // the peer's mean seconds per task, 0 before its first
-};
 
 // The model of the weights the actor holds, with its sampler.
 struct Current {
@@ -37,18 +29,14 @@ struct Current {
   wire::WireModel model;
   std::vector<msg::Task> tasks;
   std::unique_ptr<diffusion::Denoiser<float>> denoiser;
-  std::set<uint32_t> done;                // accepted by the learner (dancerl/progress)
-  std::set<uint32_t> mine;                // published by this actor for this version
-  std::map<std::string, PeerTask> peers;  // what the other actors work on, by "host:pid"
+  std::set<uint32_t> done;  // accepted by the learner (dancerl/progress)
+  std::set<uint32_t> mine;  // published by this actor for this version
 };
-
-// Mean seconds per task of an actor from its counters (0 before its first).
-double mean_task_s(double sample_s, double score_s, double published);
 
 class Intake {
  public:
   Intake(const ActorOptions& o, std::string actor_id, ActorReport& report)
-      : o_(o), actor_id_(std::move(actor_id)), report_(report) {}
+      : peers(actor_id), o_(o), actor_id_(std::move(actor_id)), report_(report) {}
 
   void on_catalog(msg::Catalog& c);
   // True when the actor holds new weights (a new version, or an older one after a resume).
@@ -62,6 +50,7 @@ class Intake {
   std::optional<msg::Catalog> catalog;
   std::optional<Current> current;
   std::map<std::string, uint64_t> learners;  // run id -> the learner whose weights are taken
+  Peers peers;                               // what the other actors announce
   Clock::time_point last_weights = Clock::now();
 
  private:

@@ -9,6 +9,9 @@
 #include <set>
 #include <thread>
 
+#include "actor/peers.hpp"
+#include "actor/task_choice.hpp"
+#include "core/nn/random.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/policy/rollout.hpp"
 #include "idl/bus/bus.hpp"
@@ -21,9 +24,9 @@ namespace dancerl::actor {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // What the actor works with: the references and the environment of the current policy's
 // layout, rebuilt only when the catalog or the layout changes.
@@ -55,61 +58,101 @@ Status prepare(Workbench& bench, const policy::ReferenceSet& references, const s
   return {};
 }
 
-// The first task not done, starting from this actor's own offset.
+// The task to take (task_choice.hpp): one of `work` nobody has finished and this actor has
+// not done, that no other actor holds, those of this actor's stripe first.
 std::optional<uint32_t> pick_task(const wire::PolicyWork& work, const std::set<uint32_t>& done,
-                                  const std::set<uint32_t>& mine, size_t offset) {
-  const size_t n = work.tasks.size();
-  for (size_t i = 0; i < n; ++i) {
-    const uint32_t k = static_cast<uint32_t>((offset + i) % n);
-    if (!done.count(k) && !mine.count(k)) return k;
-  }
-  return std::nullopt;
+                                  const std::set<uint32_t>& mine, const Peers& peers,
+                                  const std::string& run, const ActorReport& report,
+                                  uint64_t random) {
+  std::vector<uint32_t> open;
+  for (uint32_t k = 0; k < work.tasks.size(); ++k)
+    if (!done.count(k) && !mine.count(k)) open.push_back(k);
+  if (open.empty()) return std::nullopt;
+  const auto i = choose_task(open, peers.claims(run, work.version),
+                             mean_task_s(report.sample_s, 0, static_cast<double>(report.published)),
+                             random, peers.stripe(run));
+  if (!i) return std::nullopt;
+  return open[*i];
+}
+
+// The policy actor's readers and writers; no peer reader when the permissions lack it.
+struct Topics {
+  std::unique_ptr<bus::Reader<msg::MotionCatalogPubSubType>> motions;
+  std::unique_ptr<bus::Reader<msg::PolicyWeightsPubSubType>> weights;
+  std::unique_ptr<bus::Reader<msg::ProgressPubSubType>> progress;
+  std::unique_ptr<bus::Writer<msg::RolloutPubSubType>> rollouts;
+  std::unique_ptr<bus::Writer<msg::StatusPubSubType>> status;
+  std::unique_ptr<bus::Reader<msg::StatusPubSubType>> peers;
+};
+
+Result<Topics> open_topics(const std::shared_ptr<bus::Participant>& participant) {
+  Topics t;
+  auto motions = bus::Reader<msg::MotionCatalogPubSubType>::create(participant, wire::kMotionsTopic,
+                                                                   "catalog_reader");
+  if (!motions) return std::unexpected(motions.error());
+  t.motions = std::move(*motions);
+  auto weights = bus::Reader<msg::PolicyWeightsPubSubType>::create(
+      participant, wire::kPolicyWeightsTopic, "weights_reader");
+  if (!weights) return std::unexpected(weights.error());
+  t.weights = std::move(*weights);
+  auto progress = bus::Reader<msg::ProgressPubSubType>::create(
+      participant, wire::kPolicyProgressTopic, "progress_reader");
+  if (!progress) return std::unexpected(progress.error());
+  t.progress = std::move(*progress);
+  auto rollouts = bus::Writer<msg::RolloutPubSubType>::create(participant, wire::kRolloutsTopic,
+                                                              "trajectory_writer");
+  if (!rollouts) return std::unexpected(rollouts.error());
+  t.rollouts = std::move(*rollouts);
+  auto status =
+      bus::Writer<msg::StatusPubSubType>::create(participant, wire::kStatusTopic, "status_writer");
+  if (!status) return std::unexpected(status.error());
+  t.status = std::move(*status);
+  t.peers = open_peer_reader(participant);  // which tasks the other actors hold (peers.hpp)
+  return t;
 }
 
 }  // namespace
 
 Result<ActorReport> run_policy_actor(const ActorOptions& o, const std::atomic<bool>& stop) {
-  auto participant = bus::Participant::create({.domain = o.domain, .name = "dancerl actor", .security = o.security});
+  auto participant = bus::Participant::create(
+      {.domain = o.domain, .name = "dancerl actor", .security = o.security});
   if (!participant) return std::unexpected(participant.error());
-  auto motions_reader = bus::Reader<msg::MotionCatalogPubSubType>::create(*participant, wire::kMotionsTopic, "catalog_reader");
-  if (!motions_reader) return std::unexpected(motions_reader.error());
-  auto weights_reader = bus::Reader<msg::PolicyWeightsPubSubType>::create(*participant, wire::kPolicyWeightsTopic, "weights_reader");
-  if (!weights_reader) return std::unexpected(weights_reader.error());
-  auto progress_reader = bus::Reader<msg::ProgressPubSubType>::create(*participant, wire::kPolicyProgressTopic, "progress_reader");
-  if (!progress_reader) return std::unexpected(progress_reader.error());
-  auto rollout_writer = bus::Writer<msg::RolloutPubSubType>::create(*participant, wire::kRolloutsTopic, "trajectory_writer");
-  if (!rollout_writer) return std::unexpected(rollout_writer.error());
-  auto status_writer = bus::Writer<msg::StatusPubSubType>::create(*participant, wire::kStatusTopic, "status_writer");
-  if (!status_writer) return std::unexpected(status_writer.error());
+  auto topics = open_topics(*participant);
+  if (!topics) return std::unexpected(topics.error());
+  Topics& bus = *topics;
 
   const std::string actor_id = wire::process_id();
-  const size_t offset = std::hash<std::string>{}(actor_id);
+  const auto started = Clock::now();
   std::string run;  // the run worked for (o.run, or the first seen)
   std::optional<policy::ReferenceSet> references;
   bool catalog_changed = false;
   std::optional<wire::PolicyWork> work;
   std::optional<policy::ActingPolicy> policy;
   std::set<uint32_t> done, mine;
+  Peers peers(actor_id);
+  int64_t working_on = -1, sent = -1;  // announced in the heartbeats (peers.hpp)
   Workbench bench;
   ActorReport report;
-  uint64_t seq = 0;
+  uint64_t seq = 0, picks = 0;
   auto last_weights = Clock::now(), last_beat = Clock::now() - std::chrono::seconds(10);
   std::set<std::string> logged;
   auto log_once = [&](const std::string& kind, const std::string& what) {
-    if (logged.insert(kind).second) std::fprintf(stderr, "dancerl actor: %s (logged once)\n", what.c_str());
+    if (logged.insert(kind).second)
+      std::fprintf(stderr, "dancerl actor: %s (logged once)\n", what.c_str());
   };
-  auto beat = [&](const char* state) {
-    if (seconds_since(last_beat) < 1.0) return;
+  // A heartbeat at most every second, or at once (`now`: a task was just taken, which the
+  // other actors must hear before they choose theirs).
+  auto beat = [&](const char* state, bool now) {
+    if (!now && seconds_since(last_beat) < 1.0) return;
     last_beat = Clock::now();
-    (void)(*status_writer)->write(wire::make_status(run, "actor", seq++, work ? work->version : -1, state,
-                                                    {{"published", static_cast<double>(report.published)},
-                                                     {"stale", static_cast<double>(report.stale)},
-                                                     {"refused_weights", static_cast<double>(report.refused_weights)}}));
+    (void)bus.status->write(
+        wire::make_status(run, "actor", seq++, work ? work->version : -1, state,
+                          actor_counters(report, seconds_since(started), working_on, sent)));
   };
   // Takes what the topics hold; true when newer weights replaced the current ones.
   auto poll = [&]() -> bool {
     std::vector<msg::MotionCatalog> catalogs;
-    (*motions_reader)->take(catalogs);
+    bus.motions->take(catalogs);
     for (const msg::MotionCatalog& c : catalogs) {
       if ((!o.run.empty() && c.run_id() != o.run) || (!run.empty() && c.run_id() != run)) continue;
       auto set = wire::read_motion_catalog(c);
@@ -123,7 +166,7 @@ Result<ActorReport> run_policy_actor(const ActorOptions& o, const std::atomic<bo
     }
     bool replaced = false;
     std::vector<msg::PolicyWeights> weights;
-    (*weights_reader)->take(weights);
+    bus.weights->take(weights);
     for (const msg::PolicyWeights& w : weights) {
       if ((!o.run.empty() && w.run_id() != o.run) || (!run.empty() && w.run_id() != run)) continue;
       auto parsed = wire::read_policy_weights(w);
@@ -137,37 +180,47 @@ Result<ActorReport> run_policy_actor(const ActorOptions& o, const std::atomic<bo
       work = std::move(*parsed);
       done.clear();
       mine.clear();
+      sent = -1;
       replaced = true;
       last_weights = Clock::now();
     }
     std::vector<msg::Progress> progress;
-    (*progress_reader)->take(progress);
+    bus.progress->take(progress);
     for (const msg::Progress& p : progress)
-      if (work && p.run_id() == run && p.version() == work->version) done.insert(p.done().begin(), p.done().end());
+      if (work && p.run_id() == run && p.version() == work->version)
+        done.insert(p.done().begin(), p.done().end());
+    std::vector<msg::Status> statuses;
+    if (bus.peers) bus.peers->take(statuses);
+    for (const msg::Status& st : statuses) peers.on_status(st);
     return replaced;
   };
 
   while (!stop.load()) {
+    working_on = -1;
     poll();
     if (o.exit_idle_s > 0 && seconds_since(last_weights) > o.exit_idle_s) break;
     if (o.max_samples > 0 && report.published >= o.max_samples) break;
+    const uint64_t random = nn::random_bits(std::hash<std::string>{}(actor_id), 7, picks++);
     const std::optional<uint32_t> task =
-        (work && references) ? pick_task(*work, done, mine, offset) : std::nullopt;
-    if (!task) {
-      beat("idle");
+        (work && references) ? pick_task(*work, done, mine, peers, run, report, random)
+                             : std::nullopt;
+    if (!task) {  // nothing open, or every open task in other hands (task_choice.hpp)
+      beat(work ? "waiting for the last tasks or new weights" : "idle", false);
       const auto t = Clock::now();
-      (*weights_reader)->wait(std::chrono::milliseconds(200));
+      bus.weights->wait(std::chrono::milliseconds(100));
       report.idle_s += seconds_since(t);
       continue;
     }
     if (auto s = prepare(bench, *references, work->model.observation_layout, catalog_changed); !s) {
       ++report.refused_weights;
-      log_once("prepare", "cannot act with policy v" + std::to_string(work->version) + ": " + s.error().message);
+      log_once("prepare", "cannot act with policy v" + std::to_string(work->version) + ": " +
+                              s.error().message);
       work.reset();
       continue;
     }
     catalog_changed = false;
-    beat("collecting");
+    working_on = *task;
+    beat("collecting", true);
     const uint32_t version = work->version;
     const auto t = Clock::now();
     auto rollout = policy::collect_rollout(*bench.env, *policy, *bench.references, work->rollout,
@@ -182,14 +235,17 @@ Result<ActorReport> run_policy_actor(const ActorOptions& o, const std::atomic<bo
       continue;
     }
     const auto p = Clock::now();
-    if (auto w = (*rollout_writer)->write(wire::make_rollout(run, work->learner_id, actor_id, *rollout)); !w) {
+    if (auto w = bus.rollouts->write(wire::make_rollout(run, work->learner_id, actor_id, *rollout));
+        !w) {
       ++report.failed_writes;
       log_once("write", w.error().message);
     } else {
       ++report.published;
+      sent = *task;
       if (o.verbose)
         std::printf("v%u task %u: %lld steps, %d episodes, %d falls, %.2f s\n", version, *task,
-                    static_cast<long long>(rollout->steps()), rollout->episodes, rollout->falls, rollout->seconds);
+                    static_cast<long long>(rollout->steps()), rollout->episodes, rollout->falls,
+                    rollout->seconds);
     }
     report.publish_s += seconds_since(p);
   }

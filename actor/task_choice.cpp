@@ -20,8 +20,8 @@ bool worth_taking(const Claim& claim, double own_task_s) {
 }  // namespace
 
 std::optional<size_t> choose_task(std::span<const uint32_t> open, std::span<const Claim> claims,
-                                  double own_task_s, uint64_t random) {
-  std::vector<size_t> free, worth;
+                                  double own_task_s, uint64_t random, Stripe stripe) {
+  std::vector<size_t> mine, free, worth;  // free: held by nobody; mine: those of the stripe
   for (size_t i = 0; i < open.size(); ++i) {
     bool held = false, take = true;
     for (const Claim& c : claims)
@@ -29,10 +29,14 @@ std::optional<size_t> choose_task(std::span<const uint32_t> open, std::span<cons
         held = true;
         take = take && worth_taking(c, own_task_s);  // held by several: all must be worth it
       }
-    if (!held) free.push_back(i);
-    else if (take) worth.push_back(i);
+    if (!held) {
+      free.push_back(i);
+      if (stripe.count > 0 && open[i] % stripe.count == stripe.rank) mine.push_back(i);
+    } else if (take) {
+      worth.push_back(i);
+    }
   }
-  const std::vector<size_t>& pool = free.empty() ? worth : free;
+  const std::vector<size_t>& pool = !mine.empty() ? mine : !free.empty() ? free : worth;
   if (pool.empty()) return std::nullopt;
   return pool[random % pool.size()];
 }

@@ -70,16 +70,16 @@ TEST(ActorIntake, AnotherActorsHeartbeatClaimsItsTask) {
                         {{"task", 2}, {"sample_s", 3}, {"score_s", 1}, {"published", 2}});
   st.host("other");
   in.on_status(st);
-  ASSERT_EQ(in.current->peers.size(), 1u);
-  const PeerTask& peer = in.current->peers.begin()->second;
-  EXPECT_EQ(peer.task, 2u);
-  EXPECT_EQ(peer.task_s, 2.0);  // (3 + 1) / 2
+  std::vector<Claim> claims = in.peers.claims("run", 0);
+  ASSERT_EQ(claims.size(), 1u);
+  EXPECT_EQ(claims[0].task, 2u);
+  EXPECT_EQ(claims[0].task_s, 2.0);  // (3 + 1) / 2
   st = wire::make_status("run", "actor", 1, 0, "waiting", {{"task", -1}});
   st.host("other");
   in.on_status(st);  // idle now
-  EXPECT_TRUE(in.current->peers.empty());
+  EXPECT_TRUE(in.peers.claims("run", 0).empty());
   in.on_status(wire::make_status("run", "actor", 0, 0, "sampling v0", {{"task", 1}}));  // its own
-  EXPECT_TRUE(in.current->peers.empty());
+  EXPECT_TRUE(in.peers.claims("run", 0).empty());
 }
 
 }  // namespace

@@ -69,5 +69,28 @@ TEST(TaskChoice, ATaskHeldByTwoIsTakenOnlyIfBothAreWorthIt) {
   EXPECT_EQ(choose({7}, both_dead, 1.5), std::optional<size_t>(0));
 }
 
+TEST(TaskChoice, ActorsStartOnTheirOwnStripes) {
+  // Two actors that got the weights at the same instant, neither claim heard yet: whatever
+  // their random draws, they take different tasks.
+  const std::vector<uint32_t> open = {0, 1, 2, 3, 4, 5};
+  for (uint64_t r1 = 0; r1 < 16; ++r1)
+    for (uint64_t r2 = 0; r2 < 16; ++r2) {
+      const auto first = choose_task(open, {}, 1.5, r1, {0, 2});
+      const auto second = choose_task(open, {}, 1.5, r2, {1, 2});
+      ASSERT_TRUE(first && second);
+      EXPECT_EQ(open[*first] % 2, 0u);
+      EXPECT_EQ(open[*second] % 2, 1u);
+    }
+  // Its stripe done (or held), an actor takes what is free of the others'.
+  std::set<uint32_t> tasks;
+  for (uint64_t r = 0; r < 64; ++r)
+    if (auto i = choose_task(std::vector<uint32_t>{3, 5, 6}, std::vector<Claim>{{6, 0.1, 1.5}}, 1.5,
+                             r, {0, 2}))
+      tasks.insert(std::vector<uint32_t>{3, 5, 6}[*i]);
+  EXPECT_EQ(tasks, (std::set<uint32_t>{3, 5}));
+  // One actor alone ({0, 1}) prefers nothing.
+  EXPECT_EQ(reachable({4, 7, 9}, {}, 1.5), (std::set<uint32_t>{4, 7, 9}));
+}
+
 }  // namespace
 }  // namespace dancerl::actor

@@ -5,13 +5,15 @@
 // collected with other weights would change it. An evaluator beside them archives the PPO
 // curves, every rollout the learner accepted exactly once (from its iteration records) and
 // the held-out tracking evaluations of versions 0, 2 and 3. The second test kills one actor
-// with SIGKILL in the middle of the run and expects the same policy and archive again.
+// with SIGKILL in the middle of the run and expects the same policy and archive again. In
+// both, the actors announce their tasks, so the learner drops no rollout as a duplicate.
 
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -72,7 +74,15 @@ bool wait_for(const fs::path& log, const std::string& text, double seconds) {
 
 struct JobPids {
   int a1 = -1, a2 = -1;
+  int64_t dropped = -1;  // rollouts the learner dropped in all (its closing line)
 };
+
+// N of the learner's closing line "..., 18 rollouts accepted, N dropped"; -1 without it.
+int64_t dropped_in(const std::string& learner_output) {
+  const std::string tag = "18 rollouts accepted, ";
+  const size_t at = learner_output.find(tag);
+  return at == std::string::npos ? -1 : std::atoll(learner_output.c_str() + at + tag.size());
+}
 
 // The learner, 2 actors and an evaluator (exits by itself after the last version's
 // evaluation; the learner holds versions 0 and 3 until it has them); with `kill_one`, actor 1
@@ -105,6 +115,7 @@ JobPids run_job(const fs::path& dir, const std::string& corpus, int domain, bool
   EXPECT_EQ(learner.exit_code, 0) << learner.output;
   EXPECT_NE(learner.output.find("iteration 3, 3 made, 18 rollouts accepted"), std::string::npos)
       << learner.output;
+  pids.dropped = dropped_in(learner.output);
   // The evaluator exits once version 3 is evaluated; it is stopped if it does not.
   bool exited = false;
   for (int i = 0; i < 600 && !exited; ++i) {
@@ -177,6 +188,9 @@ void expect_archive(const fs::path& dir, const JobPids& pids) {
 TEST_F(PolicyJob, TwoActorsOverDdsMakeTheSerialTrainersPolicy) {
   const fs::path run = dir_ / "dds";
   const JobPids pids = run_job(run, corpus_, 120 + (getpid() + 20) % 80, false);
+  // The actors announce their tasks (actor/peers.hpp) and start on stripes of their own: no
+  // rollout is collected twice, so none is dropped as a duplicate.
+  EXPECT_EQ(pids.dropped, 0) << read_text(run / "learner.log");
   EXPECT_EQ(read_text(run / "runs/job/policy.model"), read_text(dir_ / "serial/policy.model"));
   expect_archive(run, pids);
   const auto curve =
@@ -189,6 +203,9 @@ TEST_F(PolicyJob, TwoActorsOverDdsMakeTheSerialTrainersPolicy) {
 TEST_F(PolicyJob, ActorKilledMidRunLosesNothingAndCountsNothingTwice) {
   const fs::path run = dir_ / "killed";
   const JobPids pids = run_job(run, corpus_, 120 + (getpid() + 50) % 80, true);
+  // The survivor takes the dead actor's task once its claim is presumed dead (twice the
+  // dead one's time per task), not before: nothing is collected twice.
+  EXPECT_EQ(pids.dropped, 0) << read_text(run / "learner.log");
   EXPECT_EQ(read_text(run / "runs/job/policy.model"), read_text(dir_ / "serial/policy.model"));
   expect_archive(run, pids);
 }
