@@ -31,6 +31,11 @@ using Clock = std::chrono::steady_clock;
 // rollout sends no heartbeat meanwhile).
 inline constexpr double kPeerAliveS = 30.0;
 
+// An actor takes its first task only after listening this long to the heartbeats (it sends
+// its own meanwhile): actors started together get the weights at once, and without it would
+// take their first tasks before they hear each other (a collision in every (tasks) runs).
+inline constexpr double kHearPeersS = 2.0;
+
 // A task another actor announced.
 struct PeerTask {
   uint32_t task = 0;

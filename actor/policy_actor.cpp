@@ -201,9 +201,10 @@ Result<ActorReport> run_policy_actor(const ActorOptions& o, const std::atomic<bo
     if (o.exit_idle_s > 0 && seconds_since(last_weights) > o.exit_idle_s) break;
     if (o.max_samples > 0 && report.published >= o.max_samples) break;
     const uint64_t random = nn::random_bits(std::hash<std::string>{}(actor_id), 7, picks++);
+    const bool listened = !bus.peers || seconds_since(started) >= kHearPeersS;
     const std::optional<uint32_t> task =
-        (work && references) ? pick_task(*work, done, mine, peers, run, report, random)
-                             : std::nullopt;
+        (work && references && listened) ? pick_task(*work, done, mine, peers, run, report, random)
+                                         : std::nullopt;
     if (!task) {  // nothing open, or every open task in other hands (task_choice.hpp)
       beat(work ? "waiting for the last tasks or new weights" : "idle", false);
       const auto t = Clock::now();
