@@ -103,11 +103,10 @@ void print_table(const metrics_store::MetricsStore& store, const std::string& ru
   }
 }
 
-// What the archive lacks of what the learner reported (its iteration records: version ->
-// samples used) and of the evaluations scheduled; "" when it holds all of it, once.
 std::string missing_from_archive(const metrics_store::MetricsStore& store, const std::string& run,
                                  const std::map<uint32_t, uint32_t>& learned,
-                                 const std::set<int64_t>& evaluations) {
+                                 const std::set<int64_t>& evaluations,
+                                 const std::set<int64_t>& made) {
   const auto iterations = store.iterations(run);
   const auto samples = store.samples(run);
   const auto evals = store.evaluations(run);
@@ -136,8 +135,15 @@ std::string missing_from_archive(const metrics_store::MetricsStore& store, const
   for (const auto& sample : *samples)
     if (learned.count(static_cast<uint32_t>(sample.version))) ++extra;
   extra -= archived;
+  std::vector<int64_t> unheard;  // made, but no record heard: nothing to check them against
+  for (const int64_t v : made)
+    if (v < 0 || !learned.count(static_cast<uint32_t>(v))) unheard.push_back(v);
   std::string out;
   auto add = [&](const std::string& part) { out += (out.empty() ? "" : ", ") + part; };
+  if (!unheard.empty())
+    add("no iteration record heard of " + std::to_string(unheard.size()) + " of the " +
+        std::to_string(made.size()) + " iterations the learner made (" + versions_text(unheard) +
+        ")");
   if (!lost_iterations.empty())
     add("missing " + std::to_string(lost_iterations.size()) + " of " +
         std::to_string(learned.size()) + " iterations (" + versions_text(lost_iterations) + ")");
@@ -278,19 +284,19 @@ int finish_children(std::vector<Child>& children, int code, const std::atomic<bo
 
 bool archive_matches(const std::string& db, const std::string& run,
                      const std::map<uint32_t, uint32_t>& learned,
-                     const std::set<int64_t>& scheduled) {
+                     const std::set<int64_t>& scheduled, const std::set<int64_t>& made) {
   bool incomplete = false;
   auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
   if (!store) {
-    if (!learned.empty())
+    if (!learned.empty() || !made.empty())
       std::fprintf(stderr,
                    "dancerl: error: %s: the archive does not match the learner's records: cannot "
                    "read it: %s\n",
                    db.c_str(), store.error().message.c_str());
-    incomplete = !learned.empty();
+    incomplete = !learned.empty() || !made.empty();
   } else {
     print_table(*store, run);
-    if (const std::string missing = missing_from_archive(*store, run, learned, scheduled);
+    if (const std::string missing = missing_from_archive(*store, run, learned, scheduled, made);
         !missing.empty()) {
       std::fprintf(stderr,
                    "dancerl: error: %s: the archive does not match the learner's records: %s\n",

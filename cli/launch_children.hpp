@@ -43,10 +43,14 @@ std::string describe_exit(const Child& c);
 // The held-out evaluation of the run's first archived version against its last.
 void print_table(const metrics_store::MetricsStore& store, const std::string& run);
 // What the archive lacks of what the learner reported (its iteration records: version ->
-// samples used) and of the evaluations scheduled; "" when it holds all of it, once.
+// samples used) and of the evaluations scheduled; "" when it holds all of it, once. `made`:
+// the versions the learner must have made (a run that ended as planned), each of which needs
+// a record in `learned`: without them, a launch that heard no record at all would find
+// nothing missing.
 std::string missing_from_archive(const metrics_store::MetricsStore& store, const std::string& run,
                                  const std::map<uint32_t, uint32_t>& learned,
-                                 const std::set<int64_t>& evaluations);
+                                 const std::set<int64_t>& evaluations,
+                                 const std::set<int64_t>& made = {});
 
 // Starts the roles of one launch, each this binary with its log in `dir`/<role>.log
 // (appended to with `append`, for --resume) and `--secure DIR` when security is on.
@@ -91,9 +95,10 @@ int watch_run(std::vector<Child>& children, bus::Reader<msg::IterationPubSubType
 // after SIGTERM, then SIGKILL. Returns `code`, or 1 when it was 0 and the evaluator failed.
 int finish_children(std::vector<Child>& children, int code, const std::atomic<bool>& stop);
 // Opens `db` read-only, prints the evaluation table and checks it against the learner's
-// records (missing_from_archive); false, said in one line, when it does not match.
+// records and the versions it must have made (missing_from_archive); false, said in one
+// line, when it does not match.
 bool archive_matches(const std::string& db, const std::string& run,
                      const std::map<uint32_t, uint32_t>& learned,
-                     const std::set<int64_t>& scheduled);
+                     const std::set<int64_t>& scheduled, const std::set<int64_t>& made = {});
 
 }  // namespace dancerl::cli

@@ -42,6 +42,9 @@ struct PolicyLaunchOptions {
 // The policy job's own flags on `local` (--rollouts, --steps, --episode-steps,
 // --checkpoint-every, --style-weight, --policy-lr, --tiny, --no-amp).
 void add_policy_launch_options(CLI::App* local, PolicyLaunchOptions& options);
+// The policy learner's training flags (--rollouts ... --seed, --tiny, --no-amp), which
+// `launch local` and `launch slurm` pass alike.
+std::vector<std::string> policy_training_args(const PolicyLaunchOptions& options);
 // The policy learner's command line of a launch.
 std::vector<std::string> policy_learner_args(const PolicyLaunchOptions& options,
                                              const std::string& domain,

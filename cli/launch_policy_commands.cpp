@@ -83,6 +83,26 @@ void print_progress(const msg::Iteration& it, int iterations, double elapsed_s) 
 
 }  // namespace
 
+std::vector<std::string> policy_training_args(const PolicyLaunchOptions& o) {
+  std::vector<std::string> args = {"--rollouts",
+                                   std::to_string(o.rollouts),
+                                   "--steps",
+                                   std::to_string(o.steps),
+                                   "--episode-steps",
+                                   std::to_string(o.episode_steps),
+                                   "--checkpoint-every",
+                                   std::to_string(o.checkpoint_every),
+                                   "--style-weight",
+                                   shortest_number(o.style_weight),
+                                   "--lr",
+                                   shortest_number(o.lr),
+                                   "--seed",
+                                   std::to_string(o.seed)};
+  if (o.tiny) args.push_back("--tiny");
+  if (o.no_amp) args.push_back("--no-amp");
+  return args;
+}
+
 std::vector<std::string> policy_learner_args(const PolicyLaunchOptions& o,
                                              const std::string& domain,
                                              const std::string& state_path) {
@@ -96,26 +116,11 @@ std::vector<std::string> policy_learner_args(const PolicyLaunchOptions& o,
                                    "--state",
                                    state_path,
                                    "--iterations",
-                                   std::to_string(o.iterations),
-                                   "--rollouts",
-                                   std::to_string(o.rollouts),
-                                   "--steps",
-                                   std::to_string(o.steps),
-                                   "--episode-steps",
-                                   std::to_string(o.episode_steps),
-                                   "--checkpoint-every",
-                                   std::to_string(o.checkpoint_every),
-                                   "--style-weight",
-                                   shortest_number(o.style_weight),
-                                   "--lr",
-                                   shortest_number(o.lr),
-                                   "--seed",
-                                   std::to_string(o.seed),
-                                   "--wait-for-evaluator",
-                                   "30"};
+                                   std::to_string(o.iterations)};
+  const std::vector<std::string> training = policy_training_args(o);
+  args.insert(args.end(), training.begin(), training.end());
+  args.insert(args.end(), {"--wait-for-evaluator", "30"});
   if (o.resume) args.push_back("--resume");
-  if (o.tiny) args.push_back("--tiny");
-  if (o.no_amp) args.push_back("--no-amp");
   return args;
 }
 
@@ -214,10 +219,14 @@ int run_local_policy(PolicyLaunchOptions o) {
   };
   int code = ok ? watch_run(children, **iterations, o.run, learned, g_policy_launch_stop, show) : 1;
   code = finish_children(children, code, g_policy_launch_stop);
-  std::set<int64_t> scheduled;
-  if (code == 0 && !g_policy_launch_stop.load())
+  // A run that ended as planned made versions saved .. iterations - 1: this launch must have
+  // heard the record of each, or the archive's check would have nothing to hold it to.
+  std::set<int64_t> scheduled, made;
+  if (code == 0 && !g_policy_launch_stop.load()) {
     scheduled = scheduled_evaluations(saved, o.iterations, o.eval_every);
-  const bool incomplete = !archive_matches(o.db, o.run, learned, scheduled);
+    for (int64_t v = saved; v < o.iterations; ++v) made.insert(v);
+  }
+  const bool incomplete = !archive_matches(o.db, o.run, learned, scheduled, made);
   if (incomplete && code == 0) code = 1;
   std::printf("run %s: %s, database %s, state %s, %.0f s\n", o.run.c_str(),
               code == 0    ? "done"

@@ -1,9 +1,11 @@
-// `dancerl launch slurm [--nodes N] [--actors-per-node K] [--time T] [--partition P]
-// [--dry-run] [--secure DIR] ...`: one fine-tuning run as one Slurm batch job. Writes the
-// job's script to RUN_DIR/job.sbatch (#SBATCH lines and settings from the options, then the
-// body of cli/launch_slurm_script.hpp) and submits it with sbatch; --dry-run prints it
-// instead. Every option is checked before anything is written or submitted, the partition
-// against `scontrol show partition` and `sinfo`. deploy/slurm/README.md describes the job.
+// `dancerl launch slurm [--job policy] [--nodes N] [--actors-per-node K] [--time T]
+// [--partition P] [--dry-run] [--secure DIR] ...`: one fine-tuning run, or one run of the
+// imitation policy's training (--job policy), as one Slurm batch job. Writes the job's script
+// to RUN_DIR/job.sbatch (#SBATCH lines and settings from the options, then the body of
+// cli/launch_slurm_script.hpp; cli/launch_slurm_script.cpp) and submits it with sbatch;
+// --dry-run prints it instead. Every option is checked before anything is written or submitted, the
+// partition against `scontrol show partition` and `sinfo`. deploy/slurm/README.md describes the
+// job.
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -24,9 +26,11 @@
 #include <vector>
 
 #include "cli/command.hpp"
-#include "cli/launch_slurm_script.hpp"
+#include "cli/launch_slurm.hpp"
 #include "cli/shell.hpp"
 #include "core/common/number.hpp"
+#include "core/control/training_state.hpp"
+#include "core/policy/trainer.hpp"
 #include "idl/bus/security.hpp"
 #include "learner/rl_state.hpp"
 #include "storage/metrics/store.hpp"
@@ -76,38 +80,6 @@ namespace fs = std::filesystem;
 
 // What a job without a measured iteration assumes one takes (--iteration-seconds).
 constexpr double kDefaultIterationS = 60;
-
-struct SlurmOptions {
-  int nodes = 1;
-  // -1: as many as the CPUs of a node of the partition (sinfo) hold, --actor-threads each.
-  int actors_per_node = -1;
-  std::string time = "4:00:00";
-  std::string partition;  // "": the cluster's default partition
-  std::string account;
-  bool dry_run = false;
-  std::string run;      // default slurm-<date>-<time>
-  std::string workdir;  // on the shared file system; RUN_DIR is WORKDIR/runs/RUN (default: here)
-  std::string base = "models/base-small.ckpt";
-  std::string corpus = "corpus";
-  std::string db;      // default RUN_DIR/metrics.db
-  std::string binary;  // default: this one (it must be where every node finds it)
-  int iterations = 20;
-  int domain = -1;  // -1: from the run id
-  int discovery_port = 0;
-  std::string discovery_address;
-  int warning_s = 120;
-  double iteration_s = 0;  // 0: measured from the run's database, else kDefaultIterationS
-  int samples_per_iter = 16;
-  int samples_per_track = 4;
-  int ddim_steps = 50;
-  double lr = 1e-5;
-  uint64_t seed = 1;
-  int learner_threads = 2;
-  int actor_threads = 1;
-  int eval_every = 5;
-  int eval_windows = 4;
-  std::string secure;
-};
 
 // Seconds of a Slurm time limit: MINUTES, MINUTES:SECONDS, HOURS:MINUTES:SECONDS, DAYS-HOURS,
 // DAYS-HOURS:MINUTES or DAYS-HOURS:MINUTES:SECONDS (sbatch(1), --time).
@@ -212,7 +184,7 @@ Result<std::optional<Partition>> query_partition(const std::string& name,
 }
 
 // The mean seconds of the run's archived iterations (waiting for samples, the gradient step,
-// publishing), or nullopt when it has none.
+// publishing; a policy iteration's wall time), or nullopt when it has none.
 std::optional<double> measured_iteration_s(const std::string& db, const std::string& run) {
   if (!fs::exists(db)) return std::nullopt;
   auto store = metrics_store::MetricsStore::open(db, {.read_only = true});
@@ -222,7 +194,8 @@ std::optional<double> measured_iteration_s(const std::string& db, const std::str
   double sum = 0;
   for (const auto& it : *rows)
     for (const auto& [name, value] : it.metrics)
-      if ((name == "wait_s" || name == "gradient_s" || name == "publish_s") && std::isfinite(value))
+      if ((name == "wait_s" || name == "gradient_s" || name == "publish_s" || name == "wall_s") &&
+          std::isfinite(value))
         sum += value;
   return sum / static_cast<double>(rows->size());
 }
@@ -238,12 +211,21 @@ std::string absolute(const std::string& path) {
   return fs::absolute(path).lexically_normal().string();
 }
 
-struct Job {
-  SlurmOptions o;  // completed: absolute paths, the run id, the domain, the actors
-  std::string run_dir;
-  bool resume = false;
-  long time_s = 0;
+// The run id and version of a saved learner state (`policy`: the policy learner's).
+struct SavedRun {
+  std::string run_id;
+  int64_t version = 0;
 };
+Result<SavedRun> saved_run(const std::string& path, bool policy) {
+  if (policy) {
+    auto state = control::load_training_state(path);
+    if (!state) return std::unexpected(state.error());
+    return SavedRun{policy::run_info_from_bytes(state->extra).run_id, state->iteration};
+  }
+  auto state = learner::load_rl_state(path);
+  if (!state) return std::unexpected(state.error());
+  return SavedRun{state->run_id, static_cast<int64_t>(state->version)};
+}
 
 // Checks every option and fills in the defaults; the first problem as one line.
 Result<Job> plan_job(SlurmOptions o) {
@@ -283,7 +265,7 @@ Result<Job> plan_job(SlurmOptions o) {
                 "' may hold letters, digits, '.', '_' and '-' only");
   Job job;
   job.run_dir = absolute((fs::path(o.workdir.empty() ? "." : o.workdir) / "runs" / o.run).string());
-  const std::string state = job.run_dir + "/learner.state";
+  const std::string state = job.run_dir + "/" + o.state_file();
   job.resume = fs::exists(state);
   if (o.db.empty()) o.db = job.run_dir + "/metrics.db";
   o.db = absolute(o.db);
@@ -299,15 +281,16 @@ Result<Job> plan_job(SlurmOptions o) {
   if (!fs::is_directory(o.corpus))
     return fail_file(o.corpus, "no corpus folder here (dancerl corpus make --out DIR)");
   o.base = absolute(o.base);
+  o.policy.seed = o.seed;
   if (job.resume) {
-    auto saved = learner::load_rl_state(state);
+    auto saved = saved_run(state, o.is_policy());
     if (!saved) return std::unexpected(saved.error());
     if (saved->run_id != o.run)
       return fail_file(state, "belongs to run '" + saved->run_id + "', not '" + o.run + "'");
-    if (saved->version >= static_cast<uint32_t>(o.iterations))
+    if (saved->version >= o.iterations)
       return fail("launch slurm: run '" + o.run + "' is at version " +
                   std::to_string(saved->version) + " already: pass --iterations above it to go on");
-  } else if (!fs::is_regular_file(o.base)) {
+  } else if (!o.is_policy() && !fs::is_regular_file(o.base)) {
     return fail_file(o.base, "not found (the base model comes from `dancerl pretrain`)");
   }
   if (!o.secure.empty()) {
@@ -364,81 +347,6 @@ Result<Job> plan_job(SlurmOptions o) {
   return job;
 }
 
-std::string words(const std::vector<std::string>& argv) {
-  std::string s;
-  for (const std::string& a : argv) s += (s.empty() ? "" : " ") + shell_quote(a);
-  return s;
-}
-
-// The whole batch script: #SBATCH lines, each with what it is for, the settings, the body.
-std::string script(const Job& job) {
-  const SlurmOptions& o = job.o;
-  std::ostringstream s;
-  s << "#!/bin/bash\n"
-    << "# One dancerl fine-tuning run as a Slurm batch job, written by `dancerl launch slurm`\n"
-    << "# (deploy/slurm/README.md). Submit it again by hand with `sbatch " << job.run_dir
-    << "/job.sbatch`.\n"
-    << "#\n"
-    << "# Its name in squeue and sacct.\n#SBATCH --job-name=" << shell_quote("dancerl-" + o.run)
-    << "\n";
-  if (!o.partition.empty())
-    s << "# The partition (queue) it runs in.\n#SBATCH --partition=" << shell_quote(o.partition)
-      << "\n";
-  if (!o.account.empty())
-    s << "# The account its time is charged to.\n#SBATCH --account=" << shell_quote(o.account)
-      << "\n";
-  s << "# Nodes: the first runs the learner, the evaluator and the discovery server, every one "
-       "actors.\n"
-    << "#SBATCH --nodes=" << o.nodes << "\n"
-    << "# One task per actor on every node (the srun step below starts them).\n"
-    << "#SBATCH --ntasks-per-node=" << o.actors_per_node << "\n"
-    << "# CPUs of each actor, one per sampler thread.\n"
-    << "#SBATCH --cpus-per-task=" << o.actor_threads << "\n"
-    << "# The time limit of one start; before it the job saves the run and requeues itself.\n"
-    << "#SBATCH --time=" << o.time << "\n"
-    << "# SIGTERM to this script " << o.warning_s
-    << " s before the time limit (Slurm may send it up to 60 s earlier):\n"
-    << "# the learner checkpoints, and the job is requeued.\n"
-    << "#SBATCH --signal=B:TERM@" << o.warning_s << "\n"
-    << "# The job may be requeued (by itself, on preemption, after a node failure); every start\n"
-    << "# resumes the run from RUN_DIR/learner.state.\n"
-    << "#SBATCH --requeue\n"
-    << "# This script's own lines (one per start and stop), on the shared file system; a requeued\n"
-    << "# start appends to them instead of truncating them.\n"
-    << "#SBATCH --output=" << shell_quote(job.run_dir + "/slurm-%j.out") << "\n"
-    << "#SBATCH --open-mode=append\n"
-    << "\n"
-    << "# ---- settings (`dancerl launch slurm` writes them from its options) ----\n"
-    << "DANCERL=" << shell_quote(o.binary) << "  # the binary, where every node finds it\n"
-    << "RUN=" << shell_quote(o.run) << "\n"
-    << "RUN_DIR=" << shell_quote(job.run_dir) << "  # state and logs, on the shared file system\n"
-    << "DB=" << shell_quote(o.db) << "  # the evaluator's database\n"
-    << "BASE=" << shell_quote(o.base) << "  # the base model of a new run\n"
-    << "CORPUS=" << shell_quote(o.corpus) << "\n"
-    << "ITERATIONS=" << o.iterations
-    << "  # versions in all; a requeued start goes on to the same\n"
-    << "DOMAIN=" << o.domain << "  # the DDS domain\n"
-    << "DISCOVERY_PORT=" << o.discovery_port
-    << "  # the discovery server's UDP port (0: 20000 + job id % 10000)\n"
-    << "DISCOVERY_ADDRESS=" << shell_quote(o.discovery_address)
-    << "  # its address (\"\": the first of `hostname -I`)\n"
-    << "ACTOR_THREADS=" << o.actor_threads << "\n"
-    << "SECURE=" << shell_quote(o.secure)
-    << "  # a deploy/security/make-certs.sh folder for every role (\"\": none)\n"
-    << "LEARNER_OPTIONS=("
-    << words({"--samples-per-iter", std::to_string(o.samples_per_iter), "--samples-per-track",
-              std::to_string(o.samples_per_track), "--ddim-steps", std::to_string(o.ddim_steps),
-              "--lr", shortest_number(o.lr), "--seed", std::to_string(o.seed), "--threads",
-              std::to_string(o.learner_threads), "--checkpoint-every", "1"})
-    << ")\n"
-    << "EVALUATOR_OPTIONS=("
-    << words({"--eval-every", std::to_string(o.eval_every), "--windows-per-track",
-              std::to_string(o.eval_windows)})
-    << ")\n\n"
-    << kSlurmJobBody;
-  return s.str();
-}
-
 int run_slurm(const SlurmOptions& options) {
   auto job = plan_job(options);
   if (!job) return report(job.error());
@@ -487,10 +395,17 @@ int run_slurm(const SlurmOptions& options) {
 void add_launch_slurm_command(CLI::App* launch) {
   auto o = std::make_shared<SlurmOptions>();
   CLI::App* cmd = launch->add_subcommand("slurm",
-                                         "Submit one fine-tuning run as a Slurm batch job: "
+                                         "Submit one fine-tuning run (or with --job policy "
+                                         "one of the imitation policy's training) as a Slurm "
+                                         "batch job: "
                                          "learner, evaluator and a discovery server on "
                                          "the first node, actors on every node; requeued and "
                                          "resumed when preempted (deploy/slurm/README.md)");
+  cmd->add_option("--job", o->job,
+                  "finetune: the diffusion model's fine-tuning; policy: the imitation policy's "
+                  "training")
+      ->check(CLI::IsMember({"finetune", "policy"}))
+      ->capture_default_str();
   cmd->add_option("--nodes", o->nodes, "Nodes of the job")->capture_default_str();
   cmd->add_option(
       "--actors-per-node", o->actors_per_node,
@@ -550,6 +465,7 @@ void add_launch_slurm_command(CLI::App* launch) {
                   "DDS-Security for every role: the folder made by deploy/security/make-certs.sh, "
                   "on the shared "
                   "file system");
+  add_policy_launch_options(cmd, o->policy);
   on_run(cmd, [o] { return run_slurm(*o); });
 }
 

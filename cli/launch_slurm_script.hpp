@@ -1,8 +1,9 @@
 #pragma once
 // The body of the Slurm batch script `dancerl launch slurm` writes: everything below the
 // #SBATCH lines and the settings (cli/launch_slurm_commands.cpp writes those). A bash
-// script; deploy/slurm/dancerl-finetune.sbatch is one whole script (a test keeps its body
-// equal to this), deploy/slurm/README.md explains it.
+// script, the same for both jobs (their settings differ); deploy/slurm/dancerl-finetune.sbatch
+// and dancerl-policy.sbatch are whole scripts (a test keeps their bodies equal to this),
+// deploy/slurm/README.md explains them.
 
 namespace dancerl::cli {
 
@@ -18,7 +19,7 @@ inline constexpr const char* kSlurmJobBody =
 # Preemption and the time limit: Slurm sends SIGTERM (to every process on preemption or
 # `scontrol requeue`; to this shell alone, --signal=B:TERM@WARN s before the time limit).
 # The learner saves its state and exits; this script stops the other roles and requeues the
-# job (--requeue), whose next start resumes the run from that state (`learner --resume`) at
+# job (--requeue), whose next start resumes the run from that state (LEARNER --resume) at
 # the version it was collecting. A run that has reached ITERATIONS is not requeued.
 set -u
 restart=${SLURM_RESTART_COUNT:-0}
@@ -68,17 +69,19 @@ say "run $RUN on ${SLURM_JOB_NODELIST:-this node}, domain $DOMAIN, discovery ${R
 # to start. %t in the log name is the task's number (0 .. ntasks-1).
 srun --ntasks="${SLURM_NTASKS:-1}" --cpus-per-task="$ACTOR_THREADS" --kill-on-bad-exit=0 \
   --open-mode=append --output="actor-%t.log" \
-  "$DANCERL" actor --run "$RUN" --domain "$DOMAIN" --threads "$ACTOR_THREADS" "${secure[@]}" &
+  "$DANCERL" actor "${ACTOR_OPTIONS[@]}" --run "$RUN" --domain "$DOMAIN" --threads "$ACTOR_THREADS" \
+  "${secure[@]}" &
 actors=$!
 
 "$DANCERL" evaluator --db "$DB" --run "$RUN" --corpus "$CORPUS" --domain "$DOMAIN" \
   --exit-after-version "$ITERATIONS" "${EVALUATOR_OPTIONS[@]}" "${secure[@]}" >> evaluator.log 2>&1 &
 evaluator=$!
 
-# A requeued job finds the state file and resumes; the first start begins from the base model.
-if [ -f learner.state ]; then from=(--resume); else from=(--base "$BASE"); fi
-"$DANCERL" learner --run "$RUN" --state learner.state --corpus "$CORPUS" --domain "$DOMAIN" \
-  --until-version "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
+# A requeued job finds the state file and resumes; the first start begins a new run (the
+# fine-tuning from the base model).
+if [ -f "$STATE" ]; then from=(--resume); else from=("${NEW_RUN_OPTIONS[@]}"); fi
+"$DANCERL" "$LEARNER" --run "$RUN" --state "$STATE" --corpus "$CORPUS" --domain "$DOMAIN" \
+  "$LEARNER_UNTIL" "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
 learner=$!
 [ "$stopping" -eq 1 ] && kill -TERM "$learner" "$evaluator" 2>/dev/null
 
@@ -119,7 +122,7 @@ if [ "$learner_code" -ne 0 ]; then
   exit "$learner_code"
 fi
 if [ "$evaluator_done" -eq 0 ]; then
-  say "stopped before the run's end: requeueing the job; its next start resumes from learner.state"
+  say "stopped before the run's end: requeueing the job; its next start resumes from $STATE"
   # On preemption Slurm requeues the job itself, and this call is refused: either way it is
   # requeued.
   scontrol requeue "$SLURM_JOB_ID" || true

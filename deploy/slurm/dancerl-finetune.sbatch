@@ -41,6 +41,11 @@ DISCOVERY_PORT=0  # the discovery server's UDP port (0: 20000 + job id % 10000)
 DISCOVERY_ADDRESS=''  # its address ("": the first of `hostname -I`)
 ACTOR_THREADS=1
 SECURE=''  # a deploy/security/make-certs.sh folder for every role ("": none)
+ACTOR_OPTIONS=(--job finetune)  # the actors' job
+LEARNER=learner  # the learner's command
+STATE=learner.state  # its state in RUN_DIR: a start that finds it resumes from it
+LEARNER_UNTIL=--until-version  # its flag for ITERATIONS
+NEW_RUN_OPTIONS=(--base "$BASE")  # what the first start passes instead of --resume
 LEARNER_OPTIONS=(--samples-per-iter 16 --samples-per-track 4 --ddim-steps 50 --lr 1e-05 --seed 1 --threads 2 --checkpoint-every 1)
 EVALUATOR_OPTIONS=(--eval-every 5 --windows-per-track 4)
 
@@ -55,7 +60,7 @@ EVALUATOR_OPTIONS=(--eval-every 5 --windows-per-track 4)
 # Preemption and the time limit: Slurm sends SIGTERM (to every process on preemption or
 # `scontrol requeue`; to this shell alone, --signal=B:TERM@WARN s before the time limit).
 # The learner saves its state and exits; this script stops the other roles and requeues the
-# job (--requeue), whose next start resumes the run from that state (`learner --resume`) at
+# job (--requeue), whose next start resumes the run from that state (LEARNER --resume) at
 # the version it was collecting. A run that has reached ITERATIONS is not requeued.
 set -u
 restart=${SLURM_RESTART_COUNT:-0}
@@ -105,17 +110,19 @@ say "run $RUN on ${SLURM_JOB_NODELIST:-this node}, domain $DOMAIN, discovery ${R
 # to start. %t in the log name is the task's number (0 .. ntasks-1).
 srun --ntasks="${SLURM_NTASKS:-1}" --cpus-per-task="$ACTOR_THREADS" --kill-on-bad-exit=0 \
   --open-mode=append --output="actor-%t.log" \
-  "$DANCERL" actor --run "$RUN" --domain "$DOMAIN" --threads "$ACTOR_THREADS" "${secure[@]}" &
+  "$DANCERL" actor "${ACTOR_OPTIONS[@]}" --run "$RUN" --domain "$DOMAIN" --threads "$ACTOR_THREADS" \
+  "${secure[@]}" &
 actors=$!
 
 "$DANCERL" evaluator --db "$DB" --run "$RUN" --corpus "$CORPUS" --domain "$DOMAIN" \
   --exit-after-version "$ITERATIONS" "${EVALUATOR_OPTIONS[@]}" "${secure[@]}" >> evaluator.log 2>&1 &
 evaluator=$!
 
-# A requeued job finds the state file and resumes; the first start begins from the base model.
-if [ -f learner.state ]; then from=(--resume); else from=(--base "$BASE"); fi
-"$DANCERL" learner --run "$RUN" --state learner.state --corpus "$CORPUS" --domain "$DOMAIN" \
-  --until-version "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
+# A requeued job finds the state file and resumes; the first start begins a new run (the
+# fine-tuning from the base model).
+if [ -f "$STATE" ]; then from=(--resume); else from=("${NEW_RUN_OPTIONS[@]}"); fi
+"$DANCERL" "$LEARNER" --run "$RUN" --state "$STATE" --corpus "$CORPUS" --domain "$DOMAIN" \
+  "$LEARNER_UNTIL" "$ITERATIONS" "${from[@]}" "${LEARNER_OPTIONS[@]}" "${secure[@]}" >> learner.log 2>&1 &
 learner=$!
 [ "$stopping" -eq 1 ] && kill -TERM "$learner" "$evaluator" 2>/dev/null
 
@@ -156,7 +163,7 @@ if [ "$learner_code" -ne 0 ]; then
   exit "$learner_code"
 fi
 if [ "$evaluator_done" -eq 0 ]; then
-  say "stopped before the run's end: requeueing the job; its next start resumes from learner.state"
+  say "stopped before the run's end: requeueing the job; its next start resumes from $STATE"
   # On preemption Slurm requeues the job itself, and this call is refused: either way it is
   # requeued.
   scontrol requeue "$SLURM_JOB_ID" || true

@@ -13,3 +13,6 @@ add_dependencies(cli_file_tests dancerl)
 
 # cli/role_options: the roles' flags, each a struct field turned into an argument and back.
 dancerl_test(cli_option_tests SOURCES role_options_test.cpp DEPS dancerl_role_options)
+
+# cli/launch_children: the archive's check at the end of `launch local` on a real database.
+dancerl_test(cli_launch_tests SOURCES launch_archive_test.cpp DEPS dancerl_launch)
