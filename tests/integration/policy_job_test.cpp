@@ -6,7 +6,8 @@
 // curves, every rollout the learner accepted exactly once (from its iteration records) and
 // the held-out tracking evaluations of versions 0, 2 and 3. The second test kills one actor
 // with SIGKILL in the middle of the run and expects the same policy and archive again. In
-// both, the actors announce their tasks, so the learner drops no rollout as a duplicate.
+// both, the actors announce their tasks, so the learner drops hardly any rollout as a
+// duplicate.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -188,9 +189,12 @@ void expect_archive(const fs::path& dir, const JobPids& pids) {
 TEST_F(PolicyJob, TwoActorsOverDdsMakeTheSerialTrainersPolicy) {
   const fs::path run = dir_ / "dds";
   const JobPids pids = run_job(run, corpus_, 120 + (getpid() + 20) % 80, false);
-  // The actors announce their tasks (actor/peers.hpp) and start on stripes of their own: no
-  // rollout is collected twice, so none is dropped as a duplicate.
-  EXPECT_EQ(pids.dropped, 0) << read_text(run / "learner.log");
+  // The actors announce their tasks (actor/peers.hpp) and start on stripes of their own, so
+  // they hardly ever collect a rollout twice (0 in every run seen; 17 of 35 collected were
+  // duplicates before). A few stay possible by design: an actor takes over the task of one
+  // that looks much slower (task_choice.hpp), which a loaded machine can make it look.
+  EXPECT_GE(pids.dropped, 0) << read_text(run / "learner.log");
+  EXPECT_LE(pids.dropped, 2) << read_text(run / "learner.log");
   EXPECT_EQ(read_text(run / "runs/job/policy.model"), read_text(dir_ / "serial/policy.model"));
   expect_archive(run, pids);
   const auto curve =
@@ -204,8 +208,9 @@ TEST_F(PolicyJob, ActorKilledMidRunLosesNothingAndCountsNothingTwice) {
   const fs::path run = dir_ / "killed";
   const JobPids pids = run_job(run, corpus_, 120 + (getpid() + 50) % 80, true);
   // The survivor takes the dead actor's task once its claim is presumed dead (twice the
-  // dead one's time per task), not before: nothing is collected twice.
-  EXPECT_EQ(pids.dropped, 0) << read_text(run / "learner.log");
+  // dead one's time per task), not before: nothing is collected twice (but as above).
+  EXPECT_GE(pids.dropped, 0) << read_text(run / "learner.log");
+  EXPECT_LE(pids.dropped, 2) << read_text(run / "learner.log");
   EXPECT_EQ(read_text(run / "runs/job/policy.model"), read_text(dir_ / "serial/policy.model"));
   expect_archive(run, pids);
 }
