@@ -213,14 +213,16 @@ int run_local(LaunchOptions o) {
   code = finish_children(children, code, g_launch_stop);
   // The archive against what the learner reported: every iteration, each of its samples
   // once, every evaluation scheduled (version 0 or the resumed one when due, every
-  // --eval-every, the last).
-  std::set<int64_t> scheduled;
+  // --eval-every, the last); and a record heard of every iteration made (saved .. iterations - 1),
+  // so that a launch that heard none cannot pass the check with nothing to hold the archive to.
+  std::set<int64_t> scheduled, made;
   if (code == 0 && !g_launch_stop.load()) {
     for (int64_t v = saved_version; v <= o.iterations; ++v)
       if ((o.evaluator.eval_every > 0 && v % o.evaluator.eval_every == 0) || v == o.iterations)
         scheduled.insert(v);
+    for (int64_t v = saved_version; v < o.iterations; ++v) made.insert(v);
   }
-  const bool incomplete = !archive_matches(o.db, o.run, learned, scheduled);
+  const bool incomplete = !archive_matches(o.db, o.run, learned, scheduled, made);
   if (incomplete && code == 0) code = 1;
   std::printf("run %s: %s, database %s, %.0f s\n", o.run.c_str(),
               code == 0    ? "done"
