@@ -25,6 +25,11 @@
 //     the event in both: mean r_imit of each, the share of pairs where the twin scores
 //     higher, and the AUC of the twins' windows against the artifact windows.
 //
+//   physics_bench study [--corpus DIR] [--stride FRAMES] [--imitator POLICY] [--dump FILE]
+//     the windows of `corpus`, imitated once each: AUCs of eq. 5's terms, r_policy, failure,
+//     body distance, self-contact and residual force and worst-second statistics
+//     (physics_bench_study.cpp); --dump writes every window's frames as CSV.
+//
 //   physics_bench diag [--repeats N]
 //     the first N windows of the corpus (150-frame stride, clean clips and artifact windows),
 //     one line each: the reference's fastest joint (m/s), r_imit, failure, residual, distance.
@@ -39,19 +44,24 @@
 //
 //   Experiment knobs (environment; corpus, diag, frames): DANCERL_ID, DANCERL_NET,
 //   DANCERL_RESET, DANCERL_STOP, DANCERL_HINGEPD (0/1: ImitatorConfig inverse_dynamics,
-//   limit_net_torque, reset_on_failure, stop_at_failure, hinge_space_pd), DANCERL_TORQUE (scales the torque limits), DANCERL_KP (scales kp and
-//   kd), DANCERL_HZ (physics rate), DANCERL_FMAX (residual force bound x weight),
-//   DANCERL_TMAX (residual torque bound x weight x height),
+//   limit_net_torque, reset_on_failure, stop_at_failure, hinge_space_pd), DANCERL_TORQUE (scales
+//   the torque limits), DANCERL_KP (scales kp and kd), DANCERL_HZ (physics rate), DANCERL_FMAX
+//   (residual force bound x weight), DANCERL_TMAX (residual torque bound x weight x height),
 //   DANCERL_NOSELF (no collisions between body parts), DANCERL_MARGIN (self-contact margin, m),
 //   DANCERL_ARMDAMP (0/1: HumanoidConfig::damping_as_armature),
 //   DANCERL_SOLVER (newton, the default, or pgs), DANCERL_ITER (solver iterations).
+//   With --imitator: DANCERL_PHZ, DANCERL_PFMAX, DANCERL_PTMAX, DANCERL_PFALL, DANCERL_PSAMPLE
+//   (bench_acting below) and the humanoid's knobs act on the policy's environment.
 //
 // Run: `unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE; build/bench/physics_bench timing`.
+
+#include "bench/physics_bench.hpp"
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -64,13 +74,11 @@
 #include "core/physics/humanoid.hpp"
 #include "core/physics/score.hpp"
 #include "core/policy/policy_imitator.hpp"
-#include "synthesis/corpus.hpp"
 #include "storage/corpus/manifest.hpp"
+#include "synthesis/corpus.hpp"
 #include "synthesis/pose.hpp"
 
-namespace {
-
-using namespace dancerl;
+namespace dancerl::bench {
 
 double thread_cpu_s() {
   timespec ts{};
@@ -111,14 +119,62 @@ Result<motion::Motion> timing_clip(const corpus::Corpus& c, std::string& name) {
   return fail("corpus has no clean clip of 10 s");
 }
 
-// --imitator FILE: a learned policy (dancerl policy train) imitates in every mode instead of
-// the PD tracker.
+bool for_each_window(const corpus::Corpus& c, int stride,
+                     const std::function<bool(const corpus::ClipInfo&, int, const motion::Motion&,
+                                              const corpus::ArtifactLabel*)>& visit) {
+  for (const auto& clip : c.clips) {
+    auto m = motion::read_motion(c.clip_path(clip));
+    if (!m) {
+      std::fprintf(stderr, "%s\n", m.error().message.c_str());
+      return false;
+    }
+    for (int start = 0; start + 150 <= m->frames(); start += stride) {
+      const corpus::ArtifactLabel* label = nullptr;
+      for (const auto& l : clip.artifacts)
+        if (l.start_frame < start + 150 && l.end_frame > start) label = &l;
+      if (!clip.artifacts.empty() && !label) continue;  // an artifact clip's clean part
+      if (!visit(clip, start, motion::slice(*m, start, 150), label)) return false;
+    }
+  }
+  return true;
+}
+
 std::string g_imitator;
 
-// Puts the --imitator policy into `scorer`; false (with the reason printed) if it fails.
+// The policy's knobs (environment): DANCERL_PHZ (its physics rate), DANCERL_PFMAX /
+// DANCERL_PTMAX (its residual bounds x weight, x weight x height), DANCERL_PSAMPLE=SEED (a
+// sampled action instead of the mean), DANCERL_PFALL (its fall distance, m); DANCERL_NOSELF,
+// DANCERL_MARGIN, DANCERL_ARMDAMP, DANCERL_SOLVER and DANCERL_ITER act on its humanoid too.
+policy::PolicyActing bench_acting() {
+  policy::PolicyActing acting;
+  const physics::HumanoidConfig h = bench_config().humanoid;
+  acting.adjust = [h](physics::TrackingEnvConfig& c) {
+    c.humanoid.self_collision = h.self_collision;
+    c.humanoid.self_contact_margin_m = h.self_contact_margin_m;
+    c.humanoid.damping_as_armature = h.damping_as_armature;
+    c.humanoid.solver = h.solver;
+    c.humanoid.solver_iterations = h.solver_iterations;
+    if (const char* v = std::getenv("DANCERL_PHZ")) c.physics_hz = std::atof(v);
+    if (const char* v = std::getenv("DANCERL_PFMAX")) c.residual_force_max_bw = std::atof(v);
+    if (const char* v = std::getenv("DANCERL_PTMAX")) c.residual_torque_max_bw_h = std::atof(v);
+    if (const char* v = std::getenv("DANCERL_PFALL")) c.fall_distance_m = std::atof(v);
+  };
+  if (const char* v = std::getenv("DANCERL_PSAMPLE")) {
+    acting.sample = true;
+    acting.seed = std::strtoull(v, nullptr, 10);
+  }
+  return acting;
+}
+
+Result<std::shared_ptr<const physics::Imitator>> load_imitator(const motion::Skeleton& skeleton) {
+  auto imitator = policy::PolicyImitator::load(g_imitator, skeleton, {}, bench_acting());
+  if (!imitator) return std::unexpected(imitator.error());
+  return std::shared_ptr<const physics::Imitator>(std::move(*imitator));
+}
+
 bool use_imitator(physics::Scorer& scorer) {
   if (g_imitator.empty()) return true;
-  auto imitator = policy::PolicyImitator::load(g_imitator, scorer.humanoid().skeleton());
+  auto imitator = load_imitator(scorer.humanoid().skeleton());
   if (!imitator) {
     std::fprintf(stderr, "%s\n", imitator.error().message.c_str());
     return false;
@@ -198,7 +254,8 @@ int run_timing(const corpus::Corpus& c, int repeats) {
   const double sample_cpu = (process_cpu_s() - sample_cpu0) / sample_repeats;
 
   std::printf("clip: %s (%d frames, 5 s), physics %d Hz, %ld steps per clip\n", name.c_str(),
-              clip->frames(), static_cast<int>(1.0 / newton.scorer.humanoid().model()->opt.timestep + 0.5),
+              clip->frames(),
+              static_cast<int>(1.0 / newton.scorer.humanoid().model()->opt.timestep + 0.5),
               last.physics_steps);
   std::printf(
       "  score one clip (imitation + rewards + metrics), 1 core: %7.1f ms CPU"
@@ -216,12 +273,6 @@ int run_timing(const corpus::Corpus& c, int repeats) {
   return 0;
 }
 
-struct Group {
-  std::vector<double> imit, policy;
-  std::vector<double> contact;  // minus the self_contact_force metric (higher: cleaner)
-  int failed = 0;
-};
-
 // Experiment knobs (environment, for the corpus and diag modes): DANCERL_ID=0 turns the
 // inverse-dynamics feed-forward off, DANCERL_TORQUE=x scales the torque limits,
 // DANCERL_HZ=n sets the physics rate, DANCERL_FMAX=x the residual force bound.
@@ -229,7 +280,8 @@ physics::ScoreConfig bench_config() {
   physics::ScoreConfig config;
   config.features = false;
   if (std::getenv("DANCERL_NOSELF")) config.humanoid.self_collision = false;
-  if (const char* v = std::getenv("DANCERL_ARMDAMP")) config.humanoid.damping_as_armature = std::atoi(v);
+  if (const char* v = std::getenv("DANCERL_ARMDAMP"))
+    config.humanoid.damping_as_armature = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_NET")) config.imitator.limit_net_torque = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_RESET")) config.imitator.reset_on_failure = std::atoi(v);
   if (const char* v = std::getenv("DANCERL_STOP")) config.imitator.stop_at_failure = std::atoi(v);
@@ -252,7 +304,8 @@ physics::ScoreConfig bench_config() {
     config.imitator.residual_force_max_bw = std::atof(v);
   if (const char* v = std::getenv("DANCERL_TMAX"))
     config.imitator.residual_torque_max_bw_h = std::atof(v);
-  if (const char* v = std::getenv("DANCERL_MARGIN")) config.humanoid.self_contact_margin_m = std::atof(v);
+  if (const char* v = std::getenv("DANCERL_MARGIN"))
+    config.humanoid.self_contact_margin_m = std::atof(v);
   if (const char* v = std::getenv("DANCERL_KP"))
     for (auto& g : config.humanoid.gains) {
       g.kp *= std::atof(v);
@@ -278,12 +331,14 @@ int run_diag(const corpus::Corpus& c, int count) {
       auto s = scorer.score(motion::slice(*m, start, 150));
       if (!s) return 1;
       ++done;
-      const auto fk = motion::forward_kinematics(motion::slice(*m, start, 150),
-                                                 scorer.humanoid().skeleton()).positions;
+      const auto fk =
+          motion::forward_kinematics(motion::slice(*m, start, 150), scorer.humanoid().skeleton())
+              .positions;
       double vmax = 0;
       for (int f = 0; f + 1 < 150; ++f)
         for (int j = 0; j < 24; ++j)
-          vmax = std::max(vmax, 30 * (fk.block<1, 3>(f + 1, 3 * j) - fk.block<1, 3>(f, 3 * j)).norm());
+          vmax =
+              std::max(vmax, 30 * (fk.block<1, 3>(f + 1, 3 * j) - fk.block<1, 3>(f, 3 * j)).norm());
       std::printf("vmax %5.1f ", vmax);
       std::printf("%-14s %4d %-16s r_imit %.3f  %-11s @%4d  res max %.2f mean %.2f dist %.3f\n",
                   clip.id.c_str(), start, type.c_str(), s->r_imit, s->failure.c_str(),
@@ -322,11 +377,15 @@ int run_frames(const corpus::Corpus& c, const std::string& id, int start) {
           worst_j = j;
         }
       }
-      std::printf("dist %.3f worst %s %.2f ref %.2f %.2f %.2f sim %.2f %.2f %.2f ", dist, motion::kJointNames[worst_j].data(), worst, fr(f, 3 * worst_j), fr(f, 3 * worst_j + 1), fr(f, 3 * worst_j + 2), fs(f, 3 * worst_j), fs(f, 3 * worst_j + 1), fs(f, 3 * worst_j + 2));
-      std::printf("%3d ref root %6.3f %6.3f %6.3f low %6.3f | sim root %6.3f %6.3f %6.3f low %6.3f\n",
-                  f, ref.root_position(f, 0), ref.root_position(f, 1), ref.root_position(f, 2), lr,
-                  s->imitated.root_position(f, 0), s->imitated.root_position(f, 1),
-                  s->imitated.root_position(f, 2), ls);
+      std::printf("dist %.3f worst %s %.2f ref %.2f %.2f %.2f sim %.2f %.2f %.2f ", dist,
+                  motion::kJointNames[worst_j].data(), worst, fr(f, 3 * worst_j),
+                  fr(f, 3 * worst_j + 1), fr(f, 3 * worst_j + 2), fs(f, 3 * worst_j),
+                  fs(f, 3 * worst_j + 1), fs(f, 3 * worst_j + 2));
+      std::printf(
+          "%3d ref root %6.3f %6.3f %6.3f low %6.3f | sim root %6.3f %6.3f %6.3f low %6.3f\n", f,
+          ref.root_position(f, 0), ref.root_position(f, 1), ref.root_position(f, 2), lr,
+          s->imitated.root_position(f, 0), s->imitated.root_position(f, 1),
+          s->imitated.root_position(f, 2), ls);
     }
     std::printf("r_imit %.3f %s @%d\n", s->r_imit, s->failure.c_str(), s->first_failed_frame);
     return 0;
@@ -366,8 +425,8 @@ int run_speeds(const corpus::Corpus& c) {
         std::string move;
         for (const auto& seg : clip.moves)
           if (f >= seg.start_frame && f < seg.end_frame) move = seg.name;
-        peak = {v, clip.id + " @" + std::to_string(f) + " " +
-                       std::string(motion::kJointNames[jv]) + " (" + move + ")"};
+        peak = {v, clip.id + " @" + std::to_string(f) + " " + std::string(motion::kJointNames[jv]) +
+                       " (" + move + ")"};
       }
     }
     peaks.push_back(peak);
@@ -377,9 +436,10 @@ int run_speeds(const corpus::Corpus& c) {
   const auto pct = [&](double p) {
     return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(p * (sorted.size() - 1))];
   };
-  std::printf("clean clips: %zu frames; fastest joint per frame: p50 %.2f p90 %.2f p99 %.2f "
-              "p99.9 %.2f max %.2f m/s\n",
-              sorted.size(), pct(0.5), pct(0.9), pct(0.99), pct(0.999), pct(1.0));
+  std::printf(
+      "clean clips: %zu frames; fastest joint per frame: p50 %.2f p90 %.2f p99 %.2f "
+      "p99.9 %.2f max %.2f m/s\n",
+      sorted.size(), pct(0.5), pct(0.9), pct(0.99), pct(0.999), pct(1.0));
   for (double limit : {4.0, 6.0, 8.0, 10.0})
     std::printf("  frames above %4.1f m/s: %ld\n", limit,
                 std::count_if(sorted.begin(), sorted.end(), [&](double v) { return v > limit; }));
@@ -389,202 +449,13 @@ int run_speeds(const corpus::Corpus& c) {
   return 0;
 }
 
-int run_corpus(const corpus::Corpus& c, int stride) {
-  physics::ScoreConfig config = bench_config();
-  physics::Scorer scorer(config);
-  if (!scorer.ok() || !use_imitator(scorer)) return 1;
-  Group clean, artifact;
-  std::map<std::string, Group> by_type;
-  std::vector<double> clip_clean, clip_artifact;
-  const double cpu0 = thread_cpu_s();
-  int windows = 0;
-  for (const auto& clip : c.clips) {
-    auto m = motion::read_motion(c.clip_path(clip));
-    if (!m) {
-      std::fprintf(stderr, "%s\n", m.error().message.c_str());
-      return 1;
-    }
-    double worst = 2.0;
-    for (int start = 0; start + 150 <= m->frames(); start += stride) {
-      std::string type;
-      for (const auto& label : clip.artifacts)
-        if (label.start_frame < start + 150 && label.end_frame > start) type = label.type;
-      if (!clip.artifacts.empty() && type.empty()) continue;  // an artifact clip's clean part
-      auto s = scorer.score(motion::slice(*m, start, 150));
-      if (!s) {
-        std::fprintf(stderr, "%s@%d: %s\n", clip.id.c_str(), start, s.error().message.c_str());
-        return 1;
-      }
-      ++windows;
-      worst = std::min(worst, s->r_imit);
-      for (Group* g :
-           {type.empty() ? &clean : &artifact, type.empty() ? nullptr : &by_type[type]}) {
-        if (!g) continue;
-        g->imit.push_back(s->r_imit);
-        g->policy.push_back(s->r_policy);
-        g->contact.push_back(-*s->metric("self_contact_force"));
-        g->failed += s->failed ? 1 : 0;
-      }
-    }
-    (clip.artifacts.empty() ? clip_clean : clip_artifact).push_back(worst);
-  }
-  const double cpu = thread_cpu_s() - cpu0;
-  std::printf("corpus %s: %zu clips, %d windows of 150 frames at a %d-frame stride, %.1f s CPU\n",
-              c.dir.c_str(), c.clips.size(), windows, stride, cpu);
-  std::printf("  %-22s %8s %10s %10s %8s %8s\n", "group", "windows", "r_imit", "r_policy", "failed",
-              "AUC");
-  auto row = [&](const std::string& name, const Group& g, double a) {
-    std::printf("  %-22s %8zu %10.4f %10.4f %8d", name.c_str(), g.imit.size(), mean(g.imit),
-                mean(g.policy), g.failed);
-    if (a >= 0) std::printf(" %8.3f", a);
-    std::printf("\n");
-  };
-  row("clean", clean, -1);
-  row("artifact (all)", artifact, auc(clean.imit, artifact.imit));
-  for (const auto& [type, g] : by_type) row("  " + type, g, auc(clean.imit, g.imit));
-  std::printf("  AUC of r_policy (eq. 1), all artifacts: %.3f\n",
-              auc(clean.policy, artifact.policy));
-  std::printf("  AUC of minus the self-contact force: all artifacts %.3f;", auc(clean.contact, artifact.contact));
-  for (const auto& [type, g] : by_type) std::printf(" %s %.3f", type.c_str(), auc(clean.contact, g.contact));
-  std::printf("\n");
-  std::printf("  per clip (worst window): clean %zu mean %.4f, artifact %zu mean %.4f, AUC %.3f\n",
-              clip_clean.size(), mean(clip_clean), clip_artifact.size(), mean(clip_artifact),
-              auc(clip_clean, clip_artifact));
-  std::printf("  goal: AUC of r_imit >= 0.8\n");
-  return 0;
-}
-
-// The corpus AUC paired: every artifact event of the corpus against its clip's clean twin
-// (corpus::synthesize_clip without the artifacts: the same music, dancer and no-jump ranges,
-// none of the clip's events), the 5 s window centred on the event scored in both. Flags a
-// window whose twin dances other moves (possible after a skate) or that holds another event.
-int run_twins(const corpus::Corpus& c) {
-  if (c.generator_version != corpus::kGeneratorVersion || c.tracks.empty() || c.clips.empty() ||
-      c.clips.size() % c.tracks.size() != 0) {
-    std::fprintf(stderr, "twins: %s is not a corpus of this generator (%.*s)\n", c.dir.c_str(),
-                 static_cast<int>(corpus::kGeneratorVersion.size()),
-                 corpus::kGeneratorVersion.data());
-    return 1;
-  }
-  corpus::CorpusConfig config;
-  config.seed = c.seed;
-  config.artifact_share = c.artifact_share;
-  config.tracks = static_cast<int>(c.tracks.size());
-  config.dancers_per_track = static_cast<int>(c.clips.size() / c.tracks.size());
-  config.fps = c.clips.front().fps;
-  physics::Scorer scorer(bench_config());
-  if (!scorer.ok() || !use_imitator(scorer)) return 1;
-  const motion::Skeleton skeleton = motion::make_skeleton(1.70);  // make_corpus's
-  struct Pairs {
-    std::vector<double> twin, artifact;
-    int twin_failed = 0, artifact_failed = 0, twin_higher = 0;
-  };
-  std::map<std::string, Pairs> by_type;
-  Pairs all, single;  // single: one event in the window, the same moves in both
-  const double cpu0 = thread_cpu_s();
-  for (size_t i = 0; i < c.clips.size(); ++i) {
-    const corpus::ClipInfo& clip = c.clips[i];
-    if (clip.artifacts.empty()) continue;
-    auto plan = corpus::plan_clip(config, static_cast<int>(i));
-    if (!plan) {
-      std::fprintf(stderr, "twins: %s\n", plan.error().message.c_str());
-      return 1;
-    }
-    auto file = motion::read_motion(c.clip_path(clip));
-    if (!file) {
-      std::fprintf(stderr, "%s\n", file.error().message.c_str());
-      return 1;
-    }
-    const corpus::Dance with = corpus::synthesize_clip(*plan, skeleton, true);
-    const corpus::Dance without = corpus::synthesize_clip(*plan, skeleton, false);
-    const motion::Motion artifact = corpus::to_motion(with.poses, with.roots, config.fps);
-    const motion::Motion twin = corpus::to_motion(without.poses, without.roots, config.fps);
-    // The regenerated clip must be the file: otherwise the settings read back are not the
-    // ones the corpus was made with.
-    if (plan->id != clip.id || artifact.frames() != file->frames() ||
-        (artifact.root_position - file->root_position).cwiseAbs().maxCoeff() > 1e-6 ||
-        (artifact.local_rotation - file->local_rotation).cwiseAbs().maxCoeff() > 1e-6) {
-      std::fprintf(stderr, "twins: clip %s does not regenerate from the manifest's settings\n",
-                   clip.id.c_str());
-      return 1;
-    }
-    // Where the two dances stop being the same choreography: the choreographer picks moves
-    // from where the body stands, and a skate leaves the body elsewhere, so after a skate the
-    // twin may dance other moves.
-    auto same = [](const corpus::MoveLabel& x, const corpus::MoveLabel& y) {
-      return x.name == y.name && x.start_frame == y.start_frame && x.end_frame == y.end_frame &&
-             x.mirrored == y.mirrored;
-    };
-    const auto [w, o] = std::mismatch(with.moves.begin(), with.moves.end(), without.moves.begin(),
-                                      without.moves.end(), same);
-    constexpr int kNever = std::numeric_limits<int>::max();
-    const int same_moves_until = std::min(w == with.moves.end() ? kNever : w->start_frame,
-                                          o == without.moves.end() ? kNever : o->start_frame);
-    const int n = std::min(artifact.frames(), twin.frames());
-    for (const auto& label : clip.artifacts) {
-      const int mid = (label.start_frame + label.end_frame) / 2;
-      const int start = std::clamp(mid - 75, 0, std::max(n - 150, 0));
-      const int frames = std::min(150, n - start);
-      std::string other;  // another event of the clip inside this window
-      for (const auto& l : clip.artifacts)
-        if (&l != &label && l.start_frame < start + frames && l.end_frame > start) other = l.type;
-      const bool diverged = same_moves_until < start + frames;
-      auto a = scorer.score(motion::slice(artifact, start, frames));
-      auto t = scorer.score(motion::slice(twin, start, frames));
-      if (!a || !t) {
-        std::fprintf(stderr, "%s@%d: %s\n", clip.id.c_str(), start,
-                     (!a ? a.error() : t.error()).message.c_str());
-        return 1;
-      }
-      // How far the artifact moves the reference: the largest joint displacement (m); after a
-      // skate mostly the distance it slid the body.
-      const auto pa = motion::forward_kinematics(motion::slice(artifact, start, frames), skeleton).positions;
-      const auto pt = motion::forward_kinematics(motion::slice(twin, start, frames), skeleton).positions;
-      double moved = 0;
-      for (int f = 0; f < frames; ++f)
-        for (int j = 0; j < motion::kNumJoints; ++j)
-          moved = std::max(moved, (pa.block<1, 3>(f, 3 * j) - pt.block<1, 3>(f, 3 * j)).norm());
-      std::printf("  %-8s %-17s frames %4d..%4d  moved %.2f m  twin %.3f %-11s  artifact %.3f %-11s",
-                  clip.id.c_str(), label.type.c_str(), start, start + frames, moved, t->r_imit,
-                  t->failure.c_str(), a->r_imit, a->failure.c_str());
-      if (diverged) std::printf("  moves differ from frame %d", same_moves_until);
-      if (!other.empty()) std::printf("  window also holds %s", other.c_str());
-      std::printf("\n");
-      Pairs* clean_pair = !diverged && other.empty() ? &single : nullptr;
-      for (Pairs* p : {&all, &by_type[label.type], clean_pair}) {
-        if (!p) continue;
-        p->twin.push_back(t->r_imit);
-        p->artifact.push_back(a->r_imit);
-        p->twin_failed += t->failed ? 1 : 0;
-        p->artifact_failed += a->failed ? 1 : 0;
-        p->twin_higher += t->r_imit > a->r_imit ? 1 : 0;
-      }
-    }
-  }
-  std::printf("corpus %s: %zu artifact events, each against its clip's clean twin, %.1f s CPU\n",
-              c.dir.c_str(), all.twin.size(), thread_cpu_s() - cpu0);
-  std::printf("  %-22s %6s %12s %12s %14s %10s %8s\n", "type", "pairs", "twin r_imit",
-              "artif. r_imit", "failed t / a", "twin > a", "AUC");
-  auto row = [](const std::string& name, const Pairs& p) {
-    std::printf("  %-22s %6zu %12.4f %12.4f %8d / %-3d %6d (%3.0f %%) %8.3f\n", name.c_str(),
-                p.twin.size(), mean(p.twin), mean(p.artifact), p.twin_failed, p.artifact_failed,
-                p.twin_higher, 100.0 * p.twin_higher / std::max<size_t>(p.twin.size(), 1),
-                auc(p.twin, p.artifact));
-  };
-  row("all", all);
-  for (const auto& [type, p] : by_type) row("  " + type, p);
-  row("one event, same moves", single);
-  std::printf("  (AUC: the twins' windows against the artifact windows, unpaired, as in `corpus`;\n"
-              "   one event, same moves: pairs whose window holds no other event and whose twin\n"
-              "   dances the same moves to the window's end)\n");
-  return 0;
-}
-
-}  // namespace
+}  // namespace dancerl::bench
 
 int main(int argc, char** argv) {
+  using namespace dancerl::bench;
   std::string mode = argc > 1 ? argv[1] : "timing";
   std::string dir = "corpus";  // as everywhere: `dancerl corpus make --out corpus` in the checkout
+  std::string dump;            // study: the per-frame CSV
   int repeats = 10, stride = 75;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
@@ -596,6 +467,8 @@ int main(int argc, char** argv) {
       stride = std::max(1, std::atoi(argv[i + 1]));
     } else if (flag == "--imitator") {
       g_imitator = argv[i + 1];
+    } else if (flag == "--dump") {
+      dump = argv[i + 1];
     } else {
       std::fprintf(stderr, "unknown flag %s\n", flag.c_str());
       return 2;
@@ -612,9 +485,11 @@ int main(int argc, char** argv) {
   if (mode == "diag") return run_diag(*c, repeats);
   if (mode == "speeds") return run_speeds(*c);
   if (mode == "twins") return run_twins(*c);
+  if (mode == "study") return run_study(*c, stride, dump);
   if (mode == "frames") return run_frames(*c, std::getenv("DANCERL_CLIP"), stride);
   std::fprintf(stderr,
-               "usage: physics_bench timing|corpus|twins|diag|speeds|frames [--corpus DIR] [--repeats N] "
-               "[--stride FRAMES] [--imitator POLICY]\n");
+               "usage: physics_bench timing|corpus|twins|study|diag|speeds|frames [--corpus DIR] "
+               "[--repeats N] "
+               "[--stride FRAMES] [--imitator POLICY] [--dump FILE]\n");
   return 2;
 }

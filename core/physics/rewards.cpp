@@ -103,6 +103,7 @@ Result<ImitationReward> imitation_reward(const Motion& reference, const Motion& 
   const Prepared y = prepare(imitated, skeleton);
   ImitationReward out;
   out.per_frame.resize(n);
+  out.per_frame_terms.resize(n);
   RewardFrame a, b;
   for (int f = 0; f < n; ++f) {
     frame_of(x, n, f, a);
@@ -113,6 +114,7 @@ Result<ImitationReward> imitation_reward(const Motion& reference, const Motion& 
       out.errors[s] += r.errors[s] / n;
     }
     out.per_frame[f] = r.total;
+    out.per_frame_terms[f] = r.terms;
     out.total += r.total / n;
   }
   return out;

@@ -59,6 +59,8 @@ struct ImitationReward {
   std::array<double, kNumImitationTerms> terms{};   // mean_t w_s exp(-alpha_s e_s(t)); sum = total
   std::array<double, kNumImitationTerms> errors{};  // mean_t e_s(t)
   std::vector<double> per_frame;                    // (frames) r(t)
+  std::vector<std::array<double, kNumImitationTerms>>
+      per_frame_terms;  // (frames) w_s exp(-alpha_s e_s(t))
 };
 
 struct PolicyReward {

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/common/checksum.hpp"
+#include "core/control/rng.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/policy/rollout.hpp"
@@ -18,9 +19,12 @@ struct PolicyImitator::State {
 };
 
 PolicyImitator::PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid,
-                               control::PolicyModel model, const physics::TrackingEnvConfig& config)
+                               control::PolicyModel model, const physics::TrackingEnvConfig& config,
+                               const PolicyActing& acting)
     : humanoid_(std::move(humanoid)),
       config_(config),
+      sample_(acting.sample),
+      seed_(acting.seed),
       state_(std::make_unique<State>(std::move(model))) {}
 
 PolicyImitator::~PolicyImitator() = default;
@@ -31,7 +35,8 @@ const control::PolicyModel& PolicyImitator::model() const {
 
 Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(
     control::PolicyModel model, const motion::Skeleton& skeleton,
-    const physics::TrackingEnvConfig& config, const std::string& source) {
+    const physics::TrackingEnvConfig& config, const std::string& source,
+    const PolicyActing& acting) {
   auto humanoid = physics::make_env_humanoid(skeleton, config);
   if (!humanoid) return std::unexpected(humanoid.error());
   auto env = physics::TrackingEnv::create(*humanoid, config);
@@ -40,17 +45,28 @@ Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(
   const uint64_t hash = crc32(std::as_bytes(std::span(layout)));
   if (auto s = control::check_observation_layout(model, layout, hash, source); !s)
     return std::unexpected(s.error());
-  return std::unique_ptr<PolicyImitator>(new PolicyImitator(*humanoid, std::move(model), config));
+  if (!acting.adjust)
+    return std::unique_ptr<PolicyImitator>(
+        new PolicyImitator(*humanoid, std::move(model), config, acting));
+  physics::TrackingEnvConfig changed = config;
+  acting.adjust(changed);
+  auto other = physics::make_env_humanoid(skeleton, changed);
+  if (!other) return std::unexpected(other.error());
+  if (auto check = physics::TrackingEnv::create(*other, changed); !check)
+    return std::unexpected(check.error());
+  return std::unique_ptr<PolicyImitator>(
+      new PolicyImitator(*other, std::move(model), changed, acting));
 }
 
-Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(
-    const std::string& path, const motion::Skeleton& skeleton,
-    const physics::TrackingEnvConfig& base) {
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(const std::string& path,
+                                                             const motion::Skeleton& skeleton,
+                                                             const physics::TrackingEnvConfig& base,
+                                                             const PolicyActing& acting) {
   auto model = control::load_policy_model(path);
   if (!model) return std::unexpected(model.error());
   auto config = physics::env_config_from_layout(model->observation_layout, base);
   if (!config) return fail_file(path, config.error().message);
-  return create(std::move(*model), skeleton, *config, path);
+  return create(std::move(*model), skeleton, *config, path, acting);
 }
 
 Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& reference) const {
@@ -75,6 +91,7 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
     const ActingPolicy& policy = state_->policy;
     const std::span<const float> params(policy.model.params);
     typename control::GaussianPolicy<float>::Workspace ws;
+    control::Rng rng{seed_, 0};
     Matrix<float> raw(1, o);
     std::vector<double> action(static_cast<size_t>(a));
     for (;;) {
@@ -82,7 +99,12 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
       const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
       const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
-      for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
+      if (sample_) {
+        const Matrix<float> drawn = policy.network.sample_around(params, mean, rng);
+        for (Index j = 0; j < a; ++j) action[j] = drawn(0, j);
+      } else {
+        for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
+      }
       auto step = env->step(action);
       if (!step) return std::unexpected(step.error());
       if (step->truncated) break;

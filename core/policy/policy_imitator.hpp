@@ -9,6 +9,8 @@
 // The header names no MuJoCo type (the environments live in policy_imitator.cpp), so code
 // that scores through a learned imitator needs no MuJoCo header, as with the tracker.
 
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -23,6 +25,17 @@ class Humanoid;  // humanoid.hpp (MuJoCo's model)
 
 namespace dancerl::policy {
 
+// How the policy acts when it scores, if not as it was trained (experiments: the physics
+// rate, the residual bounds, self-collision; bench/physics_bench's DANCERL_P* knobs).
+struct PolicyActing {
+  // Applied to the environment the layout names, after the layout check: the policy then acts
+  // in the changed environment (its observation and action sizes stay; rates and bounds may
+  // change).
+  std::function<void(physics::TrackingEnvConfig&)> adjust;
+  bool sample = false;  // a draw from pi(. | s) at every step instead of the mean action
+  uint64_t seed = 1;    // the draws' stream (the same for every clip: scores are repeatable)
+};
+
 class PolicyImitator final : public physics::Imitator {
  public:
   // Checks that the model's observation layout is the environment's; `source` names the
@@ -30,12 +43,14 @@ class PolicyImitator final : public physics::Imitator {
   static Result<std::unique_ptr<PolicyImitator>> create(control::PolicyModel model,
                                                         const motion::Skeleton& skeleton,
                                                         const physics::TrackingEnvConfig& config,
-                                                        const std::string& source);
+                                                        const std::string& source,
+                                                        const PolicyActing& acting = {});
   // The same from a policy file (control::load_policy_model), in the environment its
   // observation layout names (physics::env_config_from_layout over `base`).
   static Result<std::unique_ptr<PolicyImitator>> load(const std::string& path,
                                                       const motion::Skeleton& skeleton,
-                                                      const physics::TrackingEnvConfig& base = {});
+                                                      const physics::TrackingEnvConfig& base = {},
+                                                      const PolicyActing& acting = {});
 
   ~PolicyImitator() override;
 
@@ -45,15 +60,18 @@ class PolicyImitator final : public physics::Imitator {
 
   const physics::Humanoid& humanoid() const { return *humanoid_; }
   const control::PolicyModel& model() const;
+  const physics::TrackingEnvConfig& config() const { return config_; }  // the one it acts in
 
  private:
   struct State;  // the acting policy and the pool of environments (policy_imitator.cpp)
 
   PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid, control::PolicyModel model,
-                 const physics::TrackingEnvConfig& config);
+                 const physics::TrackingEnvConfig& config, const PolicyActing& acting);
 
   std::shared_ptr<const physics::Humanoid> humanoid_;
   physics::TrackingEnvConfig config_;
+  bool sample_ = false;
+  uint64_t seed_ = 1;
   std::unique_ptr<State> state_;
 };
 
