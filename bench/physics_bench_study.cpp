@@ -9,7 +9,8 @@
 // --dump FILE writes every window's frames as CSV (one line a frame): window, clip, start,
 // type, whether the frame lies inside the artifact's label, eq. 5's four weighted terms,
 // the body distance (m), the self-contact force and the residual force (x body weight), and
-// whether the imitation had failed by then.
+// whether the imitation had failed by then, and eq. 5 of the kinematic floor (r(t) against
+// the reference's hinge projection), the residual torque (x body weight x height).
 
 #include <algorithm>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include "bench/physics_bench.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/rewards.hpp"
+#include "core/physics/tracking_control.hpp"
 #include "core/physics/tracking_imitator.hpp"
 
 namespace dancerl::bench {
@@ -37,7 +39,23 @@ struct Window {
   physics::Imitation imitation;
   physics::ImitationReward imit;
   physics::PolicyReward policy;
+  physics::ImitationReward floor;  // eq. 5 of the reference against its hinge projection
 };
+
+// The reference as the humanoid's hinges can hold it: every joint's rotation fitted to its
+// three hinges within their limits (the PD's targets, tracking::hinge_goal), the root as it
+// is. Eq. 5 against it is what a perfect tracker would score: the kinematic floor.
+motion::Motion hinge_projection(const physics::Humanoid& h, const motion::Motion& m) {
+  motion::Motion out = m;
+  for (int f = 0; f < m.frames(); ++f)
+    for (int j = 1; j < motion::kNumJoints; ++j) {
+      const auto& spec = h.joint(j).spec;
+      const motion::Quat q = motion::axis_angle_to_quat(m.rotation(f, j)).normalized();
+      const motion::Vec3 goal = physics::tracking::hinge_goal(spec, q);
+      out.set_rotation(f, j, motion::quat_to_axis_angle(physics::hinge_quat(spec.axes, goal)));
+    }
+  return out;
+}
 
 // The lowest mean of `v` over `span` consecutive entries.
 double worst_span_mean(const std::vector<double>& v, int span) {
@@ -70,6 +88,8 @@ std::vector<Statistic> statistics() {
       {"  joint velocity term", term(physics::kJointVelocity)},
       {"  world position term", term(physics::kWorldPosition)},
       {"  global rotation term", term(physics::kGlobalRotation)},
+      {"kinematic floor (eq. 5, hinge projection)", [](const Window& w) { return w.floor.total; }},
+      {"r_imit - floor", [](const Window& w) { return w.imit.total - w.floor.total; }},
       {"r_policy (eq. 1)", [](const Window& w) { return w.policy.total; }},
       {"  its eq. 5 part (0 after failing)", [](const Window& w) { return w.policy.imitation; }},
       {"  its residual part", [](const Window& w) { return w.policy.residual; }},
@@ -104,11 +124,14 @@ void dump_frames(std::FILE* out, int index, const std::string& clip, int start, 
     const bool in_label = f >= w.label_begin && f < w.label_end;
     const double force =
         w.imitation.residual_wrench.row(f).head<3>().norm() / w.imitation.body_weight_n;
+    const double torque = w.imitation.residual_wrench.row(f).tail<3>().norm() /
+                          (w.imitation.body_weight_n * w.imitation.height_m);
     const bool failed = w.imitation.failed && f >= w.imitation.first_failed_frame;
-    std::fprintf(out, "%d,%s,%d,%s,%d,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d\n", index,
+    std::fprintf(out, "%d,%s,%d,%s,%d,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%.5f,%.5f\n", index,
                  clip.c_str(), start, w.type.empty() ? "clean" : w.type.c_str(), f,
                  in_label ? 1 : 0, t[0], t[1], t[2], t[3], w.imitation.body_distance_m[f],
-                 w.imitation.self_contact_force_bw[f], force, failed ? 1 : 0);
+                 w.imitation.self_contact_force_bw[f], force, failed ? 1 : 0, w.floor.per_frame[f],
+                 torque);
   }
 }
 
@@ -140,7 +163,7 @@ int run_study(const corpus::Corpus& c, int stride, const std::string& dump) {
     }
     std::fprintf(out,
                  "window,clip,start,type,frame,in_label,rot,vel,pos,glob,distance,contact,"
-                 "residual,failed\n");
+                 "residual,failed,floor,torque\n");
   }
   const std::vector<Statistic> stats = statistics();
   // values[s]: statistic s of every clean window, of every artifact window, per kind.
@@ -175,6 +198,10 @@ int run_study(const corpus::Corpus& c, int stride, const std::string& dump) {
         }
         w.imit = std::move(*imit);
         w.policy = std::move(*policy);
+        auto floor = physics::imitation_reward(
+            reference, hinge_projection(scorer.humanoid(), reference), skeleton, config.rewards);
+        if (!floor) return false;
+        w.floor = std::move(*floor);
         if (out) dump_frames(out, windows, clip.id, start, w);
         ++windows;
         auto& kind = by_type[w.type];
