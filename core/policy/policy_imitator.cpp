@@ -1,6 +1,8 @@
 #include "core/policy/policy_imitator.hpp"
 
+#include <cmath>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "core/common/checksum.hpp"
@@ -10,10 +12,72 @@
 #include "core/policy/rollout.hpp"
 
 namespace dancerl::policy {
+namespace {
+
+using Vector = Eigen::VectorXf;
+
+// The policy's mean for one observation, layer by layer as matrix-vector products
+// (z_k = W_k h_k + b_k, h_{k+1} = f(z_k); W_k (out x in) as PyTorch's Linear stores it). The
+// network's forward is a matrix product over rows; with one row OpenBLAS's sgemm copies
+// (packs) every weight matrix on every call, which took a third of a clip's scoring time;
+// a product with a vector reads each weight once.
+class SingleRowMean {
+ public:
+  // Null when the layout does not hold the "mu.<2k>.weight" / ".bias" tensors of an Mlp.
+  static std::unique_ptr<SingleRowMean> make(const ActingPolicy& policy) {
+    auto out = std::make_unique<SingleRowMean>();
+    const nn::ParamLayout& layout = policy.network.layout();
+    const auto& config = policy.model.config;
+    const size_t layers = config.hidden.size() + 1;
+    for (size_t k = 0; k < layers; ++k) {
+      const std::string name = "mu." + std::to_string(2 * k);
+      auto w = layout.find(name + ".weight");
+      auto b = layout.find(name + ".bias");
+      if (!w || !b || b->size() != w->rows) return nullptr;
+      out->weights_.push_back(*w);
+      out->biases_.push_back(*b);
+    }
+    out->activation_ = config.activation;
+    return out;
+  }
+
+  // (A) the mean action of the normalized observation x (O).
+  Vector operator()(nn::ParamsView<float> params, const Vector& x) const {
+    Vector h = x;
+    for (size_t k = 0; k < weights_.size(); ++k) {
+      const auto w = nn::view(params, weights_[k]);
+      const auto b = nn::row_view(params, biases_[k]);
+      Vector z = w * h + b.transpose();
+      if (k + 1 < weights_.size()) {
+        switch (activation_) {
+          case control::MlpActivation::relu:
+            z = z.cwiseMax(0.0f);
+            break;
+          case control::MlpActivation::elu:
+            z = z.unaryExpr([](float v) { return v > 0 ? v : std::expm1(v); });
+            break;
+          case control::MlpActivation::tanh:
+            z = z.array().tanh().matrix();
+            break;
+        }
+      }
+      h = std::move(z);
+    }
+    return h;
+  }
+
+ private:
+  std::vector<nn::ParamSpan> weights_, biases_;
+  control::MlpActivation activation_ = control::MlpActivation::relu;
+};
+
+}  // namespace
 
 struct PolicyImitator::State {
-  explicit State(control::PolicyModel model) : policy(std::move(model)) {}
+  explicit State(control::PolicyModel model)
+      : policy(std::move(model)), single(SingleRowMean::make(policy)) {}
   ActingPolicy policy;
+  std::unique_ptr<SingleRowMean> single;  // null: the network's forward
   std::mutex pool_mutex;
   std::vector<std::unique_ptr<physics::TrackingEnv>> pool;  // one environment per caller
 };
@@ -98,13 +162,13 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
       const auto& obs = env->observation();
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
       const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
-      const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
-      if (sample_) {
-        const Matrix<float> drawn = policy.network.sample_around(params, mean, rng);
-        for (Index j = 0; j < a; ++j) action[j] = drawn(0, j);
-      } else {
-        for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
-      }
+      Matrix<float> mean(1, a);
+      if (state_->single)
+        mean.row(0) = (*state_->single)(params, normalized.row(0).transpose()).transpose();
+      else
+        mean = policy.network.mean(params, normalized, ws);
+      const Matrix<float> chosen = sample_ ? policy.network.sample_around(params, mean, rng) : mean;
+      for (Index j = 0; j < a; ++j) action[j] = chosen(0, j);
       auto step = env->step(action);
       if (!step) return std::unexpected(step.error());
       if (step->truncated) break;

@@ -13,8 +13,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "core/physics/score.hpp"
+#include "core/physics/tracking_env.hpp"
 #include "tests/policy/policy_test_util.hpp"
 
 namespace dancerl::policy {
@@ -34,7 +36,8 @@ struct PolicyImitatorTest : ::testing::Test {
 };
 
 TEST_F(PolicyImitatorTest, ImitatesTheWholeReference) {
-  auto imitator = PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
+  auto imitator =
+      PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
   ASSERT_TRUE(imitator) << imitator.error().message;
   const motion::Motion& clip = references.clips[1];
   auto imitation = (*imitator)->imitate(clip);
@@ -51,7 +54,8 @@ TEST_F(PolicyImitatorTest, ImitatesTheWholeReference) {
 }
 
 TEST_F(PolicyImitatorTest, ScorerTakesIt) {
-  auto imitator = PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
+  auto imitator =
+      PolicyImitator::create(state.policy_model(), skeleton, testing::env_config(), "model");
   ASSERT_TRUE(imitator);
   physics::ScoreConfig config;
   config.features = false;
@@ -105,7 +109,8 @@ TEST(EnvConfigFromLayout, RoundTripsAndRefusesOthers) {
   c.root_pd = true;
   c.future_frames = 1;
   c.hinge_action_scale_rad = 0.5;
-  auto env = physics::TrackingEnv::create(*physics::make_env_humanoid(motion::make_skeleton(1.70), c), c);
+  auto env =
+      physics::TrackingEnv::create(*physics::make_env_humanoid(motion::make_skeleton(1.70), c), c);
   ASSERT_TRUE(env);
   auto back = physics::env_config_from_layout(env->observation_layout());
   ASSERT_TRUE(back) << back.error().message;
@@ -136,6 +141,78 @@ TEST(ShippedPolicy, LoadsAndTracksAStandingBody) {
   double worst = 0;
   for (double d : imitation->body_distance_m) worst = std::max(worst, d);
   EXPECT_LT(worst, 0.05);
+}
+
+// The imitator's one-row mean (matrix-vector products) acts as the network's forward does:
+// the same squat danced step by step with GaussianPolicy::mean in a TrackingEnv of the same
+// configuration ends in the same place.
+TEST(ShippedPolicy, ActsWithTheNetworksMean) {
+  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small.model";
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  auto imitator = PolicyImitator::load(path, skeleton);
+  ASSERT_TRUE(imitator) << imitator.error().message;
+  const motion::Motion clip = physics::testing::squat_dance(skeleton, 60);
+  auto imitation = (*imitator)->imitate(clip);
+  ASSERT_TRUE(imitation) << imitation.error().message;
+
+  const ActingPolicy acting((*imitator)->model());
+  auto env = physics::TrackingEnv::create(
+      *physics::make_env_humanoid(skeleton, (*imitator)->config()), (*imitator)->config());
+  ASSERT_TRUE(env);
+  ASSERT_TRUE(env->reset(clip, 0));
+  control::GaussianPolicy<float>::Workspace ws;
+  Matrix<float> raw(1, env->observation_size());
+  std::vector<double> action(env->action_size());
+  double largest_action = 0;
+  for (;;) {
+    for (Index j = 0; j < raw.cols(); ++j) raw(0, j) = static_cast<float>(env->observation()[j]);
+    const Matrix<float>& mean =
+        acting.network.mean(acting.model.params, acting.model.obs_normalizer.normalize(raw), ws);
+    for (Index j = 0; j < mean.cols(); ++j) {
+      action[j] = mean(0, j);
+      largest_action = std::max(largest_action, std::abs(action[j]));
+    }
+    auto step = env->step(action);
+    ASSERT_TRUE(step) << step.error().message;
+    if (step->truncated) break;
+  }
+  EXPECT_GT(largest_action, 0.05);  // the policy acts: not the zero action of a fresh model
+  const physics::Imitation manual = env->imitation();
+  ASSERT_EQ(manual.imitated.frames(), imitation->imitated.frames());
+  // Float sums in another order: the two differ in the last bits of an action, not more.
+  EXPECT_LT(
+      (manual.imitated.root_position - imitation->imitated.root_position).cwiseAbs().maxCoeff(),
+      1e-4);
+  EXPECT_LT(
+      (manual.imitated.local_rotation - imitation->imitated.local_rotation).cwiseAbs().maxCoeff(),
+      1e-3);
+}
+
+// PolicyActing: the environment changed after the layout check (here the physics rate), and a
+// sampled action instead of the mean, repeatable by its seed.
+TEST(ShippedPolicy, ActsInAChangedEnvironmentAndSamples) {
+  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small.model";
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  const motion::Motion clip = physics::testing::squat_dance(skeleton, 30);
+  PolicyActing faster;
+  faster.adjust = [](physics::TrackingEnvConfig& c) { c.physics_hz = 240; };
+  auto at240 = PolicyImitator::load(path, skeleton, {}, faster);
+  ASSERT_TRUE(at240) << at240.error().message;
+  EXPECT_EQ((*at240)->config().physics_hz, 240);
+  auto steps = (*at240)->imitate(clip);
+  ASSERT_TRUE(steps);
+  EXPECT_EQ(steps->physics_steps, 29 * 8);  // 8 physics steps a 30 fps frame
+
+  PolicyActing sampled;
+  sampled.sample = true;
+  sampled.seed = 3;
+  auto mean = PolicyImitator::load(path, skeleton);
+  auto drawn = PolicyImitator::load(path, skeleton, {}, sampled);
+  ASSERT_TRUE(mean && drawn);
+  auto a = (*mean)->imitate(clip), b = (*drawn)->imitate(clip), c = (*drawn)->imitate(clip);
+  ASSERT_TRUE(a && b && c);
+  EXPECT_GT((a->imitated.local_rotation - b->imitated.local_rotation).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_EQ(b->imitated.local_rotation, c->imitated.local_rotation);
 }
 
 }  // namespace
