@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "bench/physics_bench.hpp"
+#include "core/metrics/penetration.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/rewards.hpp"
 #include "core/physics/tracking_control.hpp"
@@ -40,6 +41,7 @@ struct Window {
   physics::ImitationReward imit;
   physics::PolicyReward policy;
   physics::ImitationReward floor;  // eq. 5 of the reference against its hinge projection
+  double penetration_reference = 0, penetration_imitated = 0;  // metrics::penetration's rate
 };
 
 // The reference as the humanoid's hinges can hold it: every joint's rotation fitted to its
@@ -90,6 +92,10 @@ std::vector<Statistic> statistics() {
       {"  global rotation term", term(physics::kGlobalRotation)},
       {"kinematic floor (eq. 5, hinge projection)", [](const Window& w) { return w.floor.total; }},
       {"r_imit - floor", [](const Window& w) { return w.imit.total - w.floor.total; }},
+      {"-penetration rate of the reference",
+       [](const Window& w) { return -w.penetration_reference; }},
+      {"-penetration rate of the imitation",
+       [](const Window& w) { return -w.penetration_imitated; }},
       {"r_policy (eq. 1)", [](const Window& w) { return w.policy.total; }},
       {"  its eq. 5 part (0 after failing)", [](const Window& w) { return w.policy.imitation; }},
       {"  its residual part", [](const Window& w) { return w.policy.residual; }},
@@ -202,6 +208,11 @@ int run_study(const corpus::Corpus& c, int stride, const std::string& dump) {
             reference, hinge_projection(scorer.humanoid(), reference), skeleton, config.rewards);
         if (!floor) return false;
         w.floor = std::move(*floor);
+        auto pen_ref = metrics::penetration(reference, skeleton);
+        auto pen_sim = metrics::penetration(w.imitation.imitated, skeleton);
+        if (!pen_ref || !pen_sim) return false;
+        w.penetration_reference = pen_ref->rate;
+        w.penetration_imitated = pen_sim->rate;
         if (out) dump_frames(out, windows, clip.id, start, w);
         ++windows;
         auto& kind = by_type[w.type];
