@@ -43,6 +43,13 @@ TEST(ImitationReward, LeafRotationErrorByHand) {
   EXPECT_NEAR(r->errors[kWorldPosition], 0.0, 1e-20);
   EXPECT_NEAR(r->errors[kJointVelocity], 0.0, 1e-20);
   EXPECT_NEAR(r->total, 0.6 * std::exp(-60 * e) + 0.1 + 0.2 + 0.1 * std::exp(-40 * e), 1e-12);
+  // Frame by frame the same terms (the error is the same in every frame).
+  ASSERT_EQ(r->per_frame_terms.size(), static_cast<size_t>(x.frames()));
+  for (const auto& t : r->per_frame_terms) {
+    EXPECT_NEAR(t[kLocalRotation], 0.6 * std::exp(-60 * e), 1e-12);
+    EXPECT_NEAR(t[kWorldPosition], 0.2, 1e-12);
+    EXPECT_NEAR(t[kGlobalRotation], 0.1 * std::exp(-40 * e), 1e-12);
+  }
 }
 
 // The whole imitated body shifted by d: every joint off by d, rotations equal.
