@@ -156,18 +156,17 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
     const std::span<const float> params(policy.model.params);
     typename control::GaussianPolicy<float>::Workspace ws;
     control::Rng rng{seed_, 0};
-    Matrix<float> raw(1, o);
+    Matrix<float> raw(1, o), chosen(1, a);  // chosen: the mean action, or a draw around it
     std::vector<double> action(static_cast<size_t>(a));
     for (;;) {
       const auto& obs = env->observation();
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
       const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
-      Matrix<float> mean(1, a);
       if (state_->single)
-        mean.row(0) = (*state_->single)(params, normalized.row(0).transpose()).transpose();
+        chosen.row(0) = (*state_->single)(params, normalized.row(0).transpose()).transpose();
       else
-        mean = policy.network.mean(params, normalized, ws);
-      const Matrix<float> chosen = sample_ ? policy.network.sample_around(params, mean, rng) : mean;
+        chosen = policy.network.mean(params, normalized, ws);
+      if (sample_) chosen = policy.network.sample_around(params, chosen, rng);
       for (Index j = 0; j < a; ++j) action[j] = chosen(0, j);
       auto step = env->step(action);
       if (!step) return std::unexpected(step.error());
