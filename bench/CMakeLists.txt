@@ -6,7 +6,8 @@ dancerl_bench(nn_bench SOURCES nn_bench.cpp DEPS dancerl_nn)
 dancerl_bench(diffusion_bench SOURCES diffusion_bench.cpp DEPS dancerl_diffusion)
 # Does the base model dance? Foot height, joint speed, contact ratio, BAS of its samples.
 dancerl_bench(base_model_stats SOURCES base_model_stats.cpp DEPS dancerl_diffusion dancerl_corpus dancerl_metrics)
-# core/physics: scoring one 5 s clip vs sampling it with the small denoiser; the corpus AUC.
+# core/physics: scoring one 5 s clip vs sampling it with the small denoiser; the corpus AUC and
+# what separates its artifact windows (study).
 dancerl_bench(physics_bench SOURCES physics_bench.cpp physics_bench_corpus.cpp physics_bench_study.cpp DEPS dancerl_physics dancerl_policy dancerl_diffusion dancerl_synthesis)
 # The learner's --skip-final-steps: the policy gradient's noise and signal per band of DDIM steps.
 dancerl_bench(gradient_noise SOURCES gradient_noise.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
