@@ -1,26 +1,94 @@
 #include "core/policy/policy_imitator.hpp"
 
+#include <cmath>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "core/common/checksum.hpp"
+#include "core/control/rng.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/policy/rollout.hpp"
 
 namespace dancerl::policy {
+namespace {
+
+using Vector = Eigen::VectorXf;
+
+// The policy's mean for one observation, layer by layer as matrix-vector products
+// (z_k = W_k h_k + b_k, h_{k+1} = f(z_k); W_k (out x in) as PyTorch's Linear stores it). The
+// network's forward is a matrix product over rows; with one row OpenBLAS's sgemm copies
+// (packs) every weight matrix on every call, which took a third of a clip's scoring time;
+// a product with a vector reads each weight once.
+class SingleRowMean {
+ public:
+  // Null when the layout does not hold the "mu.<2k>.weight" / ".bias" tensors of an Mlp.
+  static std::unique_ptr<SingleRowMean> make(const ActingPolicy& policy) {
+    auto out = std::make_unique<SingleRowMean>();
+    const nn::ParamLayout& layout = policy.network.layout();
+    const auto& config = policy.model.config;
+    const size_t layers = config.hidden.size() + 1;
+    for (size_t k = 0; k < layers; ++k) {
+      const std::string name = "mu." + std::to_string(2 * k);
+      auto w = layout.find(name + ".weight");
+      auto b = layout.find(name + ".bias");
+      if (!w || !b || b->size() != w->rows) return nullptr;
+      out->weights_.push_back(*w);
+      out->biases_.push_back(*b);
+    }
+    out->activation_ = config.activation;
+    return out;
+  }
+
+  // (A) the mean action of the normalized observation x (O).
+  Vector operator()(nn::ParamsView<float> params, const Vector& x) const {
+    Vector h = x;
+    for (size_t k = 0; k < weights_.size(); ++k) {
+      const auto w = nn::view(params, weights_[k]);
+      const auto b = nn::row_view(params, biases_[k]);
+      Vector z = w * h + b.transpose();
+      if (k + 1 < weights_.size()) {
+        switch (activation_) {
+          case control::MlpActivation::relu:
+            z = z.cwiseMax(0.0f);
+            break;
+          case control::MlpActivation::elu:
+            z = z.unaryExpr([](float v) { return v > 0 ? v : std::expm1(v); });
+            break;
+          case control::MlpActivation::tanh:
+            z = z.array().tanh().matrix();
+            break;
+        }
+      }
+      h = std::move(z);
+    }
+    return h;
+  }
+
+ private:
+  std::vector<nn::ParamSpan> weights_, biases_;
+  control::MlpActivation activation_ = control::MlpActivation::relu;
+};
+
+}  // namespace
 
 struct PolicyImitator::State {
-  explicit State(control::PolicyModel model) : policy(std::move(model)) {}
+  explicit State(control::PolicyModel model)
+      : policy(std::move(model)), single(SingleRowMean::make(policy)) {}
   ActingPolicy policy;
+  std::unique_ptr<SingleRowMean> single;  // null: the network's forward
   std::mutex pool_mutex;
   std::vector<std::unique_ptr<physics::TrackingEnv>> pool;  // one environment per caller
 };
 
 PolicyImitator::PolicyImitator(std::shared_ptr<const physics::Humanoid> humanoid,
-                               control::PolicyModel model, const physics::TrackingEnvConfig& config)
+                               control::PolicyModel model, const physics::TrackingEnvConfig& config,
+                               const PolicyActing& acting)
     : humanoid_(std::move(humanoid)),
       config_(config),
+      sample_(acting.sample),
+      seed_(acting.seed),
       state_(std::make_unique<State>(std::move(model))) {}
 
 PolicyImitator::~PolicyImitator() = default;
@@ -31,7 +99,8 @@ const control::PolicyModel& PolicyImitator::model() const {
 
 Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(
     control::PolicyModel model, const motion::Skeleton& skeleton,
-    const physics::TrackingEnvConfig& config, const std::string& source) {
+    const physics::TrackingEnvConfig& config, const std::string& source,
+    const PolicyActing& acting) {
   auto humanoid = physics::make_env_humanoid(skeleton, config);
   if (!humanoid) return std::unexpected(humanoid.error());
   auto env = physics::TrackingEnv::create(*humanoid, config);
@@ -40,17 +109,28 @@ Result<std::unique_ptr<PolicyImitator>> PolicyImitator::create(
   const uint64_t hash = crc32(std::as_bytes(std::span(layout)));
   if (auto s = control::check_observation_layout(model, layout, hash, source); !s)
     return std::unexpected(s.error());
-  return std::unique_ptr<PolicyImitator>(new PolicyImitator(*humanoid, std::move(model), config));
+  if (!acting.adjust)
+    return std::unique_ptr<PolicyImitator>(
+        new PolicyImitator(*humanoid, std::move(model), config, acting));
+  physics::TrackingEnvConfig changed = config;
+  acting.adjust(changed);
+  auto other = physics::make_env_humanoid(skeleton, changed);
+  if (!other) return std::unexpected(other.error());
+  if (auto check = physics::TrackingEnv::create(*other, changed); !check)
+    return std::unexpected(check.error());
+  return std::unique_ptr<PolicyImitator>(
+      new PolicyImitator(*other, std::move(model), changed, acting));
 }
 
-Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(
-    const std::string& path, const motion::Skeleton& skeleton,
-    const physics::TrackingEnvConfig& base) {
+Result<std::unique_ptr<PolicyImitator>> PolicyImitator::load(const std::string& path,
+                                                             const motion::Skeleton& skeleton,
+                                                             const physics::TrackingEnvConfig& base,
+                                                             const PolicyActing& acting) {
   auto model = control::load_policy_model(path);
   if (!model) return std::unexpected(model.error());
   auto config = physics::env_config_from_layout(model->observation_layout, base);
   if (!config) return fail_file(path, config.error().message);
-  return create(std::move(*model), skeleton, *config, path);
+  return create(std::move(*model), skeleton, *config, path, acting);
 }
 
 Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& reference) const {
@@ -75,14 +155,19 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
     const ActingPolicy& policy = state_->policy;
     const std::span<const float> params(policy.model.params);
     typename control::GaussianPolicy<float>::Workspace ws;
-    Matrix<float> raw(1, o);
+    control::Rng rng{seed_, 0};
+    Matrix<float> raw(1, o), chosen(1, a);  // chosen: the mean action, or a draw around it
     std::vector<double> action(static_cast<size_t>(a));
     for (;;) {
       const auto& obs = env->observation();
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
       const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
-      const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
-      for (Index j = 0; j < a; ++j) action[j] = mean(0, j);
+      if (state_->single)
+        chosen.row(0) = (*state_->single)(params, normalized.row(0).transpose()).transpose();
+      else
+        chosen = policy.network.mean(params, normalized, ws);
+      if (sample_) chosen = policy.network.sample_around(params, chosen, rng);
+      for (Index j = 0; j < a; ++j) action[j] = chosen(0, j);
       auto step = env->step(action);
       if (!step) return std::unexpected(step.error());
       if (step->truncated) break;
