@@ -169,6 +169,7 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   d.latents = std::move(chain.latents);
   d.log_probs = std::move(chain.log_probs);
   d.mean_shifts = std::move(chain.mean_shifts);
+  d.motion = wire::motion_rows(decoded.motion);  // what the learner's dance prior sees
   d.r_imit = score->r_imit;
   d.r_anti = score->r_anti;
   d.r_policy = score->r_policy;

@@ -42,6 +42,7 @@
 #include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
+#include "learner/style_prior.hpp"
 #include "storage/metrics/store.hpp"
 
 extern char** environ;
@@ -145,6 +146,11 @@ int run_local(LaunchOptions o) {
   needed.push_back(o.corpus);
   if (auto ok = diffusion::check_foot_guidance(o.actor.foot_guidance); !ok)
     return report(Error{"launch: " + ok.error().message});
+  if (auto ok = learner::check_style_weight(o.learner.style_weight, o.learner.style_prior); !ok)
+    return report(Error{"launch: " + ok.error().message});
+  if (!o.learner.style_prior.empty())  // a prior that does not fit the motion layout
+    if (auto ok = learner::check_style_prior_file(o.learner.style_prior); !ok)
+      return report(ok.error());
   if (!o.actor.imitator.empty()) {  // a file that does not fit is refused before any process starts
     auto imitator = policy::PolicyImitator::load(
         o.actor.imitator, motion::make_skeleton(physics::ScoreConfig{}.height_m));
@@ -299,10 +305,23 @@ void add_launch_commands(CLI::App& app) {
           "finetune: the diffusion model's fine-tuning; policy: the imitation policy's training")
       ->check(CLI::IsMember({"finetune", "policy"}))
       ->capture_default_str();
+  // One --style-weight for both jobs: the weight of AMP's style reward, the dance prior's
+  // advantage of the fine-tuning (0 unless given) or the policy's w_S (0.5 unless given).
+  CLI::Option* style = local->get_option("--style-weight");
+  style->description(
+      "Weight of AMP's style reward: of the dance prior's advantage (fine-tuning, 0: off, at "
+      "most 10) or --job policy: w_S (w_G = 1 - w_S; 0.5 unless given)");
   auto policy = std::make_shared<PolicyLaunchOptions>();
   add_policy_launch_options(local, *policy);
-  on_run(local, [o, job, policy] {
-    return *job == "policy" ? run_local_policy(policy_launch(*o, *policy)) : run_local(*o);
+  on_run(local, [o, job, policy, style] {
+    if (*job != "policy") return run_local(*o);
+    if (style->count() > 0) {
+      if (!(o->learner.style_weight >= 0 && o->learner.style_weight <= 1))
+        return report(
+            Error{"launch: --job policy: --style-weight (AMP's w_S) must be within [0, 1]"});
+      policy->style_weight = o->learner.style_weight;
+    }
+    return run_local_policy(policy_launch(*o, *policy));
   });
   add_launch_cluster_command(launch);
   add_launch_slurm_command(launch);

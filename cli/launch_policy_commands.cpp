@@ -136,9 +136,12 @@ void add_policy_launch_options(CLI::App* local, PolicyLaunchOptions& o) {
                    "--job policy: iterations between state saves")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  local->add_option("--style-weight", o.style_weight, "--job policy: AMP's w_S (w_G = 1 - w_S)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+  // `launch local` declares --style-weight for both jobs (the fine-tuning's dance prior) and
+  // passes it on (launch_commands.cpp); a command without it gets the policy job's own.
+  if (local->get_option_no_throw("--style-weight") == nullptr)
+    local->add_option("--style-weight", o.style_weight, "--job policy: AMP's w_S (w_G = 1 - w_S)")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
   local->add_option("--policy-lr", o.lr, "--job policy: the policy's Adam learning rate")
       ->check(CLI::Range(1e-8, 1e-1))
       ->capture_default_str();

@@ -28,6 +28,7 @@
 #include "cli/shell.hpp"
 #include "core/common/number.hpp"
 #include "idl/bus/security.hpp"
+#include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
 #include "storage/metrics/store.hpp"
 
@@ -101,6 +102,7 @@ struct SlurmOptions {
   int samples_per_track = 4;
   int ddim_steps = 50;
   double lr = 1e-5;
+  double style_weight = 0;  // the learner's --style-weight (0: no dance prior)
   uint64_t seed = 1;
   int learner_threads = 2;
   int actor_threads = 1;
@@ -370,6 +372,29 @@ std::string words(const std::vector<std::string>& argv) {
   return s;
 }
 
+// The learner's options of the job (LEARNER_OPTIONS); --style-weight only when set.
+std::vector<std::string> learner_words(const SlurmOptions& o) {
+  std::vector<std::string> argv = {"--samples-per-iter",
+                                   std::to_string(o.samples_per_iter),
+                                   "--samples-per-track",
+                                   std::to_string(o.samples_per_track),
+                                   "--ddim-steps",
+                                   std::to_string(o.ddim_steps),
+                                   "--lr",
+                                   shortest_number(o.lr),
+                                   "--seed",
+                                   std::to_string(o.seed),
+                                   "--threads",
+                                   std::to_string(o.learner_threads),
+                                   "--checkpoint-every",
+                                   "1"};
+  if (o.style_weight != 0) {
+    argv.push_back("--style-weight");
+    argv.push_back(shortest_number(o.style_weight));
+  }
+  return argv;
+}
+
 // The whole batch script: #SBATCH lines, each with what it is for, the settings, the body.
 std::string script(const Job& job) {
   const SlurmOptions& o = job.o;
@@ -425,12 +450,7 @@ std::string script(const Job& job) {
     << "ACTOR_THREADS=" << o.actor_threads << "\n"
     << "SECURE=" << shell_quote(o.secure)
     << "  # a deploy/security/make-certs.sh folder for every role (\"\": none)\n"
-    << "LEARNER_OPTIONS=("
-    << words({"--samples-per-iter", std::to_string(o.samples_per_iter), "--samples-per-track",
-              std::to_string(o.samples_per_track), "--ddim-steps", std::to_string(o.ddim_steps),
-              "--lr", shortest_number(o.lr), "--seed", std::to_string(o.seed), "--threads",
-              std::to_string(o.learner_threads), "--checkpoint-every", "1"})
-    << ")\n"
+    << "LEARNER_OPTIONS=(" << words(learner_words(o)) << ")\n"
     << "EVALUATOR_OPTIONS=("
     << words({"--eval-every", std::to_string(o.eval_every), "--windows-per-track",
               std::to_string(o.eval_windows)})
@@ -535,6 +555,10 @@ void add_launch_slurm_command(CLI::App* launch) {
       ->capture_default_str();
   cmd->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
+  cmd->add_option("--style-weight", o->style_weight,
+                  "Learner's dance-prior weight (--style-weight of dancerl learner; 0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, learner::kMaxStyleWeight));
   cmd->add_option("--seed", o->seed, "Learner's seed")->capture_default_str();
   cmd->add_option("--learner-threads", o->learner_threads, "Learner threads")
       ->capture_default_str();

@@ -6,7 +6,9 @@
 
 #include "cli/command.hpp"
 #include "cli/role_options.hpp"
+#include "learner/iteration.hpp"
 #include "learner/learner.hpp"
+#include "learner/style_prior.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -17,6 +19,10 @@ extern "C" void on_learner_signal(int) { g_learner_stop.store(true); }
 int run(const learner::LearnerOptions& o) {
   std::signal(SIGINT, on_learner_signal);
   std::signal(SIGTERM, on_learner_signal);
+  // Bad options and a dance prior file that does not fit: one line, before anything runs.
+  if (auto ok = learner::check_learner_options(o); !ok) return report(ok.error());
+  if (!o.style_prior.empty())
+    if (auto ok = learner::check_style_prior_file(o.style_prior); !ok) return report(ok.error());
   std::fprintf(stderr, "dancerl learner: run %s, %d samples per iteration (%d per track)\n",
                o.run.c_str(), o.samples_per_iter, o.samples_per_track);
   const auto result = learner::run_learner(o, g_learner_stop, [](const learner::IterationSummary& s) {

@@ -60,6 +60,14 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
     t.option("--fgd-weight", &O::fgd_weight,
              "Weight gamma of the FGD advantage (minus the foot-ground deviation, per-track "
              "normalized; 0: the paper's eq. 4)");
+    t.option("--style-weight", &O::style_weight,
+             "Weight of the dance prior's advantage (beyond the paper): AMP's style reward of a "
+             "discriminator of the corpus's clean clips against the samples, trained as they "
+             "arrive (0: off; at most 10)");
+    t.option("--style-prior", &O::style_prior,
+             "A dance prior file (runs/RUN/style.prior) the discriminator of a new run starts "
+             "from",
+             ShowDefault::kNo);
     t.option("--anti-freezing", &O::anti_freezing,
              "What the anti-freezing advantage is made of: r_anti (eq. 6), or for experiments "
              "r_anti_velocity (eq. 6 without acceleration) or magnitude (mean absolute change)",
@@ -117,6 +125,8 @@ const std::set<std::string>& learner_training_flags() {
                                               "--contact-weight",
                                               "--magnitude-weight",
                                               "--fgd-weight",
+                                              "--style-weight",
+                                              "--style-prior",
                                               "--anti-freezing",
                                               "--imitation",
                                               "--seed",

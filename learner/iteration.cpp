@@ -8,6 +8,7 @@
 #include "core/music/features.hpp"
 #include "core/nn/random.hpp"
 #include "idl/wire/wire.hpp"
+#include "learner/style_prior.hpp"
 #include "storage/corpus/manifest.hpp"
 
 namespace dancerl::learner {
@@ -123,6 +124,8 @@ Result<RewardSources> check_learner_options(const LearnerOptions& o) {
     if (!std::isfinite(value))
       return fail("learner: " + std::string(name) + " must be finite, got " +
                   std::to_string(value));
+  if (auto ok = check_style_weight(o.style_weight, o.style_prior); !ok)
+    return fail("learner: " + ok.error().message);
   const auto anti_source =
       source_index("--anti-freezing", anti_freezing_sources(), o.anti_freezing);
   if (!anti_source) return std::unexpected(anti_source.error());
@@ -146,7 +149,10 @@ RewardTerms::RewardTerms(const LearnerOptions& o, RlState& rl)
                       "fallback_magnitude", &rl.magnitude_buffers,
                       StatTracker(AdvantageConfig{.ranks = o.rank_advantages})},
             ExtraTerm{"fgd", -1.0, o.fgd_weight, "no_fgd_metric", "fallback_fgd", &rl.fgd_buffers,
-                      StatTracker(AdvantageConfig{.ranks = o.rank_advantages})}} {
+                      StatTracker(AdvantageConfig{.ranks = o.rank_advantages})},
+            ExtraTerm{"r_style", 1.0, o.style_weight, "no_motion", "fallback_style",
+                      &rl.style_buffers, StatTracker(AdvantageConfig{.ranks = o.rank_advantages}),
+                      0, true}} {
   imit.set_buffers(rl.imit_buffers);
   anti.set_buffers(rl.anti_buffers);
   for (ExtraTerm& e : extra) e.tracker.set_buffers(*e.buffers);
@@ -169,6 +175,7 @@ Collection::Collection(const LearnerOptions& o, const RlState& rl, const Music& 
       samples_(tasks.size()),
       have_(tasks.size(), false),
       metrics_(tasks.size()),
+      motions_(tasks.size()),
       accepted_samples_(tasks.size()) {}
 
 void Collection::drop(const std::string& actor_id, const std::string& kind,
@@ -231,12 +238,17 @@ bool Collection::offer(const msg::Trajectory& t) {
     drop(t.actor_id(), "no_imitation_metric", "no " + o_.imitation + " metric among its metrics");
     return false;
   }
-  const auto lacking = std::find_if(
-      terms_.extra.begin(), terms_.extra.end(),
-      [&](const ExtraTerm& e) { return e.weight != 0 && !find_metric(data->metrics, e.metric); });
+  const auto lacking =
+      std::find_if(terms_.extra.begin(), terms_.extra.end(), [&](const ExtraTerm& e) {
+        return e.weight != 0 && !e.learner_made && !find_metric(data->metrics, e.metric);
+      });
   if (lacking != terms_.extra.end()) {
     drop(t.actor_id(), lacking->drop_kind,
          std::string("no ") + lacking->metric + " among its metrics");
+    return false;
+  }
+  if (o_.style_weight != 0 && data->motion.rows() != rl_.model.config.frames) {
+    drop(t.actor_id(), "no_motion", "no scored motion for the dance prior (an older actor?)");
     return false;
   }
   Sample& s = samples_[t.task_id()];
@@ -251,6 +263,7 @@ bool Collection::offer(const msg::Trajectory& t) {
   s.r_anti = *r_anti;
   accepted_samples_[t.task_id()] = wire::make_accepted_sample(*data, wire::unix_now());
   metrics_[t.task_id()] = std::move(data->metrics);
+  if (o_.style_weight != 0) motions_[t.task_id()] = std::move(data->motion);
   have_[t.task_id()] = true;
   ++accepted_;
   return true;
@@ -360,6 +373,7 @@ NamedValues run_params(const LearnerOptions& o, const RlState& rl, const RewardS
           {"contact_weight", o.contact_weight},
           {"magnitude_weight", o.magnitude_weight},
           {"fgd_weight", o.fgd_weight},
+          {"style_weight", o.style_weight},
           {"anti_freezing_source",
            static_cast<double>(sources.anti_freezing)},  // 0 r_anti, 1 velocity, 2 magnitude
           {"imitation_source",

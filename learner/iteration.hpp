@@ -59,6 +59,9 @@ struct ExtraTerm {
   std::map<std::string, std::deque<double>>* buffers;  // its statistics in the learner state
   StatTracker tracker;
   int fallbacks = 0;
+  // The learner adds the metric itself (the dance prior's r_style) after the collection: the
+  // trajectories are not asked for it.
+  bool learner_made = false;
 };
 
 // The reward terms and their per-track statistics (advantage.hpp), kept in the learner state.
@@ -66,7 +69,7 @@ struct RewardTerms {
   RewardTerms(const LearnerOptions& o, RlState& rl);
   void save_to(RlState& rl) const;  // the statistics into the state
   StatTracker imit, anti;
-  std::array<ExtraTerm, 3> extra;  // A_contact, A_magnitude, A_FGD
+  std::array<ExtraTerm, 4> extra;  // A_contact, A_magnitude, A_FGD, A_style
 };
 
 // Every drop of the run, by kind and by the trajectory's actor (the heartbeat's figures);
@@ -90,6 +93,13 @@ class Collection {
   size_t accepted() const { return accepted_; }
   const std::vector<Sample>& samples() const { return samples_; }              // by task
   const std::vector<NamedValues>& sample_metrics() const { return metrics_; }  // by task
+  // The dances as scored (frames x wire::kMotionRowWidth), by task: empty unless a style
+  // weight asks for them.
+  const std::vector<Matrix<float>>& motions() const { return motions_; }
+  // A metric the learner computed of task `task`'s sample (the dance prior's r_style).
+  void add_metric(size_t task, const std::string& name, double value) {
+    metrics_[task].emplace_back(name, value);
+  }
   std::vector<msg::AcceptedSample>& accepted_samples() { return accepted_samples_; }
   const std::map<std::string, int64_t>& dropped() const { return dropped_; }  // this version's
 
@@ -105,6 +115,7 @@ class Collection {
   std::vector<Sample> samples_;
   std::vector<bool> have_;
   std::vector<NamedValues> metrics_;
+  std::vector<Matrix<float>> motions_;
   std::vector<msg::AcceptedSample> accepted_samples_;  // the iteration record's
   std::map<std::string, int64_t> dropped_;
   size_t accepted_ = 0;

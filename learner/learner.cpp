@@ -30,6 +30,7 @@
 #include "learner/iteration.hpp"
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
+#include "learner/style_prior.hpp"
 #include "storage/corpus/manifest.hpp"
 
 namespace dancerl::learner {
@@ -286,6 +287,51 @@ void let_readers_take_the_last(Topics& bus) {
   (void)bus.iterations->dds()->wait_for_acknowledgments({10, 0});
 }
 
+// The run's dance prior when it has a style weight: its saved one, --style-prior's or fresh.
+Result<std::optional<StylePrior>> open_style_prior(const LearnerOptions& o, const RlState& rl,
+                                                   const std::string& state_path) {
+  if (o.style_weight <= 0) return std::optional<StylePrior>();
+  auto opened = StylePrior::open(o.corpus_dir, rl.style_prior, state_path, o.style_prior, rl.seed);
+  if (!opened) return std::unexpected(opened.error());
+  return std::optional<StylePrior>(std::move(*opened));
+}
+
+// The dance prior in the state (for --resume) and on its own beside it, runs/RUN/style.prior
+// (for --style-prior of a later run).
+Status save_style_prior(const StylePrior& style, const std::string& state_path, RlState& rl) {
+  rl.style_prior = control::dance_prior_to_bytes(style.prior());
+  const auto path = std::filesystem::path(state_path).parent_path() / "style.prior";
+  return write_file_atomic(path.string(), rl.style_prior);
+}
+
+// The dance prior's step on the collected samples: their r_style among their metrics
+// (nothing without a prior).
+Result<std::optional<StyleStep>> style_rewards(std::optional<StylePrior>& style, Collection& collection,
+                                               nn::ThreadPool& pool) {
+  if (!style) return std::optional<StyleStep>();
+  auto made = style->step(collection.motions(), &pool);
+  if (!made) return std::unexpected(made.error());
+  for (size_t i = 0; i < made->rewards.size(); ++i) collection.add_metric(i, "r_style", made->rewards[i]);
+  return std::optional<StyleStep>(std::move(*made));
+}
+
+// The dance prior's figures of the iteration (its D's steps on the iteration's samples).
+void add_style_metrics(msg::Iteration& it, const StyleStep& step) {
+  std::vector<msg::NamedValue> metrics = it.metrics();
+  for (const auto& [name, value] : {std::pair{"style_disc_loss", step.train.loss},
+                                    std::pair{"style_disc_penalty", step.train.gradient_penalty},
+                                    std::pair{"style_disc_real", step.train.real_mean},
+                                    std::pair{"style_disc_fake", step.train.fake_mean},
+                                    std::pair{"style_disc_accuracy", step.train.accuracy},
+                                    std::pair{"style_warmup_steps", double(step.warmup_steps)}}) {
+    msg::NamedValue v;
+    v.name(name);
+    v.value(value);
+    metrics.push_back(std::move(v));
+  }
+  it.metrics(std::move(metrics));
+}
+
 }  // namespace
 
 Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<bool>& stop,
@@ -303,6 +349,10 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
 
   auto music = load_music(o.corpus_dir, o.run);
   if (!music) return std::unexpected(music.error());
+  // --style-weight: the dance prior, trained as samples arrive (a --style-prior file that does
+  // not fit the motion layout is refused here, before the learner joins the domain).
+  auto style = open_style_prior(o, rl, state_path);
+  if (!style) return std::unexpected(style.error());
   auto topics = open_topics(o);
   if (!topics) return std::unexpected(topics.error());
   Topics& bus = *topics;
@@ -348,6 +398,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   auto save = [&]() -> Status {
     terms.save_to(rl);
     rl.model.state.step = rl.version;
+    if (*style)
+      if (auto saved = save_style_prior(**style, state_path, rl); !saved) return saved;
     return save_rl_state(state_path, rl);
   };
 
@@ -392,6 +444,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     shown.updating.store(true);
     const auto t_grad = Clock::now();
     const std::vector<Sample>& samples = collection.samples();
+    const auto style_step = style_rewards(*style, collection, pool);  // nullopt without a prior
+    if (!style_step) return std::unexpected(style_step.error());
     const Advantages a = advantages(o, rl, samples, collection.sample_metrics(), terms);
     const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, a.values,
                                                    rl.model.state.params, rl.model.state.adam);
@@ -405,6 +459,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
         summarize(rl.version, step, a, collection,
                   {.wait_s = wait_s, .gradient_s = gradient_s, .publish_s = publish_s});
     msg::Iteration it = iteration_record(o, rl, summary, step, a, terms, collection, params);
+    if (*style_step) add_style_metrics(it, **style_step);
     (void)bus.iterations->write(it);
     save_last_iteration(state_path, it);
     // The record reaches the evaluator before the next version's weights reach the actors

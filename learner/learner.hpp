@@ -50,6 +50,15 @@ struct LearnerOptions {
   // from minus the sample's fgd metric (the lowest joint's mean distance to the floor, cm).
   // 0, the default, leaves the paper's eq. 4 as it is.
   double fgd_weight = 0.0;
+  // Weight of the dance prior's advantage (beyond the paper): A_style normalized per track
+  // like the others from the sample's AMP style reward r_S (core/control/dance_prior.hpp),
+  // the mean over its transitions of max(0, 1 - 0.25 (D - 1)^2) with D a discriminator of
+  // the corpus's clean clips against the model's samples that the learner trains as the
+  // samples arrive. 0, the default, has no prior; within [0, kMaxStyleWeight].
+  double style_weight = 0.0;
+  // A dance prior file (runs/RUN/style.prior of an earlier run) the discriminator of a new
+  // run starts from instead of a fresh one ("": fresh; a resumed run keeps its own).
+  std::string style_prior;
   // What A_anti is normalized from: "r_anti", the actor's eq. 6 (the paper's, the default),
   // or, for experiments, a per-sample metric every trajectory carries: "r_anti_velocity"
   // (eq. 6 without its acceleration part) or "magnitude" (the magnitude-of-motion metric,
@@ -101,6 +110,8 @@ struct LearnerOptions {
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "learner")
   bool operator==(const LearnerOptions&) const = default;  // a flag round trip (cli/) compares
 };
+
+inline constexpr double kMaxStyleWeight = 10.0;
 
 struct IterationSummary {
   uint32_t version = 0;    // the version whose samples were used

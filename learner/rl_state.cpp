@@ -11,8 +11,10 @@ namespace dancerl::learner {
 
 namespace {
 constexpr std::array<char, 8> kMagic = {'D', 'N', 'C', 'R', 'L', 'S', 'T', '\0'};
-constexpr uint32_t kFormat = 5;  // 4: no FGD tracker; 3: no learner id either; 2: no magnitude
-                                 // tracker either; 1: no contact tracker
+constexpr uint32_t kFormat = 6;  // 5: no style tracker and prior; 4: no FGD tracker either; 3:
+                                 // no learner id either; 2: no magnitude tracker either; 1: no
+                                 // contact tracker
+constexpr uint64_t kMaxPriorBytes = uint64_t{1} << 30;
 constexpr uint32_t kMaxString = 1 << 16;
 
 bool get_string(ByteReader& r, std::string& s) {
@@ -60,6 +62,9 @@ Status save_rl_state(const std::string& path, const RlState& s) {
   put_buffers(w, s.magnitude_buffers);
   w.put<uint64_t>(s.learner_id);
   put_buffers(w, s.fgd_buffers);
+  put_buffers(w, s.style_buffers);
+  w.put<uint64_t>(s.style_prior.size());
+  w.put_span(std::span<const std::byte>(s.style_prior));
   w.put<uint32_t>(crc32(w.bytes()));
   return write_file_atomic(path, w.bytes());
 }
@@ -98,6 +103,14 @@ Result<RlState> load_rl_state(const std::string& path) {
   if (!r.ok()) return fail_file(path, "truncated learner id");
   if (format >= 5 && !get_buffers(r, s.fgd_buffers))
     return fail_file(path, "truncated FGD statistics");
+  if (format >= 6) {
+    if (!get_buffers(r, s.style_buffers)) return fail_file(path, "truncated style statistics");
+    const auto prior = r.get<uint64_t>();
+    if (!r.ok() || prior > kMaxPriorBytes || r.remaining() < prior)
+      return fail_file(path, "truncated dance prior");
+    s.style_prior.resize(prior);
+    r.get_span(std::span<std::byte>(s.style_prior));
+  }
   if (r.remaining() != 0) return fail_file(path, "unexpected trailing bytes");
   return s;
 }

@@ -4,8 +4,10 @@
 //   magic "DNCRLST\0" | u32 format (4) | run id (u32 n, bytes) | u64 seed | u32 version
 //   | u32 n | diffusion checkpoint bytes (config, normalizers, params, Adam; step = version)
 //   | 4 trackers (imit, anti, contact, magnitude): u32 tracks, per track: id (u32 n, bytes),
-//     u32 k, f64 r[k] | u64 learner id | the FGD tracker, as the others (read still: format 4
-//     without the FGD tracker, format 3 without the learner id either, format 2 without the
+//     u32 k, f64 r[k] | u64 learner id | the FGD tracker, as the others | the style tracker
+//     | u64 n | the dance prior's bytes[n] (core/control/dance_prior.hpp; n 0: none)
+//     (read still: format 5 without the style tracker and the prior, format 4 without the
+//     FGD tracker either, format 3 without the learner id either, format 2 without the
 //     magnitude tracker either, format 1 without the contact tracker either)
 //   | u32 CRC-32 of every byte before it.
 
@@ -13,6 +15,7 @@
 #include <deque>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "core/common/error.hpp"
 #include "core/diffusion/checkpoint.hpp"
@@ -28,6 +31,10 @@ struct RlState {
   std::map<std::string, std::deque<double>> contact_buffers;    // LearnerOptions::contact_weight
   std::map<std::string, std::deque<double>> magnitude_buffers;  // LearnerOptions::magnitude_weight
   std::map<std::string, std::deque<double>> fgd_buffers;        // LearnerOptions::fgd_weight
+  std::map<std::string, std::deque<double>> style_buffers;      // LearnerOptions::style_weight
+  // The dance prior (discriminator, Adam, normalizer, stream) as dance_prior_to_bytes makes
+  // it; empty for a run without one.
+  std::vector<std::byte> style_prior;
   // Weights::learner_id: drawn when the run starts (0 in a state of format 3: a resumed
   // learner draws one then), kept across --resume.
   uint64_t learner_id = 0;

@@ -77,6 +77,7 @@ uint32_t trajectory_checksum(const msg::Trajectory& t) {
   for (const double r : {t.r_imit(), t.r_anti(), t.r_policy()}) crc.add_value(r);
   if (!t.mean_shifts().empty())
     crc.add(std::span<const float>(t.mean_shifts()));  // guided chains only
+  if (!t.motion().empty()) crc.add(std::span<const float>(t.motion()));
   return crc.value();
 }
 
@@ -231,7 +232,9 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
       (!t.mean_shifts().empty() &&
        t.mean_shifts().size() != static_cast<size_t>(ddim_steps) *
                                      static_cast<size_t>(config.frames) *
-                                     static_cast<size_t>(config.motion_channels)))
+                                     static_cast<size_t>(config.motion_channels)) ||
+      (!t.motion().empty() && t.motion().size() != static_cast<size_t>(config.frames) *
+                                                       static_cast<size_t>(kMotionRowWidth)))
     return Refusal{"shape", what + ": " + std::to_string(t.steps()) + " steps x " +
                                 std::to_string(t.frames()) + " x " + std::to_string(t.channels()) +
                                 " with " + std::to_string(t.latents().size()) +
@@ -239,7 +242,8 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
                                 " log-probs"};
   if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
   if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !all_finite(t.mean_shifts()) ||
-      !std::isfinite(t.r_imit()) || !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
+      !all_finite(t.motion()) || !std::isfinite(t.r_imit()) || !std::isfinite(t.r_anti()) ||
+      !std::isfinite(t.r_policy()))
     return Refusal{"nan", what + ": a non-finite latent, log-prob or reward"};
   return std::nullopt;
 }
@@ -288,6 +292,22 @@ std::vector<float> pack_matrices(const std::vector<Matrix<float>>& matrices) {
 
 }  // namespace
 
+Matrix<float> motion_rows(const motion::Motion& m) {
+  Matrix<float> rows(m.frames(), kMotionRowWidth);
+  rows.leftCols(3) = m.root_position.cast<float>();
+  rows.rightCols(kMotionRowWidth - 3) = m.local_rotation.cast<float>();
+  return rows;
+}
+
+motion::Motion motion_from_rows(const Matrix<float>& rows, double fps) {
+  motion::Motion m;
+  m.fps = fps;
+  if (rows.cols() != kMotionRowWidth) return m;
+  m.root_position = rows.leftCols(3).cast<double>();
+  m.local_rotation = rows.rightCols(kMotionRowWidth - 3).cast<double>();
+  return m;
+}
+
 msg::Trajectory make_trajectory(const TrajectoryData& d) {
   msg::Trajectory t;
   t.run_id(d.run_id);
@@ -303,6 +323,7 @@ msg::Trajectory make_trajectory(const TrajectoryData& d) {
   t.latents(pack_matrices(d.latents));
   t.log_probs(d.log_probs);
   t.mean_shifts(pack_matrices(d.mean_shifts));  // empty without guidance
+  t.motion(std::vector<float>(d.motion.data(), d.motion.data() + d.motion.size()));
   t.r_imit(d.r_imit);
   t.r_anti(d.r_anti);
   t.r_policy(d.r_policy);
@@ -336,6 +357,8 @@ std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
   d.log_probs = t.log_probs();
   if (!t.mean_shifts().empty())
     d.mean_shifts = unpack_matrices(t.mean_shifts(), t.steps(), t.frames(), t.channels());
+  if (!t.motion().empty())
+    d.motion = std::move(unpack_matrices(t.motion(), 1, t.frames(), kMotionRowWidth)[0]);
   d.r_imit = t.r_imit();
   d.r_anti = t.r_anti();
   d.r_policy = t.r_policy();

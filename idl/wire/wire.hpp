@@ -14,6 +14,7 @@
 #include "core/common/error.hpp"
 #include "core/diffusion/checkpoint.hpp"
 #include "core/diffusion/sampler.hpp"
+#include "core/motion/motion.hpp"
 #include "idl/rl.h"
 #include "idl/status.h"
 
@@ -97,12 +98,22 @@ struct TrajectoryData {
   // The foot-ground guidance's shift of each step's mean: K of (F x C), empty for an
   // unguided chain; the learner replays each step as N(mu_theta + shift, sigma^2).
   std::vector<Matrix<float>> mean_shifts;
+  // (F x kMotionRowWidth) the dance as scored (motion_rows), or empty (an actor that does
+  // not send it); the learner's dance prior needs it.
+  Matrix<float> motion;
   double r_imit = 0, r_anti = 0, r_policy = 0;          // eq. 5, eq. 6, eq. 1
   bool failed = false;                                  // the imitation fell
   std::vector<std::pair<std::string, double>> metrics;  // per-sample metrics
   double sample_seconds = 0, score_seconds = 0;
   double publish_seconds = 0;  // the actor's previous write()
 };
+
+// A motion as the trajectory carries it: per frame the root position (3) and the 24 joints'
+// axis-angle rotations (72), (frames x 75); and back at `fps` (an empty motion for rows of
+// another width).
+inline constexpr Index kMotionRowWidth = 75;
+Matrix<float> motion_rows(const motion::Motion& motion);
+motion::Motion motion_from_rows(const Matrix<float>& rows, double fps = 30.0);
 
 // The message of `data`, with its checksum. Every latent has the first one's shape.
 msg::Trajectory make_trajectory(const TrajectoryData& data);

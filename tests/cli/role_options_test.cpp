@@ -38,6 +38,8 @@ TEST(RoleOptions, LearnerRoundTripOfEveryFlag) {
   o.contact_weight = 0.5;
   o.magnitude_weight = 0.25;
   o.fgd_weight = 0.125;
+  o.style_weight = 0.375;
+  o.style_prior = "runs/old/style.prior";
   o.anti_freezing = "r_anti_velocity";
   o.imitation = "penetration";
   o.shuffle_advantages = true;

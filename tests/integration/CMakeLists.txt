@@ -9,3 +9,7 @@ add_dependencies(integration_tests dancerl)
 dancerl_test(imitator_run_tests SOURCES imitator_run_test.cpp
   DEPS dancerl_metrics_store dancerl_common nlohmann_json::nlohmann_json SQLite::SQLite3)
 add_dependencies(imitator_run_tests dancerl)
+# The dance prior (launch local --style-weight): trained by the learner, saved, resumed.
+dancerl_test(style_prior_run_tests SOURCES style_prior_run_test.cpp
+  DEPS dancerl_metrics_store dancerl_control dancerl_common SQLite::SQLite3)
+add_dependencies(style_prior_run_tests dancerl)

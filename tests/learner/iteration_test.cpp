@@ -133,6 +133,55 @@ TEST(Collection, ATermsMetricMissingDropsTheTrajectory) {
   EXPECT_EQ(c.dropped().at("no_self_contact_metric"), 1);
 }
 
+TEST(Collection, AStyleWeightNeedsTheScoredMotionAndAddsItsAdvantage) {
+  Fixture f;
+  f.o.style_weight = 0.5;
+  f.o.alpha = 0.0;
+  f.o.beta = 0.0;
+  RewardTerms terms(f.o, f.rl);
+  DropLog log;
+  Collection c(f.o, f.rl, f.music, terms, f.tasks, log);
+  EXPECT_FALSE(c.offer(wire::make_trajectory(f.data(0, 0.25)))) << "no motion";
+  EXPECT_EQ(c.dropped().at("no_motion"), 1);
+  const nn::Index frames = f.rl.model.config.frames;
+  for (uint32_t task = 0; task < 2; ++task) {
+    wire::TrajectoryData d = f.data(task, 0.25);
+    d.motion = Matrix<float>::Constant(frames, wire::kMotionRowWidth, 0.01f * task);
+    ASSERT_TRUE(c.offer(wire::make_trajectory(d))) << task;
+  }
+  ASSERT_EQ(c.motions().size(), 2u);
+  EXPECT_EQ(c.motions()[1](frames - 1, wire::kMotionRowWidth - 1), 0.01f);
+  // The learner's r_style of each sample: 0.8 and 0.6, one per track, normalized with the
+  // batch's statistics (mean 0.7, std 0.1) to +1 and -1, times the style weight.
+  c.add_metric(0, "r_style", 0.8);
+  c.add_metric(1, "r_style", 0.6);
+  const Advantages a = advantages(f.o, f.rl, c.samples(), c.sample_metrics(), terms);
+  ASSERT_EQ(a.values.size(), 2u);
+  EXPECT_NEAR(a.values[0], 0.5, 1e-5);
+  EXPECT_NEAR(a.values[1], -0.5, 1e-5);
+  EXPECT_EQ(terms.extra[3].fallbacks, 2);
+  terms.save_to(f.rl);
+  EXPECT_EQ(f.rl.style_buffers.size(), 2u);
+}
+
+TEST(CheckLearnerOptions, AStyleWeightOutOfRangeOrAPriorWithoutOneIsRefused) {
+  Fixture f;
+  for (const double w : {-0.5, 10.5, std::nan("")}) {
+    f.o.style_weight = w;
+    const auto refused = check_learner_options(f.o);
+    ASSERT_FALSE(refused.has_value()) << w;
+    EXPECT_NE(
+        refused.error().message.find("the style weight (--style-weight) must be within [0, 10]"),
+        std::string::npos)
+        << refused.error().message;
+  }
+  f.o.style_weight = 10;
+  EXPECT_TRUE(check_learner_options(f.o).has_value());
+  f.o.style_weight = 0;
+  f.o.style_prior = "style.prior";
+  EXPECT_FALSE(check_learner_options(f.o).has_value());
+}
+
 TEST(Advantages, ImitationFromPenetrationAndTheWeights) {
   Fixture f;
   f.o.imitation = "penetration";  // r_imit is minus penetration_rate

@@ -401,15 +401,16 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     v.insert(v.end(), c, c + 4);
     return v;
   };
-  // Format 4 is format 5 without the last (FGD) tracker, format 3 without the learner id (u64)
-  // either.
+  // Format 5 is format 6 without the style tracker (u32 0) and the dance prior (u64 0), format
+  // 4 without the FGD tracker either, format 3 without the learner id (u64) either.
   auto as_format = [&](uint32_t format) {
     const long trackers_cut = format >= 3 ? 0 : 3 - static_cast<long>(format);
-    const long cut = (format >= 5 ? 0 : 4) + (format >= 4 ? 0 : 8) + 4 * trackers_cut;
+    const long cut =
+        (format >= 6 ? 0 : 12) + (format >= 5 ? 0 : 4) + (format >= 4 ? 0 : 8) + 4 * trackers_cut;
     return with_format_and_crc(std::vector<std::byte>(bytes->begin(), bytes->end() - 4 - cut),
                                format);
   };
-  for (const uint32_t format : {1u, 2u, 3u, 4u}) {
+  for (const uint32_t format : {1u, 2u, 3u, 4u, 5u}) {
     ASSERT_TRUE(write_file_atomic(path, as_format(format)).has_value());
     const auto old = load_rl_state(path);
     ASSERT_TRUE(old.has_value()) << "format " << format << ": " << old.error().message;
@@ -418,6 +419,8 @@ TEST(RlState, ReadsTheFormatsBeforeTheContactAndMagnitudeTrackers) {
     EXPECT_TRUE(old->contact_buffers.empty());
     EXPECT_TRUE(old->magnitude_buffers.empty());
     EXPECT_TRUE(old->fgd_buffers.empty());
+    EXPECT_TRUE(old->style_buffers.empty());
+    EXPECT_TRUE(old->style_prior.empty());
     if (format < 4) {
       EXPECT_EQ(old->learner_id, 0u);  // a resumed learner draws one
     }
@@ -458,6 +461,8 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   s.magnitude_buffers["t03"] = {0.375};
   s.fgd_buffers["t04"] = {-2.5, -0.75};
   s.learner_id = 0xfedcba9876543210ULL;
+  s.style_buffers["t05"] = {0.625};
+  s.style_prior = {std::byte{1}, std::byte{2}, std::byte{3}};  // stored as is
   ASSERT_TRUE(save_rl_state(path, s).has_value());
   const auto loaded = load_rl_state(path);
   ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
@@ -471,6 +476,8 @@ TEST(RlState, RoundTripsAndRefusesCorruptFiles) {
   EXPECT_EQ(loaded->magnitude_buffers, s.magnitude_buffers);
   EXPECT_EQ(loaded->fgd_buffers, s.fgd_buffers);
   EXPECT_EQ(loaded->learner_id, s.learner_id);
+  EXPECT_EQ(loaded->style_buffers, s.style_buffers);
+  EXPECT_EQ(loaded->style_prior, s.style_prior);
 
   auto bytes = read_file_bytes(path);
   ASSERT_TRUE(bytes.has_value());
