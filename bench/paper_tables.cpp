@@ -66,7 +66,8 @@ using namespace dancerl;
 
 struct Options {
   std::string corpus, base, out, motions;
-  std::vector<std::string> models;  // NAME=FILE
+  std::vector<std::string> models;        // NAME=FILE
+  std::vector<std::string> plain_models;  // NAME=FILE, sampled without guidance and hold
   double seconds = 20;
   int seeds = 4;
   int threads = 2;
@@ -221,6 +222,7 @@ std::string paired_t(const Row& now, const Row& before, const std::string& colum
 struct Projection {
   std::optional<physics::Scorer> scorer;
   Row row;
+  int failures = 0;  // dances whose projection fell (the imitation that made it)
 };
 
 std::vector<Projection> projections_of(const Options& o, const physics::ScoreConfig& score_config) {
@@ -332,15 +334,35 @@ std::string table_markdown(const std::vector<Row>& rows, const Options& o, size_
     md += " |\n";
   }
   char footer[512];
-  std::snprintf(footer, sizeof footer,
-                "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
-                "scored by %s; fine-tuned rows with foot-ground guidance %g%s; "
-                "%.0f s of wall time.\n",
-                n_tracks, o.seeds, o.seconds, o.steps, o.guidance,
-                o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(),
-                o.fgd_guidance, o.hold_contacts ? " and the contact hold" : "", wall_s);
+  std::snprintf(
+      footer, sizeof footer,
+      "\n%zu test tracks x %d seeds, %.0f s dances, DDIM %d steps, guidance %.2g, eta 1; "
+      "scored by %s; --model rows with foot-ground guidance %g%s (--plain-model rows without); "
+      "%.0f s of wall time.\n",
+      n_tracks, o.seeds, o.seconds, o.steps, o.guidance,
+      o.imitator.empty() ? "the PD tracker" : ("the policy " + o.imitator).c_str(), o.fgd_guidance,
+      o.hold_contacts ? " and the contact hold" : "", wall_s);
   md += footer;
   return md;
+}
+
+// The rows to sample: the base, every --model (sampled as their actors did) and every
+// --plain-model (without the guidance and the hold).
+struct Model {
+  std::string name, file;
+  bool guided = true;
+};
+Result<std::vector<Model>> rows_to_sample(const Options& o) {
+  std::vector<Model> models = {{"Base", o.base, false}};
+  for (const auto& [specs, guided] :
+       {std::pair{&o.models, true}, std::pair{&o.plain_models, false}})
+    for (const std::string& spec : *specs) {
+      const size_t eq = spec.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+        return fail("--model and --plain-model take NAME=FILE, got '" + spec + "'");
+      models.push_back({spec.substr(0, eq), spec.substr(eq + 1), guided});
+    }
+  return models;
 }
 
 int run(const Options& o) {
@@ -381,18 +403,9 @@ int run(const Options& o) {
   if (!gt) return std::fprintf(stderr, "paper_tables: %s\n", gt.error().message.c_str()), 1;
   rows.push_back(std::move(*gt));
 
-  struct Model {
-    std::string name, file;
-  };
-  std::vector<Model> models = {{"Base", o.base}};
-  for (const std::string& spec : o.models) {
-    const size_t eq = spec.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
-      return std::fprintf(stderr, "paper_tables: --model takes NAME=FILE, got '%s'\n",
-                          spec.c_str()),
-             1;
-    models.push_back({spec.substr(0, eq), spec.substr(eq + 1)});
-  }
+  auto parsed = rows_to_sample(o);
+  if (!parsed) return std::fprintf(stderr, "paper_tables: %s\n", parsed.error().message.c_str()), 1;
+  const std::vector<Model>& models = *parsed;
   auto file_name = [](std::string s) {
     for (char& c : s)
       if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
@@ -407,7 +420,7 @@ int run(const Options& o) {
                                       {.steps = o.steps, .eta = 1.0, .guidance = o.guidance});
     Row row{.name = models[mi].name};
     std::optional<diffusion::FootGuidance> guidance;
-    if (mi > 0 && o.fgd_guidance > 0)
+    if (models[mi].guided && o.fgd_guidance > 0)
       guidance.emplace(scorer.humanoid().skeleton(), ck->normalizer,
                        diffusion::FootGuidanceConfig{.weight = o.fgd_guidance});
     for (const TestTrack& t : tracks) {
@@ -423,10 +436,11 @@ int run(const Options& o) {
         if (!dance)
           return std::fprintf(stderr, "paper_tables: %s\n", dance.error().message.c_str()), 1;
         motion::DecodedFrames decoded = motion::decode(*dance, music::kFps);
-        if (mi > 0 && o.hold_contacts)
+        if (models[mi].guided && o.hold_contacts)
           diffusion::hold_contacts(decoded.motion, decoded.contacts, scorer.humanoid().skeleton());
         const motion::Motion m = std::move(decoded.motion);
         motion::Motion imitated;
+        const int falls_before = row.falls;
         if (auto ok =
                 add_scored(row, scorer, m, beats, mi == 0 && keep_imitation ? &imitated : nullptr);
             !ok)
@@ -443,6 +457,7 @@ int run(const Options& o) {
             own = std::move(*projection);
             projected = &own->imitated;
           }
+          if (own ? own->failed : row.falls > falls_before) ++p.failures;
           if (auto ok = add_scored(p.row, scorer, *projected, beats, nullptr); !ok)
             return std::fprintf(stderr, "paper_tables: %s\n", ok.error().message.c_str()), 1;
         }
@@ -462,7 +477,14 @@ int run(const Options& o) {
     }
     rows.push_back(std::move(row));
     if (mi == 0)
-      for (Projection& p : projections) rows.push_back(std::move(p.row));
+      for (Projection& p : projections) {
+        // The projection's success rate: the share of dances whose imitation did not fall.
+        const double n = static_cast<double>(p.row.dances.size());
+        char success[48];
+        std::snprintf(success, sizeof success, " (success %.0f %%)", 100.0 * (n - p.failures) / n);
+        p.row.name += success;
+        rows.push_back(std::move(p.row));
+      }
   }
 
   for (Row& row : rows) {
@@ -494,6 +516,9 @@ int main(int argc, char** argv) {
   app.add_option("--base", o.base, "Base model checkpoint")->required();
   app.add_option("--model", o.models,
                  "NAME=FILE: a fine-tuned model (learner state or checkpoint), repeatable");
+  app.add_option("--plain-model", o.plain_models,
+                 "NAME=FILE sampled without --fgd-guidance and --hold-contacts (an ablation's "
+                 "model; repeatable)");
   app.add_option("--seconds", o.seconds, "Length of each dance")->capture_default_str();
   app.add_option("--seeds", o.seeds, "Dances per test track and model")->capture_default_str();
   app.add_option("--threads", o.threads, "Sampling threads")->capture_default_str();

@@ -17,6 +17,15 @@
 #      paper         the paper's method (docs/method.md), the learner's defaults: eq. 5
 #                    and eq. 6, z-scored per track, alpha = beta = 1, every denoising step,
 #                    16 samples per step
+#      published     the method's published version scored and rewarded by the learned policy
+#                    (PAPER_IMITATOR, default models/policy-small.model): eq. 5 + eq. 6 + the
+#                    FGD reward (PAPER_FGD_WEIGHT, default 1), FGD guidance (PAPER_FGD_GUIDANCE,
+#                    default 1) and the contact hold, per-track normalization, PAPER_SAMPLES
+#                    samples per step (default 16); five runs instead of two: the method, without
+#                    anti-freezing (beta 0), without the FGD reward and guidance, the dance prior
+#                    instead of eq. 6 (beta 0, --style-weight PAPER_STYLE_WEIGHT, default 1) and
+#                    the self-contact method above at the same samples per step; the table adds
+#                    the protocol beside it
 # 2. bench/paper_tables: 20 s dances for every held-out test track and fixed seeds from the
 #    base model, the base model with projection and both fine-tuned models, scored in MuJoCo,
 #    against the corpus's clean test clips: penetration rate, PFC (and its parts), BAS,
@@ -42,7 +51,7 @@
 set -euo pipefail
 build=${1:-build}
 method=${PAPER_METHOD:-self-contact}
-samples=${PAPER_SAMPLES:-128}
+samples=${PAPER_SAMPLES:-$([ "$method" = published ] && echo 16 || echo 128)}
 [[ "$samples" =~ ^[1-9][0-9]*$ ]] || { echo "paper_tables: PAPER_SAMPLES is a number of samples per step (e.g. 64), not '$samples'" >&2; exit 2; }
 case "$method" in
   self-contact)
@@ -57,11 +66,19 @@ case "$method" in
     default_beta=1
     with_anti="RL fine-tuned (imitation + anti-freezing)"
     without_anti="RL fine-tuned, no anti-freezing" ;;
-  *) echo "paper_tables: PAPER_METHOD is self-contact (the default) or paper, not '$method'" >&2; exit 2 ;;
+  published)
+    method_options=(--samples-per-iter "$samples" --samples-per-track 4)
+    default_beta=1
+    with_anti="Published method (eq. 5 + eq. 6 + FGD reward, FGD guidance, contact hold)"
+    without_anti="Published method without anti-freezing (beta 0)"
+    : "${PAPER_IMITATOR:=models/policy-small.model}" "${PAPER_FGD_WEIGHT:=1}" "${PAPER_FGD_GUIDANCE:=1}"
+    : "${PAPER_HOLD_CONTACTS:=1}" "${PAPER_STYLE_WEIGHT:=1}" ;;
+  *) echo "paper_tables: PAPER_METHOD is self-contact (the default), paper or published, not '$method'" >&2; exit 2 ;;
 esac
 iterations=${2:-20}
 beta=${PAPER_BETA:-$default_beta}
 seeds=${PAPER_SEEDS:-8}
+seconds_table=20
 dancerl="$build/dancerl"
 tables="$build/bench/paper_tables"
 for tool in "$dancerl" "$tables"; do
@@ -89,26 +106,38 @@ sampling_options=()
 [ -z "${PAPER_FGD_GUIDANCE:-}" ] || sampling_options+=(--fgd-guidance "$PAPER_FGD_GUIDANCE")
 [ -z "${PAPER_HOLD_CONTACTS:-}" ] || sampling_options+=(--hold-contacts)
 
-echo "== fine-tuning with imitation + anti-freezing rewards (PAPER_METHOD=$method, beta $beta, $iterations iterations)"
-"$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-anti" --db "$db" \
-  --base "$base" --beta "$beta" "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" \
-  "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}"
-echo "== fine-tuning without the anti-freezing reward (beta = 0)"
-"$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-imit-only" --db "$db" \
-  --base "$base" --beta 0 "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" \
-  "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}"
+# The runs: id|row name|table option (--model: sampled with the guidance and the hold as its
+# actors were; --plain-model: without)|its own options beside the method's and the common ones.
+runs=("imit-anti|$with_anti|--model|--beta $beta ${published_options[*]} ${sampling_options[*]}"
+      "imit-only|$without_anti|--model|--beta 0 ${published_options[*]} ${sampling_options[*]}")
+if [ "$method" = published ]; then
+  runs+=("no-fgd|Published method without the FGD reward and guidance|--plain-model|--beta $beta"
+         "style|Published method, the dance prior instead of eq. 6 (beta 0, style weight $PAPER_STYLE_WEIGHT)|--model|--beta 0 --style-weight $PAPER_STYLE_WEIGHT ${published_options[*]} ${sampling_options[*]}"
+         "self-contact|Self-contact method (ranked self-contact + eq. 6 at beta 0.5, last 10 steps left out)|--plain-model|--imitation self_contact --rank-advantages --skip-final-steps 10 --beta 0.5")
+fi
+model_options=()
+run_ids=()
+for spec in "${runs[@]}"; do
+  IFS='|' read -r id name kind own <<< "$spec"
+  read -r -a own_options <<< "$own"
+  echo "== fine-tuning: $name (PAPER_METHOD=$method, $iterations iterations)"
+  "$dancerl" launch local --actors 2 --iterations "$iterations" --run "paper-$stamp-$id" --db "$db" \
+    --base "$base" "${method_options[@]}" "${eval_options[@]}" "${imitator_options[@]}" \
+    "${own_options[@]}" "${extra[@]}"
+  model_options+=("$kind" "$name=runs/paper-$stamp-$id/learner.state")
+  run_ids+=("$id")
+done
 finetune_end=$(date +%s)
 
 echo "== the table"
 "$tables" --corpus corpus --base "$base" \
-  --model "$with_anti=runs/paper-$stamp-imit-anti/learner.state" \
-  --model "$without_anti=runs/paper-$stamp-imit-only/learner.state" \
+  "${model_options[@]}" \
   --proj-residual 0.2 --proj-residual 1 \
-  --seconds 20 --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md" "${imitator_options[@]}" "${sampling_options[@]}"
+  --seconds "$seconds_table" --seeds "$seeds" --motions "$dir/motions" --out "$dir/table.md" "${imitator_options[@]}" "${sampling_options[@]}"
 end=$(date +%s)
 
 "$dancerl" plot --db "$db" --metric eval.penetration_rate --metric eval.magnitude \
-  --run "paper-$stamp-imit-anti" --run "paper-$stamp-imit-only" \
+  $(printf -- "--run paper-$stamp-%s " "${run_ids[@]}") \
   --title "held-out evaluation over fine-tuning (dancerl, embedded corpus)" --out experiments/paper-table/paper_tables.png
 
 # One test track, seed 0: base (left) against fine-tuned (right). bench/paper_tables names
@@ -119,18 +148,40 @@ track=$(ls "$dir/motions" | sed -n 's/^Base-\(.*\)-0\.motion$/\1/p' | head -1)
   --beside "$dir/motions/$fine_tuned-$track-0.motion" --labels "base model,RL fine-tuned" \
   --music "corpus/music/$track.wav" --out "$dir/side_by_side.mp4" || echo "paper_tables: the video failed (see above)"
 
+# The protocol beside the table (the published method's).
+protocol() {
+  echo "Protocol: training on the corpus's training split (15 tracks), the table on its 5 held-out"
+  echo "test tracks (t15-t19, \`corpus/manifest.json\`); fine-tuning samples are 5 s windows (150 frames"
+  echo "at 30 fps) of the training tracks, $samples per step (4 per track), $iterations steps, the learner's"
+  echo "seed 1 unless PAPER_LAUNCH_OPTIONS sets one; the table's dances are ${seconds_table} s (600 frames at"
+  echo "30 fps, overlapping 5 s windows, DDIM 50 steps, guidance 2, eta 1), $seeds fixed seeds per test"
+  echo "track, the same seeds for every row. Every row is scored by the same humanoid and imitator"
+  echo "(${PAPER_IMITATOR:-the PD tracker}): penetration rate = faces of the body's part meshes inside a"
+  echo "non-adjacent part per frame; PFC = EDGE's physical foot contact score on the played body; FGD ="
+  echo "the lowest joint's mean distance to the floor (cm, penetration and floating both count); BAS ="
+  echo "beat alignment with the track's beats; Div_k / Div_g and magnitude on 5 s windows against the"
+  echo "clean test clips; r_imit = eq. 5 of imitating the dance (docs/method.md#metrics). Means ± standard"
+  echo "error; each change against the base with its paired t over the same track and seed."
+  echo
+}
+
 {
   echo "# The paper's table on the embedded corpus"
   echo
   echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(nproc) cores of $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1),"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), base model $base ($(sha256sum "$base" | cut -c1-12))."
-  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }${PAPER_FGD_WEIGHT:+PAPER_FGD_WEIGHT=$PAPER_FGD_WEIGHT }${PAPER_FGD_GUIDANCE:+PAPER_FGD_GUIDANCE=$PAPER_FGD_GUIDANCE }${PAPER_HOLD_CONTACTS:+PAPER_HOLD_CONTACTS=$PAPER_HOLD_CONTACTS }bench/paper_tables.sh $build $iterations\`;"
-  echo "wall time $((end - start)) s ($((finetune_end - start)) s for the two fine-tuning runs of $iterations iterations each)."
-  run_options=("${method_options[@]}" "${imitator_options[@]}" "${published_options[@]}" "${sampling_options[@]}" "${extra[@]}")
-  both="${run_options[*]}"
-  echo "Both runs: \`launch local --actors 2 --iterations $iterations${both:+ ${both# }}\`, the first with"
-  echo "\`--beta $beta\`, the second with \`--beta 0\`."
+  echo "Command: \`${PAPER_METHOD:+PAPER_METHOD=$PAPER_METHOD }${PAPER_LAUNCH_OPTIONS:+PAPER_LAUNCH_OPTIONS=\"$PAPER_LAUNCH_OPTIONS\" }${PAPER_BETA:+PAPER_BETA=$PAPER_BETA }${PAPER_SAMPLES:+PAPER_SAMPLES=$PAPER_SAMPLES }${PAPER_SEEDS:+PAPER_SEEDS=$PAPER_SEEDS }${PAPER_IMITATOR:+PAPER_IMITATOR=$PAPER_IMITATOR }${PAPER_FGD_WEIGHT:+PAPER_FGD_WEIGHT=$PAPER_FGD_WEIGHT }${PAPER_FGD_GUIDANCE:+PAPER_FGD_GUIDANCE=$PAPER_FGD_GUIDANCE }${PAPER_HOLD_CONTACTS:+PAPER_HOLD_CONTACTS=$PAPER_HOLD_CONTACTS }${PAPER_STYLE_WEIGHT:+PAPER_STYLE_WEIGHT=$PAPER_STYLE_WEIGHT }bench/paper_tables.sh $build $iterations\`;"
+  echo "wall time $((end - start)) s ($((finetune_end - start)) s for the ${#runs[@]} fine-tuning runs of $iterations iterations each)."
+  run_options=("${method_options[@]}" "${imitator_options[@]}" "${extra[@]}")
+  common="${run_options[*]}"
+  echo "Every run: \`launch local --actors 2 --iterations $iterations${common:+ ${common# }}\` and its own options:"
   echo
+  for spec in "${runs[@]}"; do
+    IFS='|' read -r id name kind own <<< "$spec"
+    echo "- $name: \`$(echo $own)\`"
+  done
+  echo
+  [ "$method" != published ] || protocol
   cat "$dir/table.md"
   echo
   echo "Held-out evaluation during fine-tuning: the evaluator's fixed-seed 5 s windows of the"
