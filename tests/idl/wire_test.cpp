@@ -1,20 +1,23 @@
 // wire::check_trajectory: each kind of bad trajectory is refused under its own name (the
 // learner counts drops by it), a valid one passes, and the refusal names the task.
 
+#include "idl/wire/wire.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
 
 #include "core/diffusion/denoiser.hpp"
-#include "idl/wire/wire.hpp"
 
 namespace dancerl::wire {
 namespace {
 
 constexpr int kSteps = 3;
 
-diffusion::DenoiserConfig config() { return diffusion::DenoiserConfig::tiny(); }
+diffusion::DenoiserConfig config() {
+  return diffusion::DenoiserConfig::tiny();
+}
 
 msg::Trajectory valid() {
   const diffusion::DenoiserConfig c = config();
@@ -48,21 +51,27 @@ std::string refusal_kind(const msg::Trajectory& t, size_t max_floats = kMaxTraje
 TEST(ReadWeights, SamplerSettingsTheActorCannotRunAreRefused) {
   WireModel model;
   model.config = config();
-  model.motion_normalizer = motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
-                                                     Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
-  model.params.assign(static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
+  model.motion_normalizer =
+      motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
+                               Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
+  model.params.assign(
+      static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
   model.sampler = {.steps = 50, .eta = 1.0, .guidance = 2.0};
   EXPECT_TRUE(read_weights(make_weights("run", 0, model, {})).has_value());
-  for (const diffusion::SamplerConfig bad : {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
-                                             diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
+  for (const diffusion::SamplerConfig bad :
+       {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
+        diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
     model.sampler = bad;
     const auto r = read_weights(make_weights("run", 0, model, {}));
     ASSERT_FALSE(r.has_value()) << bad.steps << " " << bad.eta << " " << bad.guidance;
-    EXPECT_NE(r.error().message.find("bad sampler settings"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("bad sampler settings"), std::string::npos)
+        << r.error().message;
   }
 }
 
-TEST(CheckTrajectory, AValidTrajectoryPasses) { EXPECT_EQ(refusal_kind(valid()), "accepted"); }
+TEST(CheckTrajectory, AValidTrajectoryPasses) {
+  EXPECT_EQ(refusal_kind(valid()), "accepted");
+}
 
 TEST(CheckTrajectory, EachKindOfBadTrajectoryIsRefusedByName) {
   msg::Trajectory t = valid();
@@ -174,6 +183,31 @@ TEST(TrajectoryCodec, RoundTripFieldForField) {
   EXPECT_EQ(back->sample_seconds, 1.5);
   EXPECT_EQ(back->score_seconds, 0.75);
   EXPECT_EQ(back->publish_seconds, 0.01);
+}
+
+TEST(TrajectoryCodec, TheScoredMotionTravelsCheckedAndInTheChecksum) {
+  TrajectoryData d = data_of_valid();
+  motion::Motion m;
+  m.root_position = motion::RowMatrixXd::Constant(config().frames, 3, 0.25);
+  m.local_rotation = motion::RowMatrixXd::Constant(config().frames, 72, -0.5);
+  m.root_position(3, 2) = 0.875;
+  d.motion = motion_rows(m);
+  ASSERT_EQ(d.motion.cols(), kMotionRowWidth);
+  const msg::Trajectory t = make_trajectory(d);
+  EXPECT_NE(t.checksum(), make_trajectory(data_of_valid()).checksum());
+  const auto back = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_TRUE(back.has_value()) << back.error().detail;
+  EXPECT_TRUE(back->motion == d.motion);
+  const motion::Motion again = motion_from_rows(back->motion);
+  EXPECT_EQ(again.root_position, m.root_position);
+  EXPECT_EQ(again.local_rotation, m.local_rotation);
+  // A motion of another length is a shape; a changed value breaks the checksum.
+  msg::Trajectory short_motion = t;
+  short_motion.motion().resize(t.motion().size() - kMotionRowWidth);
+  EXPECT_EQ(read_trajectory(short_motion, "run", config(), kSteps).error().kind, "shape");
+  msg::Trajectory changed = t;
+  changed.motion()[7] += 1.0f;
+  EXPECT_EQ(read_trajectory(changed, "run", config(), kSteps).error().kind, "checksum");
 }
 
 TEST(TrajectoryCodec, TheMessageIsTheHandPackedOne) {
