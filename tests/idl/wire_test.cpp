@@ -1,23 +1,20 @@
 // wire::check_trajectory: each kind of bad trajectory is refused under its own name (the
 // learner counts drops by it), a valid one passes, and the refusal names the task.
 
-#include "idl/wire/wire.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
 
 #include "core/diffusion/denoiser.hpp"
+#include "idl/wire/wire.hpp"
 
 namespace dancerl::wire {
 namespace {
 
 constexpr int kSteps = 3;
 
-diffusion::DenoiserConfig config() {
-  return diffusion::DenoiserConfig::tiny();
-}
+diffusion::DenoiserConfig config() { return diffusion::DenoiserConfig::tiny(); }
 
 msg::Trajectory valid() {
   const diffusion::DenoiserConfig c = config();
@@ -51,27 +48,21 @@ std::string refusal_kind(const msg::Trajectory& t, size_t max_floats = kMaxTraje
 TEST(ReadWeights, SamplerSettingsTheActorCannotRunAreRefused) {
   WireModel model;
   model.config = config();
-  model.motion_normalizer =
-      motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
-                               Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
-  model.params.assign(
-      static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
+  model.motion_normalizer = motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
+                                                     Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
+  model.params.assign(static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
   model.sampler = {.steps = 50, .eta = 1.0, .guidance = 2.0};
   EXPECT_TRUE(read_weights(make_weights("run", 0, model, {})).has_value());
-  for (const diffusion::SamplerConfig bad :
-       {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
-        diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
+  for (const diffusion::SamplerConfig bad : {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
+                                             diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
     model.sampler = bad;
     const auto r = read_weights(make_weights("run", 0, model, {}));
     ASSERT_FALSE(r.has_value()) << bad.steps << " " << bad.eta << " " << bad.guidance;
-    EXPECT_NE(r.error().message.find("bad sampler settings"), std::string::npos)
-        << r.error().message;
+    EXPECT_NE(r.error().message.find("bad sampler settings"), std::string::npos) << r.error().message;
   }
 }
 
-TEST(CheckTrajectory, AValidTrajectoryPasses) {
-  EXPECT_EQ(refusal_kind(valid()), "accepted");
-}
+TEST(CheckTrajectory, AValidTrajectoryPasses) { EXPECT_EQ(refusal_kind(valid()), "accepted"); }
 
 TEST(CheckTrajectory, EachKindOfBadTrajectoryIsRefusedByName) {
   msg::Trajectory t = valid();
