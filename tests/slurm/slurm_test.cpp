@@ -491,6 +491,16 @@ TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
       << "deploy/slurm/dancerl-finetune.sbatch differs from what launch slurm writes: make it "
          "again with --dry-run";
 
+  // The learner's dance-prior weight reaches its options only when given.
+  EXPECT_EQ(dry.out.find("--style-weight"), std::string::npos) << dry.out;
+  const auto styled = testing::run_dancerl_split(
+      launch_args(cluster, a, "dry", {{"--actors-per-node", ""}, {"--style-weight", "0.5"}}) +
+          " --dry-run",
+      cluster.dir());
+  ASSERT_EQ(styled.exit_code, 0) << styled.err;
+  EXPECT_NE(styled.out.find("--checkpoint-every 1 --style-weight 0.5)\n"), std::string::npos)
+      << styled.out;
+
   struct Bad {
     std::map<std::string, std::string> change;
     std::string says;
