@@ -323,7 +323,7 @@ void add_style_metrics(msg::Iteration& it, const StyleStep& step) {
                                     std::pair{"style_disc_real", step.train.real_mean},
                                     std::pair{"style_disc_fake", step.train.fake_mean},
                                     std::pair{"style_disc_accuracy", step.train.accuracy},
-                                    std::pair{"style_warmup_steps", double(step.warmup_steps)}}) {
+                                    std::pair{"style_warmup_steps", static_cast<double>(step.warmup_steps)}}) {
     msg::NamedValue v;
     v.name(name);
     v.value(value);
