@@ -36,6 +36,7 @@ struct SlurmOptions {
   int samples_per_track = 4;
   int ddim_steps = 50;
   double lr = 1e-5;
+  double style_weight = 0;  // the learner's --style-weight (0: no dance prior)
   uint64_t seed = 1;
   int learner_threads = 2;
   int actor_threads = 1;

@@ -32,6 +32,7 @@
 #include "core/control/training_state.hpp"
 #include "core/policy/trainer.hpp"
 #include "idl/bus/security.hpp"
+#include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
 #include "storage/metrics/store.hpp"
 
@@ -450,6 +451,14 @@ void add_launch_slurm_command(CLI::App* launch) {
       ->capture_default_str();
   cmd->add_option("--ddim-steps", o->ddim_steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--lr", o->lr, "Learner's learning rate")->capture_default_str();
+  // One --style-weight for both jobs, as in `launch local`: the dance prior's weight of the
+  // fine-tuning (0 unless given) or the policy job's w_S (0.5 unless given).
+  CLI::Option* style =
+      cmd->add_option(
+             "--style-weight", o->style_weight,
+             "Weight of AMP's style reward: the learner's dance-prior weight (fine-tuning, "
+             "0: off) or --job policy: w_S (w_G = 1 - w_S; 0.5 unless given)")
+          ->check(CLI::Range(0.0, learner::kMaxStyleWeight));
   cmd->add_option("--seed", o->seed, "Learner's seed")->capture_default_str();
   cmd->add_option("--learner-threads", o->learner_threads, "Learner threads")
       ->capture_default_str();
@@ -466,7 +475,16 @@ void add_launch_slurm_command(CLI::App* launch) {
                   "on the shared "
                   "file system");
   add_policy_launch_options(cmd, o->policy);
-  on_run(cmd, [o] { return run_slurm(*o); });
+  on_run(cmd, [o, style] {
+    if (o->is_policy() && style->count() > 0) {
+      if (!(o->style_weight >= 0 && o->style_weight <= 1))
+        return report(
+            Error{"launch slurm: --job policy: --style-weight (AMP's w_S) must be within [0, 1]"});
+      o->policy.style_weight = o->style_weight;
+      o->style_weight = 0;  // not the fine-tuning learner's dance prior
+    }
+    return run_slurm(*o);
+  });
 }
 
 }  // namespace dancerl::cli

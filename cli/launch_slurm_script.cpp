@@ -33,20 +33,23 @@ std::vector<std::string> learner_options(const SlurmOptions& o) {
     args.insert(args.end(), {"--wait-for-evaluator", "30"});
     return args;
   }
-  return {"--samples-per-iter",
-          std::to_string(o.samples_per_iter),
-          "--samples-per-track",
-          std::to_string(o.samples_per_track),
-          "--ddim-steps",
-          std::to_string(o.ddim_steps),
-          "--lr",
-          shortest_number(o.lr),
-          "--seed",
-          std::to_string(o.seed),
-          "--threads",
-          std::to_string(o.learner_threads),
-          "--checkpoint-every",
-          "1"};
+  std::vector<std::string> args = {"--samples-per-iter",
+                                   std::to_string(o.samples_per_iter),
+                                   "--samples-per-track",
+                                   std::to_string(o.samples_per_track),
+                                   "--ddim-steps",
+                                   std::to_string(o.ddim_steps),
+                                   "--lr",
+                                   shortest_number(o.lr),
+                                   "--seed",
+                                   std::to_string(o.seed),
+                                   "--threads",
+                                   std::to_string(o.learner_threads),
+                                   "--checkpoint-every",
+                                   "1"};
+  if (o.style_weight != 0)
+    args.insert(args.end(), {"--style-weight", shortest_number(o.style_weight)});
+  return args;
 }
 
 }  // namespace

@@ -176,6 +176,31 @@ TEST(TrajectoryCodec, RoundTripFieldForField) {
   EXPECT_EQ(back->publish_seconds, 0.01);
 }
 
+TEST(TrajectoryCodec, TheScoredMotionTravelsCheckedAndInTheChecksum) {
+  TrajectoryData d = data_of_valid();
+  motion::Motion m;
+  m.root_position = motion::RowMatrixXd::Constant(config().frames, 3, 0.25);
+  m.local_rotation = motion::RowMatrixXd::Constant(config().frames, 72, -0.5);
+  m.root_position(3, 2) = 0.875;
+  d.motion = motion_rows(m);
+  ASSERT_EQ(d.motion.cols(), kMotionRowWidth);
+  const msg::Trajectory t = make_trajectory(d);
+  EXPECT_NE(t.checksum(), make_trajectory(data_of_valid()).checksum());
+  const auto back = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_TRUE(back.has_value()) << back.error().detail;
+  EXPECT_TRUE(back->motion == d.motion);
+  const motion::Motion again = motion_from_rows(back->motion);
+  EXPECT_EQ(again.root_position, m.root_position);
+  EXPECT_EQ(again.local_rotation, m.local_rotation);
+  // A motion of another length is a shape; a changed value breaks the checksum.
+  msg::Trajectory short_motion = t;
+  short_motion.motion().resize(t.motion().size() - kMotionRowWidth);
+  EXPECT_EQ(read_trajectory(short_motion, "run", config(), kSteps).error().kind, "shape");
+  msg::Trajectory changed = t;
+  changed.motion()[7] += 1.0f;
+  EXPECT_EQ(read_trajectory(changed, "run", config(), kSteps).error().kind, "checksum");
+}
+
 TEST(TrajectoryCodec, TheMessageIsTheHandPackedOne) {
   const msg::Trajectory by_hand = valid();
   const msg::Trajectory made = make_trajectory(data_of_valid());
