@@ -169,6 +169,12 @@ void Denoiser<T>::encode_music(ParamsView params, const Matrix<T>& music,
   const auto null_hidden = nn::row_view(params, null_cond_hidden_);
   for (Index s = 0; s < sequences; ++s)
     if (ws.keep[static_cast<size_t>(s)] == 0) ws.hidden.row(s) = null_hidden;
+  // The context's music rows: norm_cond is per row, so norm_cond(tokens) is the same at every
+  // step, and so are the decoder layers' cross-attention keys and values of these rows.
+  const Matrix<T>& context = context_norm_.forward(params, ws.tokens, ws.context_norm);
+  ws.cross.resize(layers_.size());
+  for (size_t l = 0; l < layers_.size(); ++l)
+    layers_[l].precompute_context(params, context, frames, ws.cross[l]);
   ws.d_tokens.setZero(sequences * frames, w);
   ws.d_hidden.setZero(sequences, w);
 }
@@ -177,6 +183,14 @@ template <class T>
 void Denoiser<T>::backward_music(ParamsView params, MusicWorkspace& ws, GradsView grads) const {
   const Index frames = config_.frames;
   const Index sequences = ws.sequences;
+  // The music keys' and values' gradient accumulated over the denoising passes, through
+  // every layer's kv_proj and norm_cond once: d tokens += norm_cond'(sum_l d context_l).
+  ws.d_context.setZero(sequences * frames, config_.width);
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    layers_[l].backward_context(params, ws.cross[l], grads);
+    ws.d_context += ws.cross[l].d_context();
+  }
+  ws.d_tokens += context_norm_.backward(params, ws.d_context, ws.context_norm, grads);
   // hidden = keep ? projection(pooled) : null_cond_hidden
   ws.d_projected_hidden = ws.d_hidden;
   auto d_null_hidden = nn::row_view(grads, null_cond_hidden_);
@@ -216,7 +230,7 @@ void Denoiser<T>::backward_music(ParamsView params, MusicWorkspace& ws, GradsVie
 
 template <class T>
 const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
-                                      std::span<const int> timesteps, const MusicWorkspace& music,
+                                      std::span<const int> timesteps, MusicWorkspace& music,
                                       const nn::Pass& pass, DenoiseWorkspace& ws) const {
   const Index frames = config_.frames, w = config_.width;
   const Index sequences = music.sequences;
@@ -233,20 +247,16 @@ const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
   ws.cond = time_cond + music.hidden;
   const Matrix<T>& film_cond = mish_.forward(ws.cond, ws.film_activation);
 
-  const Index context_tokens = frames + 2;
-  ws.context_raw.resize(sequences * context_tokens, w);
-  for (Index s = 0; s < sequences; ++s) {
-    const Index first = s * context_tokens;
-    ws.context_raw.middleRows(first, frames) = music.tokens.middleRows(s * frames, frames);
-    ws.context_raw.row(first + frames) = time_tokens.row(s).head(w);
-    ws.context_raw.row(first + frames + 1) = time_tokens.row(s).tail(w);
-  }
+  // The context per sequence is [music tokens; 2 time tokens]; the music rows' keys and values
+  // are the music workspace's, so only the time tokens go through norm_cond here. A (S x 2W)
+  // row-major matrix is (2S x W) with the two tokens of sequence s at rows 2s, 2s + 1.
+  ws.context_raw = nn::ConstMatrixMap<T>(time_tokens.data(), 2 * sequences, w);
   const Matrix<T>& context = context_norm_.forward(params, ws.context_raw, ws.context_norm);
 
   const Matrix<T>* h = &input_projection_.forward(params, x_t, ws.input);
   ws.layers.resize(layers_.size());
   for (size_t l = 0; l < layers_.size(); ++l)
-    h = &layers_[l].forward(params, *h, frames, context, context_tokens, film_cond, pass,
+    h = &layers_[l].forward(params, *h, frames, music.cross[l], context, 2, film_cond, pass,
                             ws.layers[l]);
   return final_layer_.forward(params, *h, ws.output);
 }
@@ -254,12 +264,11 @@ const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
 template <class T>
 void Denoiser<T>::backward_denoise(ParamsView params, const Matrix<T>& d_x0, DenoiseWorkspace& ws,
                                    MusicWorkspace& music, GradsView grads) const {
-  const Index frames = config_.frames, w = config_.width;
+  const Index w = config_.width;
   const Index sequences = ws.sequences;
-  const Index context_tokens = frames + 2;
   DANCERL_NN_CHECK(music.sequences == sequences, "music workspace of another batch");
   const Matrix<T>* d_h = &final_layer_.backward(params, d_x0, ws.output, grads);
-  ws.d_context.setZero(sequences * context_tokens, w);
+  ws.d_context.setZero(2 * sequences, w);  // the time tokens' (the music's accumulate)
   ws.d_film_cond.setZero(sequences, w);
   for (size_t l = layers_.size(); l-- > 0;) {
     d_h = &layers_[l].backward(params, *d_h, ws.layers[l], grads);
@@ -270,13 +279,7 @@ void Denoiser<T>::backward_denoise(ParamsView params, const Matrix<T>& d_x0, Den
 
   const Matrix<T>& d_context_raw =
       context_norm_.backward(params, ws.d_context, ws.context_norm, grads);
-  ws.d_time_tokens.resize(sequences, 2 * w);
-  for (Index s = 0; s < sequences; ++s) {
-    const Index first = s * context_tokens;
-    music.d_tokens.middleRows(s * frames, frames) += d_context_raw.middleRows(first, frames);
-    ws.d_time_tokens.row(s).head(w) = d_context_raw.row(first + frames);
-    ws.d_time_tokens.row(s).tail(w) = d_context_raw.row(first + frames + 1);
-  }
+  ws.d_time_tokens = nn::ConstMatrixMap<T>(d_context_raw.data(), sequences, 2 * w);
 
   const Matrix<T>& d_cond = mish_.backward(ws.d_film_cond, ws.film_activation);
   music.d_hidden += d_cond;

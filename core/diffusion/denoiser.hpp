@@ -20,12 +20,15 @@
 // both attentions, no absolute positions). As in EDGE there is no final LayerNorm: the last
 // decoder layer's output goes straight into final_layer (Linear W -> 151).
 //
-// Everything that depends on the music but not on (x_t, t) — the music tokens and the music
-// hidden vector — is computed by encode_music() and kept in the workspace, so a sampler
-// encodes the music once per dance and then calls denoise() at every step. backward_denoise()
-// accumulates the gradient with respect to that music condition in the workspace, and
-// backward_music() pushes the accumulated gradient through the encoder once: the music
-// encoder's parameter gradient over many denoising steps costs one encoder backward.
+// Everything that depends on the music but not on (x_t, t) — the music tokens, the music
+// hidden vector, and the context's music rows norm_cond(tokens) with every decoder layer's
+// cross-attention keys and values of them (norm_cond is per row, so the time tokens do not
+// change these) — is computed by encode_music() and kept in the workspace, so a sampler
+// encodes the music once per dance and then calls denoise() at every step, which projects
+// only the two time tokens to keys and values. backward_denoise() accumulates the gradient
+// with respect to that music condition (the music keys' and values' included) in the
+// workspace, and backward_music() pushes the accumulated gradient through the layers'
+// kv_proj, norm_cond and the encoder once: over many denoising steps these cost one backward.
 //
 // Parameter names follow EDGE's state_dict where the module exists there (input_projection,
 // cond_projection, cond_encoder.i, null_cond_embed, null_cond_hidden, norm_cond,
@@ -98,11 +101,14 @@ class Denoiser {
     typename nn::Activation<T>::Workspace pool_activation;
     typename nn::Linear<T>::Workspace pool_linear2;
     Matrix<T> hidden;  // (S x W) pool_linear2 output or null_cond_hidden
+    typename nn::LayerNorm<T>::Workspace context_norm;  // y: norm_cond(tokens) (S*F x W)
+    std::vector<nn::FixedContext<T>> cross;             // (layers) keys and values of those rows
     // Accumulated by backward_denoise (zeroed by encode_music), consumed by backward_music.
     Matrix<T> d_tokens;            // (S*F x W)
     Matrix<T> d_hidden;            // (S x W)
     Matrix<T> d_projected_hidden;  // (S x W) scratch
     Matrix<T> d_encoded;           // (S*F x W) scratch
+    Matrix<T> d_context;           // (S*F x W) scratch: of norm_cond(tokens)
   };
 
   // One denoise() pass and what its backward needs.
@@ -116,11 +122,11 @@ class Denoiser {
     Matrix<T> cond;                                         // (S x W) time_cond + music hidden
     typename nn::Activation<T>::Workspace film_activation;  // y: (S x W) the FiLM condition
     typename nn::Linear<T>::Workspace input;                // (S*F x W)
-    Matrix<T> context_raw;                                  // (S*(F+2) x W)
+    Matrix<T> context_raw;                                  // (2S x W) the time tokens
     typename nn::LayerNorm<T>::Workspace context_norm;      // y: the context
     std::vector<typename nn::DecoderLayer<T>::Workspace> layers;
     typename nn::Linear<T>::Workspace output;  // y: (S*F x 151) x0_hat
-    Matrix<T> d_context;                       // (S*(F+2) x W)
+    Matrix<T> d_context;                       // (2S x W)
     Matrix<T> d_film_cond;                     // (S x W)
     Matrix<T> d_time_tokens;                   // (S x 2W)
     Matrix<T> d_time_hidden;                   // (S x 4W)
@@ -149,13 +155,13 @@ class Denoiser {
   // The music condition of S sequences; zeroes the accumulated music gradient.
   void encode_music(ParamsView params, const Matrix<T>& music, std::span<const uint8_t> keep_music,
                     const nn::Pass& pass, MusicWorkspace& ws) const;
-  // x0_hat for the sequences of the last encode_music (same S); the music condition is
-  // copied, x_t must stay alive and unchanged until backward_denoise.
+  // x0_hat for the sequences of the last encode_music (same S); x_t and music must stay
+  // alive and unchanged until backward_denoise (which adds to music's gradients).
   const Matrix<T>& denoise(ParamsView params, const Matrix<T>& x_t, std::span<const int> timesteps,
-                           const MusicWorkspace& music, const nn::Pass& pass,
-                           DenoiseWorkspace& ws) const;
-  // Backward of the last denoise: grads += its parameter gradient, and music.d_tokens /
-  // music.d_hidden += the gradient with respect to the music condition.
+                           MusicWorkspace& music, const nn::Pass& pass, DenoiseWorkspace& ws) const;
+  // Backward of the last denoise: grads += its parameter gradient, and music's accumulated
+  // gradients (d_tokens, d_hidden, the layers' cross.d_kv) += the gradient with respect to
+  // the music condition.
   void backward_denoise(ParamsView params, const Matrix<T>& d_x0, DenoiseWorkspace& ws,
                         MusicWorkspace& music, GradsView grads) const;
   // Backward of encode_music for the accumulated music gradient (grads +=).

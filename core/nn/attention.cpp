@@ -264,26 +264,75 @@ template <class T>
 const Matrix<T>& CrossAttention<T>::forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
                                             const Matrix<T>& context, Index context_tokens,
                                             const Pass& pass, Workspace& ws) const {
-  const Index width = config_.width;
-  DANCERL_NN_CHECK(x.cols() == width && context.cols() == config_.context_width,
+  DANCERL_NN_CHECK(x.cols() == config_.width && context.cols() == config_.context_width,
                    "CrossAttention input widths");
   DANCERL_NN_CHECK(tokens > 0 && context_tokens > 0 && x.rows() % tokens == 0 &&
                        x.rows() / tokens * context_tokens == context.rows(),
                    "CrossAttention: x and context hold different numbers of sequences");
-  const Shape shape{x.rows() / tokens, tokens, context_tokens, config_.heads, head_dim_of(config_)};
   ws.tokens = tokens;
   ws.context_tokens = context_tokens;
+  ws.fixed = nullptr;
   q_proj_.forward(params, x, ws.q_proj);
   kv_proj_.forward(params, context, ws.kv_proj);
   if (config_.rope.enabled) {
-    ws.rope_q.build(tokens, shape.head_dim, config_.rope);
-    ws.rope_k.build(context_tokens, shape.head_dim, config_.rope);
-    rotate_sequences(ws.q_proj.y, 0, shape.sequences, shape.heads, ws.rope_q,
-                     config_.rope.convention, false);
-    rotate_sequences(ws.kv_proj.y, 0, shape.sequences, shape.heads, ws.rope_k,
+    ws.rope_k.build(context_tokens, head_dim_of(config_), config_.rope);
+    rotate_sequences(ws.kv_proj.y, 0, x.rows() / tokens, config_.heads, ws.rope_k,
                      config_.rope.convention, false);
   }
-  attend_forward<T>({&ws.q_proj.y, 0}, {&ws.kv_proj.y, 0}, {&ws.kv_proj.y, width}, shape,
+  return attend(params, ws.kv_proj.y, pass, ws);
+}
+
+template <class T>
+const Matrix<T>& CrossAttention<T>::forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                                            FixedContext<T>& fixed, const Matrix<T>& context,
+                                            Index context_tokens, const Pass& pass,
+                                            Workspace& ws) const {
+  const Index width = config_.width;
+  DANCERL_NN_CHECK(x.cols() == width && context.cols() == config_.context_width,
+                   "CrossAttention input widths");
+  DANCERL_NN_CHECK(tokens > 0 && context_tokens >= 0 && x.rows() % tokens == 0 &&
+                       x.rows() / tokens == fixed.sequences &&
+                       fixed.sequences * context_tokens == context.rows(),
+                   "CrossAttention: x, the fixed context and the context hold different "
+                   "numbers of sequences");
+  const Index sequences = fixed.sequences;
+  ws.tokens = tokens;
+  ws.context_tokens = context_tokens;
+  ws.fixed = &fixed;
+  q_proj_.forward(params, x, ws.q_proj);
+  kv_proj_.forward(params, context, ws.kv_proj);
+  if (config_.rope.enabled) {
+    RopeConfig rest = config_.rope;  // the other tokens come after the fixed ones
+    rest.first_position += fixed.tokens;
+    ws.rope_rest.build(context_tokens, head_dim_of(config_), rest);
+    rotate_sequences(ws.kv_proj.y, 0, sequences, config_.heads, ws.rope_rest,
+                     config_.rope.convention, false);
+  }
+  // Per sequence [fixed tokens; the others]: (sequences*(fixed + context_tokens) x 2 width).
+  const Index all = fixed.tokens + context_tokens;
+  ws.kv.resize(sequences * all, 2 * width);
+  for (Index s = 0; s < sequences; ++s) {
+    ws.kv.middleRows(s * all, fixed.tokens) =
+        fixed.kv_proj.y.middleRows(s * fixed.tokens, fixed.tokens);
+    ws.kv.middleRows(s * all + fixed.tokens, context_tokens) =
+        ws.kv_proj.y.middleRows(s * context_tokens, context_tokens);
+  }
+  return attend(params, ws.kv, pass, ws);
+}
+
+template <class T>
+const Matrix<T>& CrossAttention<T>::attend(ParamsView<T> params, const Matrix<T>& kv,
+                                           const Pass& pass, Workspace& ws) const {
+  const Index width = config_.width;
+  const Index sequences = ws.q_proj.y.rows() / ws.tokens;
+  const Shape shape{sequences, ws.tokens, kv.rows() / sequences, config_.heads,
+                    head_dim_of(config_)};
+  if (config_.rope.enabled) {
+    ws.rope_q.build(ws.tokens, shape.head_dim, config_.rope);
+    rotate_sequences(ws.q_proj.y, 0, sequences, shape.heads, ws.rope_q, config_.rope.convention,
+                     false);
+  }
+  attend_forward<T>({&ws.q_proj.y, 0}, {&kv, 0}, {&kv, width}, shape,
                     WeightDropout{config_.dropout, dropout_stream_, pass}, ws.probs, ws.dropout,
                     ws.attended);
   return out_proj_.forward(params, ws.attended, ws.out);
@@ -295,21 +344,66 @@ const Matrix<T>& CrossAttention<T>::backward(ParamsView<T> params, const Matrix<
   DANCERL_NN_CHECK(ws.tokens > 0 && dy.rows() == ws.q_proj.y.rows(),
                    "CrossAttention backward shape (forward not run?)");
   const Index width = config_.width;
-  const Shape shape{dy.rows() / ws.tokens, ws.tokens, ws.context_tokens, config_.heads,
-                    head_dim_of(config_)};
+  const Index sequences = dy.rows() / ws.tokens;
+  const Index fixed_tokens = ws.fixed == nullptr ? 0 : ws.fixed->tokens;
+  const Index all = fixed_tokens + ws.context_tokens;
+  const Matrix<T>& kv = ws.fixed == nullptr ? ws.kv_proj.y : ws.kv;
+  const Shape shape{sequences, ws.tokens, all, config_.heads, head_dim_of(config_)};
   const Matrix<T>& d_attended = out_proj_.backward(params, dy, ws.out, grads);
   ws.d_q.resize(dy.rows(), width);
-  ws.d_kv.resize(ws.kv_proj.y.rows(), 2 * width);
-  attend_backward<T>({&ws.q_proj.y, 0}, {&ws.kv_proj.y, 0}, {&ws.kv_proj.y, width}, shape, ws.probs,
-                     ws.dropout, d_attended, ws.d_q, 0, ws.d_kv, 0, ws.d_kv, width, ws.d_scores);
+  ws.d_kv.resize(kv.rows(), 2 * width);
+  attend_backward<T>({&ws.q_proj.y, 0}, {&kv, 0}, {&kv, width}, shape, ws.probs, ws.dropout,
+                     d_attended, ws.d_q, 0, ws.d_kv, 0, ws.d_kv, width, ws.d_scores);
+  Matrix<T>* d_rest = &ws.d_kv;  // the gradient of the projected context tokens
+  const RopeTable<T>* rope_rest = &ws.rope_k;
+  if (ws.fixed != nullptr) {
+    // The fixed tokens' rows accumulate (their kv_proj backward runs once, backward_fixed).
+    FixedContext<T>& fixed = *ws.fixed;
+    ws.d_kv_rest.resize(sequences * ws.context_tokens, 2 * width);
+    for (Index s = 0; s < sequences; ++s) {
+      fixed.d_kv.middleRows(s * fixed_tokens, fixed_tokens) +=
+          ws.d_kv.middleRows(s * all, fixed_tokens);
+      ws.d_kv_rest.middleRows(s * ws.context_tokens, ws.context_tokens) =
+          ws.d_kv.middleRows(s * all + fixed_tokens, ws.context_tokens);
+    }
+    d_rest = &ws.d_kv_rest;
+    rope_rest = &ws.rope_rest;
+  }
   if (config_.rope.enabled) {
     rotate_sequences(ws.d_q, 0, shape.sequences, shape.heads, ws.rope_q, config_.rope.convention,
                      true);
-    rotate_sequences(ws.d_kv, 0, shape.sequences, shape.heads, ws.rope_k, config_.rope.convention,
+    rotate_sequences(*d_rest, 0, shape.sequences, shape.heads, *rope_rest, config_.rope.convention,
                      true);
   }
-  kv_proj_.backward(params, ws.d_kv, ws.kv_proj, grads);
+  kv_proj_.backward(params, *d_rest, ws.kv_proj, grads);
   return q_proj_.backward(params, ws.d_q, ws.q_proj, grads);
+}
+
+template <class T>
+void CrossAttention<T>::precompute(ParamsView<T> params, const Matrix<T>& context, Index tokens,
+                                   FixedContext<T>& fixed) const {
+  DANCERL_NN_CHECK(
+      context.cols() == config_.context_width && tokens > 0 && context.rows() % tokens == 0,
+      "CrossAttention fixed context: not (sequences*tokens x context width)");
+  fixed.tokens = tokens;
+  fixed.sequences = context.rows() / tokens;
+  kv_proj_.forward(params, context, fixed.kv_proj);
+  if (config_.rope.enabled) {
+    fixed.rope.build(tokens, head_dim_of(config_), config_.rope);
+    rotate_sequences(fixed.kv_proj.y, 0, fixed.sequences, config_.heads, fixed.rope,
+                     config_.rope.convention, false);
+  }
+  fixed.d_kv.setZero(fixed.kv_proj.y.rows(), 2 * config_.width);
+}
+
+template <class T>
+void CrossAttention<T>::backward_fixed(ParamsView<T> params, FixedContext<T>& fixed,
+                                       GradsView<T> grads) const {
+  if (config_.rope.enabled) {
+    rotate_sequences(fixed.d_kv, 0, fixed.sequences, config_.heads, fixed.rope,
+                     config_.rope.convention, true);
+  }
+  kv_proj_.backward(params, fixed.d_kv, fixed.kv_proj, grads);
 }
 
 template class SelfAttention<float>;

@@ -87,12 +87,34 @@ class SelfAttention {
   Linear<T> out_proj_;
 };
 
+// The leading tokens of every sequence's cross-attention context when they stay the same
+// over many forward passes (the music tokens over a chain's denoising steps): their keys and
+// values are projected once (CrossAttention::precompute), each forward pass projects only
+// the remaining tokens and puts them after these, and each backward pass adds the fixed
+// tokens' key/value gradient to d_kv, which backward_fixed pushes through kv_proj once
+// (kv_proj is linear and its input fixed, so the sum of the passes' gradients equals one
+// backward of the summed d_kv).
+template <class T>
+struct FixedContext {
+  Index tokens = 0;  // fixed tokens per sequence
+  Index sequences = 0;
+  typename Linear<T>::Workspace kv_proj;  // y: (sequences*tokens x 2 width) [k | v], k rotated
+  RopeTable<T> rope;                      // positions first_position .. + tokens - 1
+  Matrix<T> d_kv;                         // (sequences*tokens x 2 width) accumulated, rotated frame
+  // After backward_fixed: the gradient with respect to the fixed context.
+  const Matrix<T>& d_context() const { return kv_proj.dx; }
+};
+
 template <class T>
 class CrossAttention {
  public:
   struct Workspace {
     Index tokens = 0;
     Index context_tokens = 0;
+    FixedContext<T>* fixed = nullptr;       // forward's fixed leading context tokens, if any
+    Matrix<T> kv;                           // with fixed tokens: (sequences*all tokens x 2 width)
+    RopeTable<T> rope_rest;                 // with fixed tokens: positions of the others
+    Matrix<T> d_kv_rest;                    // with fixed tokens: (context rows x 2 width)
     typename Linear<T>::Workspace q_proj;   // y: (rows x width) q, rotated
     typename Linear<T>::Workspace kv_proj;  // y: (context rows x 2 width) [k | v], k rotated
     Matrix<T> probs;                        // (sequences*heads*tokens x context_tokens)
@@ -128,13 +150,31 @@ class CrossAttention {
                            Workspace&) const = delete;
   const Matrix<T>& forward(ParamsView<T>, const Matrix<T>&, Index, Matrix<T>&&, Index,
                            Workspace&) const = delete;
+  // The same attention to [fixed tokens; context] per sequence: fixed (from precompute,
+  // same sequences) is read in forward and its d_kv accumulated in backward, so it must
+  // outlive backward; context (sequences*context_tokens x context_width) holds only the
+  // other tokens, and ws.d_context() only their gradient.
+  const Matrix<T>& forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                           FixedContext<T>& fixed, const Matrix<T>& context, Index context_tokens,
+                           const Pass& pass, Workspace& ws) const;
   // Returns the gradient with respect to x; ws.d_context() holds the context's.
   const Matrix<T>& backward(ParamsView<T> params, const Matrix<T>& dy, Workspace& ws,
                             GradsView<T> grads) const;
 
+  // Keys and values of the fixed leading tokens (sequences*tokens x context_width), which
+  // must stay alive and unchanged until backward_fixed; zeroes fixed.d_kv.
+  void precompute(ParamsView<T> params, const Matrix<T>& context, Index tokens,
+                  FixedContext<T>& fixed) const;
+  // grads += kv_proj's gradient for the accumulated fixed.d_kv; fixed.d_context() is the
+  // fixed context's gradient.
+  void backward_fixed(ParamsView<T> params, FixedContext<T>& fixed, GradsView<T> grads) const;
+
   const AttentionConfig& config() const { return config_; }
 
  private:
+  const Matrix<T>& attend(ParamsView<T> params, const Matrix<T>& kv, const Pass& pass,
+                          Workspace& ws) const;
+
   AttentionConfig config_;
   uint64_t dropout_stream_ = 0;
   Linear<T> q_proj_;

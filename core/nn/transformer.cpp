@@ -121,14 +121,34 @@ const Matrix<T>& DecoderLayer<T>::forward(ParamsView<T> params, const Matrix<T>&
                                           const Matrix<T>& context, Index context_tokens,
                                           const Matrix<T>& cond, const Pass& pass,
                                           Workspace& ws) const {
+  return forward_with(params, x, tokens, nullptr, context, context_tokens, cond, pass, ws);
+}
+
+template <class T>
+const Matrix<T>& DecoderLayer<T>::forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                                          FixedContext<T>& fixed, const Matrix<T>& context,
+                                          Index context_tokens, const Matrix<T>& cond,
+                                          const Pass& pass, Workspace& ws) const {
+  return forward_with(params, x, tokens, &fixed, context, context_tokens, cond, pass, ws);
+}
+
+template <class T>
+const Matrix<T>& DecoderLayer<T>::forward_with(ParamsView<T> params, const Matrix<T>& x,
+                                               Index tokens, FixedContext<T>* fixed,
+                                               const Matrix<T>& context, Index context_tokens,
+                                               const Matrix<T>& cond, const Pass& pass,
+                                               Workspace& ws) const {
   const Matrix<T>& normed1 = norm1_.forward(params, x, ws.norm1);
   const Matrix<T>& attended = self_attn_.forward(params, normed1, tokens, pass, ws.self_attn);
   const Matrix<T>& dropped1 = dropout1_.forward(attended, tokens, pass, ws.dropout1);
   ws.x1 = x + film1_.forward(params, dropped1, tokens, cond, ws.film1);
 
   const Matrix<T>& normed2 = norm2_.forward(params, ws.x1, ws.norm2);
-  const Matrix<T>& crossed =
-      cross_attn_.forward(params, normed2, tokens, context, context_tokens, pass, ws.cross_attn);
+  const Matrix<T>& crossed = fixed == nullptr
+                                 ? cross_attn_.forward(params, normed2, tokens, context,
+                                                       context_tokens, pass, ws.cross_attn)
+                                 : cross_attn_.forward(params, normed2, tokens, *fixed, context,
+                                                       context_tokens, pass, ws.cross_attn);
   const Matrix<T>& dropped2 = dropout2_.forward(crossed, tokens, pass, ws.dropout2);
   ws.x2 = ws.x1 + film2_.forward(params, dropped2, tokens, cond, ws.film2);
 

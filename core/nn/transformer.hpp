@@ -141,11 +141,32 @@ class DecoderLayer {
                            const Matrix<T>&, const Pass&, Workspace&) const = delete;
   const Matrix<T>& forward(ParamsView<T>, const Matrix<T>&, Index, const Matrix<T>&, Index,
                            Matrix<T>&&, const Pass&, Workspace&) const = delete;
+  // The same with the context's leading tokens fixed (precompute_context; the music tokens
+  // of a chain): context holds only the other tokens (CrossAttention's fixed forward).
+  const Matrix<T>& forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                           FixedContext<T>& fixed, const Matrix<T>& context, Index context_tokens,
+                           const Matrix<T>& cond, const Pass& pass, Workspace& ws) const;
   // Returns dL/dx; ws.d_context() and ws.d_cond hold the other two input gradients.
   const Matrix<T>& backward(ParamsView<T> params, const Matrix<T>& dy, Workspace& ws,
                             GradsView<T> grads) const;
 
+  // The cross-attention's keys and values of fixed leading context tokens, and the backward
+  // of their accumulated gradient (CrossAttention::precompute / backward_fixed).
+  void precompute_context(ParamsView<T> params, const Matrix<T>& context, Index tokens,
+                          FixedContext<T>& fixed) const {
+    cross_attn_.precompute(params, context, tokens, fixed);
+  }
+  void backward_context(ParamsView<T> params, FixedContext<T>& fixed, GradsView<T> grads) const {
+    cross_attn_.backward_fixed(params, fixed, grads);
+  }
+
  private:
+  // forward with fixed == nullptr: the whole context in `context`.
+  const Matrix<T>& forward_with(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                                FixedContext<T>* fixed, const Matrix<T>& context,
+                                Index context_tokens, const Matrix<T>& cond, const Pass& pass,
+                                Workspace& ws) const;
+
   TransformerLayerConfig config_;
   LayerNorm<T> norm1_;
   SelfAttention<T> self_attn_;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <tuple>
@@ -185,6 +186,63 @@ TEST(CrossAttention, BackwardMatchesFiniteDifferences) {
                                 kFdTolerance));
     EXPECT_EQ(ws.probs.rows(), 2 * 2 * tokens);
     EXPECT_EQ(ws.probs.cols(), context_tokens);
+  }
+}
+
+// Fixed leading context tokens (the music tokens of a chain): two passes that attend to
+// [fixed; their own tokens] give the outputs of the whole-context forward, and the
+// accumulated fixed gradient, pushed through kv_proj once, the summed whole-context one.
+TEST(CrossAttention, FixedContextTokensEqualTheWholeContext) {
+  for (const bool rope : {false, true}) {
+    AttentionConfig config = small_config(rope);
+    config.context_width = 6;
+    ParamLayout layout;
+    const CrossAttention<double> attention(layout, "cross", config);
+    const Buffer<double> params = random_params(layout, 15);
+    const Index tokens = 4, fixed_tokens = 5, rest_tokens = 2, all = fixed_tokens + rest_tokens;
+    const Md fixed_context = random_matrix(2 * fixed_tokens, 6, 16);
+    FixedContext<double> fixed;
+    attention.precompute(params, fixed_context, fixed_tokens, fixed);
+    Buffer<double> whole_grads = layout.zeros<double>(), fixed_grads = layout.zeros<double>();
+    Md whole_d_fixed = Md::Zero(2 * fixed_tokens, 6);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Md x = random_matrix(2 * tokens, 8, 17 + static_cast<uint64_t>(pass));
+      const Md rest = random_matrix(2 * rest_tokens, 6, 19 + static_cast<uint64_t>(pass));
+      const Md w = random_matrix(2 * tokens, 8, 21 + static_cast<uint64_t>(pass));
+      Md context(2 * all, 6);
+      for (Index s = 0; s < 2; ++s) {
+        context.middleRows(s * all, fixed_tokens) =
+            fixed_context.middleRows(s * fixed_tokens, fixed_tokens);
+        context.middleRows(s * all + fixed_tokens, rest_tokens) =
+            rest.middleRows(s * rest_tokens, rest_tokens);
+      }
+      CrossAttention<double>::Workspace whole_ws, fixed_ws;
+      const Md y = attention.forward(params, x, tokens, context, all, whole_ws);
+      const Md y_fixed =
+          attention.forward(params, x, tokens, fixed, rest, rest_tokens, Pass{}, fixed_ws);
+      EXPECT_LT((y_fixed - y).cwiseAbs().maxCoeff(), 1e-12) << rope;
+      const Md dx = attention.backward(params, w, whole_ws, whole_grads);
+      const Md dx_fixed = attention.backward(params, w, fixed_ws, fixed_grads);
+      EXPECT_LT((dx_fixed - dx).cwiseAbs().maxCoeff(), 1e-12);
+      for (Index s = 0; s < 2; ++s) {
+        whole_d_fixed.middleRows(s * fixed_tokens, fixed_tokens) +=
+            whole_ws.d_context().middleRows(s * all, fixed_tokens);
+        const Md d_rest = whole_ws.d_context().middleRows(s * all + fixed_tokens, rest_tokens);
+        EXPECT_LT((fixed_ws.d_context().middleRows(s * rest_tokens, rest_tokens) - d_rest)
+                      .cwiseAbs()
+                      .maxCoeff(),
+                  1e-12);
+      }
+    }
+    attention.backward_fixed(params, fixed, fixed_grads);
+    EXPECT_LT((fixed.d_context() - whole_d_fixed).cwiseAbs().maxCoeff(), 1e-12);
+    double worst = 0, largest = 0;
+    for (size_t i = 0; i < whole_grads.size(); ++i) {
+      worst = std::max(worst, std::abs(fixed_grads[i] - whole_grads[i]));
+      largest = std::max(largest, std::abs(whole_grads[i]));
+    }
+    EXPECT_GT(largest, 0.1);
+    EXPECT_LT(worst, 1e-12 * largest) << rope;
   }
 }
 
