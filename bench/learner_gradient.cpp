@@ -4,6 +4,7 @@
 // bench/learner_gradient_torch.py, computes the same gradient with torch.autograd).
 //
 //   learner_gradient [--samples N] [--threads N] [--chunk N] [--steps N] [--reps N] [--dump DIR]
+//   (--chunk: chains replayed together, by default the learner's UpdateConfig::chunk)
 //
 // The chains are sampled first from the model's default initialization (not timed); then the
 // gradient over all of them is timed (best of --reps after one warm-up). Prints "cpp KEY
@@ -115,7 +116,8 @@ int int_arg(const char* value, const char* name) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int samples = 8, threads = 2, chunk = 8, steps = 50, reps = 2;
+  int samples = 8, threads = 2, chunk = dancerl::learner::UpdateConfig{}.chunk, steps = 50,
+      reps = 2;
   std::string dump_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

@@ -25,10 +25,10 @@ using nn::Matrix;
 // One accepted trajectory as the update needs it.
 struct Sample {
   std::string track_id;
-  std::vector<Matrix<float>> latents;  // (K+1) of (F x 151): x_T .. x_0
-  std::vector<double> log_probs;       // (K) as the actor recorded them
+  std::vector<Matrix<float>> latents;      // (K+1) of (F x 151): x_T .. x_0
+  std::vector<double> log_probs;           // (K) as the actor recorded them
   std::vector<Matrix<float>> mean_shifts;  // (K) of (F x 151): its guidance's, or empty
-  Matrix<float> music;                 // (F x 35) the model's input (normalized)
+  Matrix<float> music;                     // (F x 35) the model's input (normalized)
   double r_imit = 0;
   double r_anti = 0;
 };
@@ -36,8 +36,12 @@ struct Sample {
 struct UpdateConfig {
   nn::AdamConfig adam{.learning_rate = 1e-5, .weight_decay = 0.0, .decoupled_weight_decay = true};
   double max_grad_norm = 1.0;  // <= 0: no clipping
-  int chunk = 8;               // chains replayed together
-  int skip_final_steps = 0;    // the sum over k stops this many steps before x_0 (0: the paper's)
+  // Chains replayed together: a chunk of c chains is a batch of 2c sequences (both guidance
+  // passes), c per worker on 2 threads. 2 keeps a worker's step (its activations and
+  // attention weights, ~10 MB) in cache: 14 % less CPU time than 8 and 190 against 475 MB
+  // peak (bench/learner_gradient, small preset).
+  int chunk = 2;
+  int skip_final_steps = 0;  // the sum over k stops this many steps before x_0 (0: the paper's)
 };
 
 // Whether `skip_final_steps` leaves a step of a `ddim_steps` chain in the gradient (0 ..
@@ -46,10 +50,10 @@ struct UpdateConfig {
 Status check_skip_final_steps(int skip_final_steps, int ddim_steps);
 
 struct UpdateReport {
-  double objective = 0;       // J before the step
-  double grad_norm = 0;       // of dL/dtheta, before clipping
+  double objective = 0;          // J before the step
+  double grad_norm = 0;          // of dL/dtheta, before clipping
   double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step of those summed
-  bool skipped = false;       // non-finite gradient or objective: parameters unchanged
+  bool skipped = false;          // non-finite gradient or objective: parameters unchanged
 };
 
 // advantages[s] is A_s of samples[s]. Updates params and adam in place unless skipped.
@@ -66,8 +70,9 @@ UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
 template <class T>
 double policy_gradient(const diffusion::Denoiser<T>& model,
                        const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
-                       int chunk, std::span<const Sample> samples, std::span<const double> advantages,
-                       std::span<const T> params, nn::Buffer<T>& grads,
-                       double* max_log_prob_diff = nullptr, int skip_final_steps = 0);
+                       int chunk, std::span<const Sample> samples,
+                       std::span<const double> advantages, std::span<const T> params,
+                       nn::Buffer<T>& grads, double* max_log_prob_diff = nullptr,
+                       int skip_final_steps = 0);
 
 }  // namespace dancerl::learner
