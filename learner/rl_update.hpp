@@ -38,8 +38,8 @@ struct UpdateConfig {
   double max_grad_norm = 1.0;  // <= 0: no clipping
   // Chains replayed together: a chunk of c chains is a batch of 2c sequences (both guidance
   // passes), c per worker on 2 threads. 2 keeps a worker's step (its activations and
-  // attention weights, ~10 MB) in cache: 14 % less CPU time than 8 and 190 against 475 MB
-  // peak (bench/learner_gradient, small preset).
+  // attention weights, ~10 MB) in cache: 12-14 % less CPU time than 8 in 10-step runs of
+  // bench/learner_gradient (small preset), and 224 against 510 MB peak for 8 samples.
   int chunk = 2;
   int skip_final_steps = 0;  // the sum over k stops this many steps before x_0 (0: the paper's)
 };
