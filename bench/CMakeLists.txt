@@ -12,7 +12,7 @@ dancerl_bench(physics_bench SOURCES physics_bench.cpp DEPS dancerl_physics dance
 dancerl_bench(gradient_noise SOURCES gradient_noise.cpp DEPS dancerl_physics dancerl_diffusion dancerl_corpus)
 # The paper's table (bench/paper_tables.sh runs the fine-tuning, then this).
 dancerl_bench(paper_tables SOURCES paper_tables.cpp
-  DEPS dancerl_physics dancerl_policy dancerl_diffusion dancerl_corpus dancerl_evaluator dancerl_learner CLI11::CLI11)
+  DEPS dancerl_physics dancerl_policy dancerl_diffusion dancerl_corpus dancerl_evaluation dancerl_learner CLI11::CLI11)
 # core/physics: the tracking environment's control steps per second and zero-action tracking
 # at 60, 120 and 240 Hz physics (the physics tests' hand-made motions; corpus clips made in memory).
 dancerl_bench(env_bench SOURCES env_bench.cpp ../tests/physics/test_motions.cpp

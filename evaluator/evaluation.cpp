@@ -10,6 +10,7 @@
 #include "core/motion/edge_frame.hpp"
 #include "core/motion/fk.hpp"
 #include "core/motion/motion_file.hpp"
+#include "core/music/beats.hpp"
 #include "core/nn/random.hpp"
 #include "core/physics/score.hpp"
 #include "storage/corpus/manifest.hpp"
@@ -46,8 +47,8 @@ motion::RowMatrixXd stack(const std::vector<Eigen::VectorXd>& rows) {
 // The columns where the ground truth varies: a feature that is constant over the truth
 // (a pose relation that never holds in the test clips) would be divided by ~0 when
 // z-scored and swamp every distance.
-std::pair<motion::RowMatrixXd, motion::RowMatrixXd> varying_columns(const motion::RowMatrixXd& generated,
-                                                                    const motion::RowMatrixXd& truth) {
+std::pair<motion::RowMatrixXd, motion::RowMatrixXd> varying_columns(
+    const motion::RowMatrixXd& generated, const motion::RowMatrixXd& truth) {
   std::vector<Index> keep;
   for (Index c = 0; c < truth.cols(); ++c) {
     const double mean = truth.col(c).mean();
@@ -70,14 +71,16 @@ Result<GroundTruth> load_ground_truth(const std::string& corpus_dir) {
   if (!corpus) return std::unexpected(corpus.error());
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   Features f;
-  for (const corpus::Window& w : corpus::windows(*corpus, corpus::Split::kTest, {.stride_frames = 150})) {
+  for (const corpus::Window& w :
+       corpus::windows(*corpus, corpus::Split::kTest, {.stride_frames = 150})) {
     const corpus::ClipInfo& clip = corpus->clips[static_cast<size_t>(w.clip)];
     auto m = motion::read_motion(corpus->clip_path(clip));
     if (!m) return std::unexpected(m.error());
     if (auto ok = add_features(motion::slice(*m, w.start_frame, kWindow), skeleton, f); !ok)
       return std::unexpected(ok.error());
   }
-  if (f.kinetic.size() < 2) return fail_file(corpus_dir, "fewer than 2 test windows for the ground truth");
+  if (f.kinetic.size() < 2)
+    return fail_file(corpus_dir, "fewer than 2 test windows for the ground truth");
   return GroundTruth{stack(f.kinetic), stack(f.geometric)};
 }
 
@@ -86,8 +89,11 @@ Result<std::vector<std::pair<std::string, double>>> distribution_against(
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   Features generated;
   for (const motion::Motion* m : motions)
-    for (int start = 0; start + static_cast<int>(kWindow) <= m->frames(); start += static_cast<int>(kWindow))
-      if (auto ok = add_features(motion::slice(*m, start, static_cast<int>(kWindow)), skeleton, generated); !ok)
+    for (int start = 0; start + static_cast<int>(kWindow) <= m->frames();
+         start += static_cast<int>(kWindow))
+      if (auto ok = add_features(motion::slice(*m, start, static_cast<int>(kWindow)), skeleton,
+                                 generated);
+          !ok)
         return std::unexpected(ok.error());
   if (generated.kinetic.size() < 2) return fail("Div/FID: fewer than 2 windows of 5 s");
   const auto [gen_k, truth_k] = varying_columns(stack(generated.kinetic), truth.kinetic);
@@ -100,39 +106,40 @@ Result<std::vector<std::pair<std::string, double>>> distribution_against(
       {"div_k", k->diversity}, {"div_g", g->diversity}, {"fid_k", k->fid}, {"fid_g", g->fid}};
 }
 
-Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
-                                                 const wire::WireModel& model,
-                                                 const std::string& run_id, uint32_t version,
-                                                 const EvaluationOptions& o,
-                                                 const GroundTruth* ground_truth, nn::ThreadPool& pool) {
+Result<Evaluation> evaluate(const std::vector<EvaluationTrack>& tracks,
+                            const diffusion::Checkpoint& model,
+                            const diffusion::SamplerConfig& sampler_config,
+                            const EvaluationOptions& o, const GroundTruth* ground_truth,
+                            nn::ThreadPool& pool) {
   const Index frames = model.config.frames;
   // The windows: evenly spread over each test track, seeds from (seed, track, window).
   struct Item {
-    const msg::Track* track;
+    const EvaluationTrack* track;
     long start;
     uint64_t seed;
   };
   std::vector<Item> items;
-  for (const msg::Track& t : catalog.tracks()) {
-    if (t.split() != "test" || t.frames() < frames) continue;
-    const long span = t.frames() - static_cast<long>(frames);
+  for (const EvaluationTrack& t : tracks) {
+    if (t.split != "test" || t.features.rows() < frames) continue;
+    const long span = t.features.rows() - static_cast<long>(frames);
     for (int w = 0; w < o.windows_per_track; ++w) {
       const long start = o.windows_per_track == 1 ? 0 : span * w / (o.windows_per_track - 1);
-      items.push_back({&t, start - start % 15,
-                       nn::random_bits(o.seed, std::hash<std::string>{}(t.id()), static_cast<uint64_t>(w))});
+      items.push_back(
+          {&t, start - start % 15,
+           nn::random_bits(o.seed, std::hash<std::string>{}(t.id), static_cast<uint64_t>(w))});
     }
   }
   if (items.empty()) return fail("evaluation: the catalog has no test track of one window");
 
   const diffusion::Denoiser<float> denoiser(model.config);
-  diffusion::Sampler<float> sampler(denoiser, pool, model.sampler);
+  diffusion::Sampler<float> sampler(denoiser, pool, sampler_config);
   physics::Scorer scorer;
   if (o.imitator) scorer.set_imitator(o.imitator);
   const motion::Skeleton skeleton = motion::make_skeleton(scorer.config().height_m);
   std::optional<diffusion::FootGuidance> guidance;
   diffusion::SampleOptions<float> sample_options{.record_latents = false};
   if (o.foot_guidance.weight > 0) {
-    guidance.emplace(skeleton, model.motion_normalizer, o.foot_guidance);
+    guidance.emplace(skeleton, model.normalizer, o.foot_guidance);
     sample_options.guide = [&guidance](int, const Matrix<float>& x0, Matrix<float>& dx0) {
       guidance->prediction_step(x0, dx0);
     };
@@ -144,16 +151,18 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
   };
   std::vector<motion::Motion> generated;
   for (const Item& item : items) {
-    const Matrix<float> features = wire::track_features(*item.track).middleRows(item.start, frames);
+    const Matrix<float> features = item.track->features.middleRows(item.start, frames);
     const diffusion::Chain<float> chain =
-        sampler.sample(model.params, wire::music_input(model, features), item.seed, sample_options);
+        sampler.sample(model.inference_params(), diffusion::music_input(model, features), item.seed,
+                       sample_options);
     motion::DecodedFrames decoded =
-        motion::decode(model.motion_normalizer.denormalize(chain.x0_hat.cast<double>().eval()),
+        motion::decode(model.normalizer.denormalize(chain.x0_hat.cast<double>().eval()),
                        30.0);  // as the actors score
     if (o.hold_contacts)
       diffusion::hold_contacts(decoded.motion, decoded.contacts, skeleton,
                                o.foot_guidance.contact_threshold);
-    auto score = scorer.score(decoded.motion, wire::window_beats(*item.track, item.start, frames));
+    auto score = scorer.score(decoded.motion,
+                              music::beats_in_window(item.track->beat_times_s, item.start, frames));
     if (!score) return std::unexpected(score.error());
     add("mean_r_imit", score->r_imit);
     add("mean_r_anti", score->r_anti);
@@ -162,19 +171,17 @@ Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
     for (const auto& [name, value] : score->metrics) add(name, value);
     generated.push_back(decoded.motion);
   }
-  metrics_store::EvaluationRecord record;
-  record.run_id = run_id;
-  record.version = version;
-  record.samples = static_cast<int64_t>(items.size());
-  for (const auto& [name, sum] : sums) record.metrics.emplace_back(name, sum.first / sum.second);
+  Evaluation evaluation;
+  evaluation.samples = static_cast<int64_t>(items.size());
+  for (const auto& [name, sum] : sums)
+    evaluation.metrics.emplace_back(name, sum.first / sum.second);
   if (ground_truth != nullptr) {
     std::vector<const motion::Motion*> set;
     for (const motion::Motion& m : generated) set.push_back(&m);
     if (auto d = distribution_against(set, *ground_truth); d)
-      for (const auto& metric : *d) record.metrics.push_back(metric);
+      for (const auto& metric : *d) evaluation.metrics.push_back(metric);
   }
-  record.finished_unix_s = wire::unix_now();
-  return record;
+  return evaluation;
 }
 
 }  // namespace dancerl::evaluator

@@ -2,21 +2,31 @@
 // The evaluator's fixed-seed evaluation of one weights version: every held-out (test)
 // track of the catalog, `windows_per_track` 5 s windows at fixed places with fixed seeds
 // (the same at every version), sampled with the version's weights, scored in MuJoCo, and
-// the full metric suite over the set. No DDS here: the evaluator role calls it.
+// the full metric suite over the set. Domain types only: no DDS (the evaluator role converts
+// the catalog and the weights, evaluation_wire.hpp) and no SQLite, so that a benchmark links
+// it without Fast DDS (library dancerl_evaluation).
 
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "core/diffusion/checkpoint.hpp"
 #include "core/diffusion/foot_guidance.hpp"
+#include "core/diffusion/sampler.hpp"
+#include "core/motion/motion.hpp"
 #include "core/nn/thread_pool.hpp"
 #include "core/physics/imitator.hpp"
-#include "idl/rl.h"
-#include "idl/wire/wire.hpp"
-#include "storage/metrics/records.hpp"
 
 namespace dancerl::evaluator {
+
+// A music track of the run's catalog (the catalog topic's Track, in domain types).
+struct EvaluationTrack {
+  std::string id;                    // "t17"
+  std::string split;                 // "train" or "test": only test tracks are evaluated
+  nn::Matrix<float> features;        // (frames x 35) raw music features (core/music)
+  std::vector<double> beat_times_s;  // the music's beats
+};
 
 struct EvaluationOptions {
   int windows_per_track = 4;
@@ -43,13 +53,21 @@ Result<GroundTruth> load_ground_truth(const std::string& corpus_dir);
 Result<std::vector<std::pair<std::string, double>>> distribution_against(
     const std::vector<const motion::Motion*>& motions, const GroundTruth& truth);
 
-// Metrics: mean_r_imit, mean_r_anti, mean_r_policy, fall_rate, mean of every per-sample
-// metric of the scorer under its own name (penetration_rate, pfc, bas, magnitude, ...),
-// div_k, div_g (and fid_k, fid_g) when ground truth is given.
-Result<metrics_store::EvaluationRecord> evaluate(const msg::Catalog& catalog,
-                                                 const wire::WireModel& model,
-                                                 const std::string& run_id, uint32_t version,
-                                                 const EvaluationOptions& options,
-                                                 const GroundTruth* ground_truth, nn::ThreadPool& pool);
+// One version's evaluation: the windows sampled and the metrics' means over them.
+struct Evaluation {
+  int64_t samples = 0;
+  std::vector<std::pair<std::string, double>> metrics;
+};
+
+// The evaluation of the model `model` (a weights-only checkpoint: its config, normalizers and
+// inference parameters) sampled with `sampler`. Metrics: mean_r_imit, mean_r_anti,
+// mean_r_policy, fall_rate, mean of every per-sample metric of the scorer under its own name
+// (penetration_rate, pfc, bas, magnitude, ...), div_k, div_g (and fid_k, fid_g) when ground
+// truth is given. Fails when no test track is one window long.
+Result<Evaluation> evaluate(const std::vector<EvaluationTrack>& tracks,
+                            const diffusion::Checkpoint& model,
+                            const diffusion::SamplerConfig& sampler,
+                            const EvaluationOptions& options, const GroundTruth* ground_truth,
+                            nn::ThreadPool& pool);
 
 }  // namespace dancerl::evaluator

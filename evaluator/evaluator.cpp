@@ -16,6 +16,7 @@
 #include "core/policy/policy_imitator.hpp"
 #include "evaluator/archive_writer.hpp"
 #include "evaluator/evaluation.hpp"
+#include "evaluator/evaluation_wire.hpp"
 #include "evaluator/intake.hpp"
 #include "evaluator/policy_archive.hpp"
 #include "idl/bus/bus.hpp"
@@ -39,12 +40,21 @@ class EvaluationWorker {
     if (thread_.joinable()) thread_.join();
   }
   bool busy() const { return busy_.load(); }
-  void start(msg::Catalog catalog, wire::WireModel model, std::string run, uint32_t version) {
+  // Evaluates version `version` of run `run`: the catalog's tracks and the weights' model,
+  // converted here (evaluation_wire.hpp), then evaluated on the worker thread.
+  void start(const msg::Catalog& catalog, wire::WireModel model, std::string run,
+             uint32_t version) {
     if (thread_.joinable()) thread_.join();
     busy_.store(true);
-    thread_ = std::thread([this, catalog = std::move(catalog), model = std::move(model),
+    const diffusion::SamplerConfig sampler = model.sampler;
+    thread_ = std::thread([this, tracks = evaluation_tracks(catalog),
+                           checkpoint = evaluation_checkpoint(std::move(model)), sampler,
                            run = std::move(run), version] {
-      auto r = evaluate(catalog, model, run, version, options_, truth_, pool_);
+      auto e = evaluate(tracks, checkpoint, sampler, options_, truth_, pool_);
+      Result<metrics_store::EvaluationRecord> r =
+          e ? Result<metrics_store::EvaluationRecord>(
+                  evaluation_record(std::move(*e), run, version, wire::unix_now()))
+            : std::unexpected(e.error());
       std::lock_guard lock(mutex_);
       result_ = std::move(r);
       busy_.store(false);

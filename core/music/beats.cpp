@@ -270,4 +270,13 @@ BeatTrack track_beats(std::span<const float> envelope, const BeatTrackerConfig& 
   return out;
 }
 
+std::vector<double> beats_in_window(std::span<const double> beat_times_s, long start_frame,
+                                    long frames, double fps) {
+  std::vector<double> out;
+  const double t0 = start_frame / fps, t1 = (start_frame + frames) / fps;
+  for (const double b : beat_times_s)
+    if (b >= t0 && b < t1) out.push_back(b - t0);
+  return out;
+}
+
 }  // namespace dancerl::music

@@ -44,4 +44,9 @@ double estimate_tempo(std::span<const float> envelope, const BeatTrackerConfig& 
 // Tempo and beats of an onset envelope (frames), e.g. onset_envelope() at 30 fps.
 BeatTrack track_beats(std::span<const float> envelope, const BeatTrackerConfig& config = {});
 
+// The beats inside frames [start_frame, start_frame + frames) at `fps`, in seconds from the
+// window's start (what the scorer's BAS takes for a window of a track).
+std::vector<double> beats_in_window(std::span<const double> beat_times_s, long start_frame,
+                                    long frames, double fps = 30.0);
+
 }  // namespace dancerl::music

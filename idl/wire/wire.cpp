@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "core/common/checksum.hpp"
+#include "core/music/beats.hpp"
 
 namespace dancerl::wire {
 
@@ -383,11 +384,7 @@ TrajectoryData read_accepted_sample(const msg::AcceptedSample& a) {
 }
 
 std::vector<double> window_beats(const msg::Track& track, long start, long frames) {
-  std::vector<double> out;
-  const double t0 = start / 30.0, t1 = (start + frames) / 30.0;
-  for (const double b : track.beat_times_s())
-    if (b >= t0 && b < t1) out.push_back(b - t0);
-  return out;
+  return music::beats_in_window(track.beat_times_s(), start, frames);
 }
 
 msg::Status make_status(const std::string& run_id, const std::string& role, uint64_t seq,

@@ -164,5 +164,18 @@ TEST(Tracker, PlacesBeatsOnImpulsesWithSubFramePrecision) {
   EXPECT_NEAR(track.tempo_bpm, 30.0 * 60 / 20.4, 0.1);
 }
 
+// The beats of frames [30, 90) at 30 fps are those in [1 s, 3 s), from the window's start:
+// the one at 1 s is in, the one at 3 s is out.
+TEST(BeatsInWindow, KeepsTheWindowsBeatsFromItsStart) {
+  const std::vector<double> beats = {0.5, 1.0, 1.75, 2.999, 3.0, 4.0};
+  const std::vector<double> got = beats_in_window(beats, 30, 60);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_DOUBLE_EQ(got[0], 0.0);
+  EXPECT_DOUBLE_EQ(got[1], 0.75);
+  EXPECT_NEAR(got[2], 1.999, 1e-12);
+  EXPECT_TRUE(beats_in_window(beats, 150, 30).empty());
+  EXPECT_EQ(beats_in_window(beats, 0, 30, 15.0).size(), 3u);  // [0, 2 s) at 15 fps
+}
+
 }  // namespace
 }  // namespace dancerl::music
