@@ -1,4 +1,4 @@
-dancerl_library(dancerl_cli SOURCES command.cpp DEPS CLI11::CLI11 dancerl_common)
+dancerl_library(dancerl_cli SOURCES command.cpp HEADERS command.hpp DEPS CLI11::CLI11 dancerl_common)
 # The roles' flags, declared once for their commands and for `launch local` (role_options.hpp).
 dancerl_library(dancerl_role_options SOURCES role_options.cpp
   DEPS dancerl_cli dancerl_actor dancerl_learner dancerl_evaluator)

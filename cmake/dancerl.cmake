@@ -8,14 +8,71 @@
 set(DANCERL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-missing-field-initializers
     -Wno-restrict)
 
-# dancerl_library(NAME SOURCES ... [DEPS ...] [PRIVATE_DEPS ...]): DEPS are what the
-# library's headers expose (linked PUBLIC: a user of the library gets them too),
+# Include paths. No target sees the whole source tree: each library has an include root of
+# its own, build/include/<library>/, that holds symbolic links to its folders (or to the
+# headers it names), so that "core/nn/gemm.hpp" resolves only in a target that links
+# dancerl_nn, directly or through a library that exposes it (DEPS: PUBLIC). Including a
+# header of a library the target does not link is "No such file or directory" at build time
+# (tests/layering builds such a target and expects that). The roots are made anew at every
+# configuration, so a folder that moves leaves no stale link behind (REMOVE_RECURSE removes
+# a link, never what it points to).
+set(DANCERL_INCLUDE_ROOT ${PROJECT_BINARY_DIR}/include)
+file(REMOVE_RECURSE ${DANCERL_INCLUDE_ROOT})
+
+# dancerl_link_into(ROOT PATHS...): ROOT/PATH is a symbolic link to the source tree's PATH,
+# for each PATH (a folder or a file, relative to the source tree).
+function(dancerl_link_into root)
+  foreach(path ${ARGN})
+    if(NOT EXISTS ${PROJECT_SOURCE_DIR}/${path})
+      message(FATAL_ERROR "dancerl_link_into: ${path} is not in the source tree")
+    endif()
+    get_filename_component(parent ${root}/${path} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${path} ${root}/${path} SYMBOLIC)
+  endforeach()
+endfunction()
+
+# The folders (relative to the source tree) of the sources SOURCES of the current
+# CMakeLists.txt's folder, in VAR; generated sources (in the build tree) have none.
+function(dancerl_source_folders var)
+  set(folders)
+  foreach(source ${ARGN})
+    get_filename_component(path ${source} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+    cmake_path(IS_PREFIX PROJECT_BINARY_DIR ${path} NORMALIZE generated)
+    cmake_path(IS_PREFIX PROJECT_SOURCE_DIR ${path} NORMALIZE ours)
+    if(ours AND NOT generated)
+      get_filename_component(folder ${path} DIRECTORY)
+      file(RELATIVE_PATH folder ${PROJECT_SOURCE_DIR} ${folder})
+      list(APPEND folders ${folder})
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES folders)
+  set(${var} ${folders} PARENT_SCOPE)
+endfunction()
+
+# The paths PATHS of the current CMakeLists.txt's folder relative to the source tree, in VAR.
+function(dancerl_here var)
+  file(RELATIVE_PATH here ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  list(TRANSFORM ARGN PREPEND ${here}/ OUTPUT_VARIABLE paths)
+  set(${var} ${paths} PARENT_SCOPE)
+endfunction()
+
+# dancerl_library(NAME SOURCES ... [HEADERS ...] [DEPS ...] [PRIVATE_DEPS ...]): DEPS are
+# what the library's headers expose (linked PUBLIC: a user of the library gets them too),
 # PRIVATE_DEPS what only its sources use (a user links them, being static, but does not
-# compile against them).
+# compile against them). Its include root links the folders of its sources, or, with
+# HEADERS (relative to the current folder), those headers alone: when a folder holds more
+# than one library, the ones beneath the others name their headers.
 function(dancerl_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  if(ARG_HEADERS)
+    dancerl_here(exposed ${ARG_HEADERS})
+  else()
+    dancerl_source_folders(exposed ${ARG_SOURCES})
+  endif()
+  dancerl_link_into(${DANCERL_INCLUDE_ROOT}/${name} ${exposed})
+  target_include_directories(${name} PUBLIC ${DANCERL_INCLUDE_ROOT}/${name})
   target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
   if(ARG_PRIVATE_DEPS)
@@ -23,13 +80,30 @@ function(dancerl_library name)
   endif()
 endfunction()
 
+# dancerl_headers(NAME HEADERS ... [DEPS ...]): a header-only library (INTERFACE): the
+# headers HEADERS of the current folder on the include path of what links it, with DEPS.
+# For a header that a lower layer fills without linking the folder's library.
+function(dancerl_headers name)
+  cmake_parse_arguments(ARG "" "" "HEADERS;DEPS" ${ARGN})
+  add_library(${name} INTERFACE)
+  dancerl_here(exposed ${ARG_HEADERS})
+  dancerl_link_into(${DANCERL_INCLUDE_ROOT}/${name} ${exposed})
+  target_include_directories(${name} INTERFACE ${DANCERL_INCLUDE_ROOT}/${name})
+  target_link_libraries(${name} INTERFACE ${ARG_DEPS})
+endfunction()
+
+# The tests see tests/ (their helpers, "tests/support/...") and the benchmarks bench/ and
+# tests/; of the code, only what they link.
+dancerl_link_into(${DANCERL_INCLUDE_ROOT}/dancerl_tests tests)
+dancerl_link_into(${DANCERL_INCLUDE_ROOT}/dancerl_benches bench tests)
+
 # dancerl_test(NAME SOURCES ... [DEPS ...] [PROPERTIES ...]): one GoogleTest binary
 # registered with ctest; PROPERTIES (e.g. LABELS cluster TIMEOUT 120) go to every test of it.
 # Tests are discovered when ctest runs, so building never executes a test binary.
 function(dancerl_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${DANCERL_INCLUDE_ROOT}/dancerl_tests)
   target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -44,7 +118,7 @@ endfunction()
 function(dancerl_bench name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${DANCERL_INCLUDE_ROOT}/dancerl_benches)
   target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
 endfunction()

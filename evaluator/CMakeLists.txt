@@ -4,6 +4,7 @@
 # that a benchmark can link it without the bus (tests/evaluator checks its link closure).
 dancerl_library(dancerl_evaluation
   SOURCES evaluation.cpp
+  HEADERS evaluation.hpp
   DEPS dancerl_physics dancerl_diffusion dancerl_motion dancerl_nn
   PRIVATE_DEPS dancerl_metrics dancerl_music dancerl_corpus)
 # The role: the topics, the archive, the conversions at its shell (evaluation_wire.hpp).

@@ -38,7 +38,7 @@ dancerl_library(dancerl_bus
   DEPS dancerl_idl_types dancerl_common OpenSSL::Crypto)
 
 # Between the messages and the core types: checksums, conversions, receivers' checks.
-dancerl_library(dancerl_wire SOURCES wire/wire.cpp DEPS dancerl_idl_types dancerl_diffusion dancerl_common
+dancerl_library(dancerl_wire SOURCES wire/wire.cpp HEADERS wire/wire.hpp DEPS dancerl_idl_types dancerl_diffusion dancerl_common
   PRIVATE_DEPS dancerl_music)
 
 # The policy job's messages and core/policy's types.

@@ -2,7 +2,7 @@
 # windows and the reference clips (synthesis/ makes the embedded corpus).
 dancerl_library(dancerl_corpus
   SOURCES corpus/manifest.cpp corpus/dataset.cpp corpus/references.cpp
-  DEPS dancerl_motion dancerl_music dancerl_common Eigen3::Eigen
+  DEPS dancerl_motion dancerl_music dancerl_common dancerl_policy_references Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 add_subdirectory(interchange)
 # storage/metrics/: the evaluator's SQLite archive (MetricsStore) and its queries; no OpenCV
