@@ -1,7 +1,7 @@
-dancerl_library(dancerl_cli SOURCES command.cpp DEPS CLI11::CLI11 dancerl_common)
+dancerl_library(dancerl_cli SOURCES command.cpp HEADERS command.hpp DEPS CLI11::CLI11 dancerl_common)
 # What `launch local` does with its children, for either job, and the archive's check at the
 # end (launch_children.hpp).
-dancerl_library(dancerl_launch SOURCES launch_children.cpp
+dancerl_library(dancerl_launch SOURCES launch_children.cpp HEADERS launch_children.hpp
   DEPS dancerl_cli dancerl_bus dancerl_metrics_store)
 # The roles' flags, declared once for their commands and for `launch local` (role_options.hpp).
 dancerl_library(dancerl_role_options SOURCES role_options.cpp
