@@ -18,7 +18,7 @@
 #include "core/common/error.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/rlPubSubTypes.h"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::cli {
 

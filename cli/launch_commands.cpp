@@ -43,7 +43,7 @@
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
 #include "learner/style_prior.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 extern char** environ;
 

@@ -34,7 +34,7 @@
 #include "idl/bus/security.hpp"
 #include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 extern char** environ;
 

@@ -16,7 +16,7 @@
 
 #include "cli/command.hpp"
 #include "plot/plot.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::cli {
 namespace {

@@ -14,9 +14,9 @@
 #include "cli/security_options.hpp"
 #include "idl/wire/wire.hpp"
 #include "monitor/listener.hpp"
-#include "monitor/render.hpp"
 #include "monitor/snapshot.hpp"
 #include "monitor/topics.hpp"
+#include "monitor/view.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -64,14 +64,14 @@ int run_monitor(const MonitorOptions& o) {
   const bool tty = isatty(STDOUT_FILENO) == 1;
   auto show = [&](double now_s) {
     const monitor::Snapshot snap = tracker.snapshot(now_s);
-    const monitor::RenderHeader header{.domain = o.domain, .listened_s = now_s - started_s};
+    const monitor::ViewHeader header{.domain = o.domain, .listened_s = now_s - started_s};
     if (o.json) {
       print(monitor::to_json(snap, header).dump() + "\n");
     } else if (o.once || !tty) {
-      print(monitor::render_text(snap, header) + (o.once ? "" : "\n"));
+      print(monitor::view_text(snap, header) + (o.once ? "" : "\n"));
     } else {
       // Home, the view, then clear whatever an older, longer view left below it.
-      print("\x1b[H" + monitor::render_text(snap, header) + "\x1b[J");
+      print("\x1b[H" + monitor::view_text(snap, header) + "\x1b[J");
     }
   };
 

@@ -13,7 +13,7 @@
 #include "dashboard/page.hpp"
 #include "dashboard/svg.hpp"
 #include "monitor/listener.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::dashboard {
 namespace {

@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::evaluator {
 

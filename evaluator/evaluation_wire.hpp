@@ -10,7 +10,7 @@
 #include "evaluator/evaluation.hpp"
 #include "idl/rl.h"
 #include "idl/wire/wire.hpp"
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 
 namespace dancerl::evaluator {
 

@@ -23,7 +23,7 @@
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
 #include "idl/wire/wire.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::evaluator {
 

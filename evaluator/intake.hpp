@@ -17,7 +17,7 @@
 #include "idl/rl.h"
 #include "idl/status.h"
 #include "idl/wire/wire.hpp"
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 
 namespace dancerl::evaluator {
 

@@ -30,7 +30,7 @@
 #include "evaluator/archive_writer.hpp"
 #include "idl/bus/bus.hpp"
 #include "idl/policyPubSubTypes.h"
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 
 namespace dancerl::evaluator {
 

@@ -4,7 +4,7 @@
 // rollouts the update used, one AcceptedSample per task, so the evaluator archives exactly
 // the learner's rollouts, once, whatever it saw of the rollouts topic.
 //
-// A rollout as an archived sample (storage/metrics samples table): task_id, actor_id, seed
+// A rollout as an archived sample (storage/metrics_store samples table): task_id, actor_id, seed
 // as they are; track_id "" and start_frame 0 (a rollout spans episodes of many clips);
 // r_imit the mean r_G per step (eq. 5 per frame + eq. 1's residual term), r_anti the mean r_S
 // (AMP's style reward; 0 without a discriminator), r_policy the mean r = w_G r_G + w_S r_S;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::metrics_store {
 

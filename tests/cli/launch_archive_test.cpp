@@ -12,7 +12,7 @@
 #include <string>
 
 #include "cli/launch_children.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::cli {
 namespace {

@@ -8,7 +8,7 @@
 #include <sstream>
 #include <thread>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/support/run_command.hpp"
 
 namespace dancerl::testing {

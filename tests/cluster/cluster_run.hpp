@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 #include "tests/cluster/netns.hpp"
 
 namespace dancerl::testing {

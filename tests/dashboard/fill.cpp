@@ -1,6 +1,6 @@
 #include "tests/dashboard/fill.hpp"
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::dashboard::testing {
 

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/integration/tiny_run.hpp"
 
 namespace dancerl {

@@ -21,7 +21,7 @@
 #include <string>
 #include <thread>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/support/run_command.hpp"
 #include "tests/support/text_file.hpp"
 

@@ -13,7 +13,7 @@
 #include <set>
 #include <string>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/integration/tiny_run.hpp"
 
 namespace dancerl {

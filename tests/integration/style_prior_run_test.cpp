@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/control/dance_prior.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/integration/tiny_run.hpp"
 
 namespace dancerl {

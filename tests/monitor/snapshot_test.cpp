@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "monitor/render.hpp"
+#include "monitor/view.hpp"
 
 namespace dancerl::monitor {
 namespace {
@@ -217,7 +217,7 @@ TEST(Snapshot, ASecondLearnerUnderARunIdIsAConflict) {
   ASSERT_EQ(s.conflicts.size(), 1u);
   EXPECT_EQ(s.conflicts.at("r1"), (std::vector<uint64_t>{0xaa, 0xbb}));
   EXPECT_EQ(s.conflicts_refused, 3);
-  const std::string text = render_text(s, {.domain = 211, .listened_s = 1.0});
+  const std::string text = view_text(s, {.domain = 211, .listened_s = 1.0});
   EXPECT_NE(
       text.find(
           "CONFLICT: run r1: a second learner publishes under its id (learners seen: "
@@ -244,7 +244,7 @@ TEST(Render, JsonHasEveryFigureAndNullForUnknownRates) {
   EXPECT_EQ(j["learners"][0]["needed"], 4);
   EXPECT_DOUBLE_EQ(j["topics"][0]["bytes_per_s"].get<double>(), 60.0);  // 120 B over 2 s
   EXPECT_EQ(j["invalid"]["seen"], 0);
-  const std::string text = render_text(t.snapshot(102.0), {.domain = 211, .listened_s = 2.0});
+  const std::string text = view_text(t.snapshot(102.0), {.domain = 211, .listened_s = 2.0});
   EXPECT_NE(text.find("1 of 4 samples"), std::string::npos) << text;
   EXPECT_NE(text.find("a:9"), std::string::npos) << text;
   EXPECT_EQ(text.find('\x1b'), std::string::npos) << "no terminal codes in the plain text";

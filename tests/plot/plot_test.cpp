@@ -7,7 +7,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tests/storage/metrics/fixtures.hpp"
+#include "tests/storage/metrics_store/fixtures.hpp"
 
 namespace dancerl::metrics_store {
 namespace {

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <set>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/support/run_command.hpp"
 #include "tests/support/text_file.hpp"
 

@@ -15,7 +15,7 @@
 #include <fstream>
 #include <string>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/slurm/slurm_cluster.hpp"
 #include "tests/slurm/slurm_jobs.hpp"
 #include "tests/support/run_command.hpp"

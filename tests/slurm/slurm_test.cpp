@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 #include "tests/slurm/slurm_cluster.hpp"
 #include "tests/slurm/slurm_jobs.hpp"
 #include "tests/support/run_command.hpp"

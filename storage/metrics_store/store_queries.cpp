@@ -5,7 +5,7 @@
 #include <bit>
 #include <map>
 
-#include "storage/metrics/store_impl.hpp"
+#include "storage/metrics_store/store_impl.hpp"
 
 namespace dancerl::metrics_store {
 namespace {

@@ -1,5 +1,5 @@
 #pragma once
-// A thin layer over the SQLite C API for MetricsStore (private to storage/metrics/): one
+// A thin layer over the SQLite C API for MetricsStore (private to storage/metrics_store/): one
 // connection with a cache of prepared statements, a query that binds and steps one of
 // them, and transactions. Every failure becomes an Error naming the database file and
 // SQLite's own message ("database is locked", "file is not a database", ...).

@@ -1,6 +1,6 @@
 #pragma once
 // What the evaluator archives: plain records, filled from the DDS messages by the evaluator
-// role and written by MetricsStore (storage/metrics/store.hpp). No DDS or SQLite type here.
+// role and written by MetricsStore (storage/metrics_store/store.hpp). No DDS or SQLite type here.
 
 #include <cstdint>
 #include <string>

@@ -1,4 +1,4 @@
-#include "storage/metrics/sqlite.hpp"
+#include "storage/metrics_store/sqlite.hpp"
 
 #include <cmath>
 #include <exception>

@@ -2,7 +2,7 @@
 // MetricsStore: the evaluator's SQLite archive of runs, samples, iterations, evaluations
 // and the processes seen, and the queries that `dancerl query` / `dancerl plot` print.
 // The schema (MLflow's runs / params / metrics layout plus samples and actors tables) is
-// documented in storage/metrics/README.md; it is readable with the sqlite3 shell.
+// documented in storage/metrics_store/README.md; it is readable with the sqlite3 shell.
 //
 // Writes are transactions (a failed call leaves nothing behind) and are idempotent on the
 // unique keys of records.hpp, so a replayed DDS message never makes a second row. The file
@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 
 namespace dancerl::metrics_store {
 

@@ -1,4 +1,4 @@
-#include "monitor/render.hpp"
+#include "monitor/view.hpp"
 
 #include <cstdio>
 #include <ctime>
@@ -44,7 +44,7 @@ std::string human_bytes(double bytes) {
   return u == 0 ? format("%.0f B", bytes) : format("%.1f %s", bytes, units[u]);
 }
 
-std::string render_text(const Snapshot& s, const RenderHeader& h) {
+std::string view_text(const Snapshot& s, const ViewHeader& h) {
   std::ostringstream out;
   std::map<std::string, int> roles;
   for (const ParticipantView& p : s.participants) ++roles[p.role];
@@ -124,7 +124,7 @@ std::string render_text(const Snapshot& s, const RenderHeader& h) {
   return out.str();
 }
 
-nlohmann::json to_json(const Snapshot& s, const RenderHeader& h) {
+nlohmann::json to_json(const Snapshot& s, const ViewHeader& h) {
   using nlohmann::json;
   json j;
   j["time_unix_s"] = s.time_unix_s;

@@ -8,9 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "storage/metrics_store/store.hpp"
+#include "tests/storage/metrics_store/fixtures.hpp"
 #include "tests/support/run_command.hpp"
-#include "storage/metrics/store.hpp"
-#include "tests/storage/metrics/fixtures.hpp"
 
 namespace dancerl::metrics_store {
 namespace {

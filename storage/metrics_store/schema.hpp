@@ -1,6 +1,6 @@
 #pragma once
 // The SQL schema of the metrics database, version kSchemaVersion (store.hpp). Documented,
-// table by table, in storage/metrics/README.md: change both together, and bump the version.
+// table by table, in storage/metrics_store/README.md: change both together, and bump the version.
 
 namespace dancerl::metrics_store {
 

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <set>
 
-#include "storage/metrics/schema.hpp"
-#include "storage/metrics/store_impl.hpp"
+#include "storage/metrics_store/schema.hpp"
+#include "storage/metrics_store/store_impl.hpp"
 
 namespace dancerl::metrics_store {
 namespace {

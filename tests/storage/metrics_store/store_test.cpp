@@ -1,6 +1,6 @@
 // MetricsStore: opening, the schema checks, round trips of every record, replays that
 // must not add rows, a reader beside the writer (WAL), and locked or corrupt files.
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/store.hpp"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -10,7 +10,7 @@
 #include <fstream>
 #include <thread>
 
-#include "tests/storage/metrics/fixtures.hpp"
+#include "tests/storage/metrics_store/fixtures.hpp"
 
 namespace dancerl::metrics_store {
 namespace {

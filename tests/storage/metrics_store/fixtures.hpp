@@ -1,5 +1,5 @@
 #pragma once
-// Records and temporary database files for the tests of storage/metrics.
+// Records and temporary database files for the tests of storage/metrics_store.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "storage/metrics/records.hpp"
+#include "storage/metrics_store/records.hpp"
 
 namespace dancerl::metrics_store::testing {
 

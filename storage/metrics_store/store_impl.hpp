@@ -3,8 +3,8 @@
 
 #include <memory>
 
-#include "storage/metrics/sqlite.hpp"
-#include "storage/metrics/store.hpp"
+#include "storage/metrics_store/sqlite.hpp"
+#include "storage/metrics_store/store.hpp"
 
 namespace dancerl::metrics_store {
 

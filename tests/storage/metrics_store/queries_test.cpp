@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "storage/metrics/store.hpp"
-#include "tests/storage/metrics/fixtures.hpp"
+#include "storage/metrics_store/store.hpp"
+#include "tests/storage/metrics_store/fixtures.hpp"
 
 namespace dancerl::metrics_store {
 namespace {
