@@ -41,7 +41,7 @@ class StylePriorRun : public ::testing::Test {
         "launch local --actors 2 --samples-per-iter 4 --samples-per-track 2 --ddim-steps 8 "
         "--eval-every 0 --eval-windows 1 --learner-threads 1 --base " +
         (dir_ / "tiny.ckpt").string() + " --corpus " + (dir_ / "corpus").string() + " --domain " +
-        std::to_string(200 + getpid() % 30) + " " + options;
+        std::to_string(20 + getpid() % 30) + " " + options;
     const fs::path cwd = fs::current_path();
     fs::current_path(dir_);
     const auto r = run_dancerl(cmd);

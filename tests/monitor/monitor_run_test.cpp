@@ -99,7 +99,7 @@ TEST(MonitorRun, SeesALearnerAndAnActorWithSaneFigures) {
       " --preset tiny --steps 2 --warmup 1 --validation-windows 0 --threads 1");
   ASSERT_EQ(base.exit_code, 0) << base.output;
 
-  const std::string domain = std::to_string(210 + getpid() % 6);
+  const std::string domain = std::to_string(210 + getpid() % 3);
   const std::string exe = testing::dancerl_exe();
   // clang-format off
   const pid_t learner = spawn({exe, "learner", "--base", (dir / "tiny.ckpt").string(), "--run", "mon",
@@ -219,7 +219,7 @@ TEST(MonitorRun, SeesThePolicyJobsTopics) {
       run_dancerl("corpus make --out " + (dir / "corpus").string() + " --tracks 5 --dancers 1")
           .exit_code,
       0);
-  const std::string domain = std::to_string(210 + (getpid() + 3) % 6);
+  const std::string domain = std::to_string(213 + getpid() % 3);
   const std::string exe = testing::dancerl_exe();
   // clang-format off
   const pid_t learner = spawn({exe, "policy-learner", "--run", "pmon", "--corpus", (dir / "corpus").string(),
