@@ -37,6 +37,7 @@ struct SlurmOptions {
   int ddim_steps = 50;
   double lr = 1e-5;
   double style_weight = 0;  // the learner's --style-weight (0: no dance prior)
+  std::string style_prior;  // the learner's --style-prior (a dance prior file to start from)
   uint64_t seed = 1;
   int learner_threads = 2;
   int actor_threads = 1;

@@ -34,6 +34,7 @@
 #include "idl/bus/security.hpp"
 #include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
+#include "learner/style_prior.hpp"
 #include "storage/metrics_store/store.hpp"
 
 extern char** environ;
@@ -294,6 +295,15 @@ Result<Job> plan_job(SlurmOptions o) {
   } else if (!o.is_policy() && !fs::is_regular_file(o.base)) {
     return fail_file(o.base, "not found (the base model comes from `dancerl pretrain`)");
   }
+  if (!o.is_policy()) {  // the dance prior's weight and file, before anything is submitted
+    if (auto ok = learner::check_style_weight(o.style_weight, o.style_prior); !ok)
+      return fail("launch slurm: " + ok.error().message);
+    if (!o.style_prior.empty()) {
+      o.style_prior = absolute(o.style_prior);
+      if (auto ok = learner::check_style_prior_file(o.style_prior); !ok)
+        return fail("launch slurm: " + ok.error().message);
+    }
+  }
   if (!o.secure.empty()) {
     o.secure = absolute(o.secure);
     for (const char* identity : {"learner", "evaluator", "actor"})
@@ -459,6 +469,9 @@ void add_launch_slurm_command(CLI::App* launch) {
              "Weight of AMP's style reward: the learner's dance-prior weight (fine-tuning, "
              "0: off) or --job policy: w_S (w_G = 1 - w_S; 0.5 unless given)")
           ->check(CLI::Range(0.0, learner::kMaxStyleWeight));
+  cmd->add_option("--style-prior", o->style_prior,
+                  "A dance prior file (runs/RUN/style.prior) the learner starts from, with "
+                  "--style-weight (fine-tuning)");
   cmd->add_option("--seed", o->seed, "Learner's seed")->capture_default_str();
   cmd->add_option("--learner-threads", o->learner_threads, "Learner threads")
       ->capture_default_str();

@@ -49,6 +49,7 @@ std::vector<std::string> learner_options(const SlurmOptions& o) {
                                    "1"};
   if (o.style_weight != 0)
     args.insert(args.end(), {"--style-weight", shortest_number(o.style_weight)});
+  if (!o.style_prior.empty()) args.insert(args.end(), {"--style-prior", o.style_prior});
   return args;
 }
 

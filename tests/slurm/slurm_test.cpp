@@ -355,7 +355,9 @@ TEST(Slurm, DryRunPrintsTheScriptAndBadOptionsAreRefusedBeforeSubmitting) {
         Bad{{{"--time", "45:00"}}, "--time 45:00 is above partition 'dltest''s limit of 1800 s"},
         Bad{{{"--time", "1:00-5"}}, "--time '1:00-5' is not a Slurm time limit"},
         Bad{{{"--nodes", "2"}}, "partition 'dltest' has 1 nodes"},
-        Bad{{{"--actors-per-node", "3"}}, "need more than the 2 CPUs"}}) {
+        Bad{{{"--actors-per-node", "3"}}, "need more than the 2 CPUs"},
+        Bad{{{"--style-prior", "style.prior"}}, "--style-prior starts the dance prior of a"},
+        Bad{{{"--style-weight", "0.5"}, {"--style-prior", "nosuch.prior"}}, "nosuch.prior"}}) {
     const auto r =
         testing::run_dancerl_split(launch_args(cluster, a, "bad", bad.change), cluster.dir());
     EXPECT_EQ(r.exit_code, 1) << bad.says;
