@@ -1,11 +1,11 @@
 #include "core/policy/policy_imitator.hpp"
 
-#include <cmath>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include "core/common/checksum.hpp"
+#include "core/control/mlp.hpp"
 #include "core/control/rng.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/tracking_env.hpp"
@@ -43,25 +43,15 @@ class SingleRowMean {
 
   // (A) the mean action of the normalized observation x (O).
   Vector operator()(nn::ParamsView<float> params, const Vector& x) const {
-    Vector h = x;
+    Matrix<float> h = x, z;  // (width x 1)
     for (size_t k = 0; k < weights_.size(); ++k) {
       const auto w = nn::view(params, weights_[k]);
       const auto b = nn::row_view(params, biases_[k]);
-      Vector z = w * h + b.transpose();
-      if (k + 1 < weights_.size()) {
-        switch (activation_) {
-          case control::MlpActivation::relu:
-            z = z.cwiseMax(0.0f);
-            break;
-          case control::MlpActivation::elu:
-            z = z.unaryExpr([](float v) { return v > 0 ? v : std::expm1(v); });
-            break;
-          case control::MlpActivation::tanh:
-            z = z.array().tanh().matrix();
-            break;
-        }
-      }
-      h = std::move(z);
+      z = w * h + b.transpose();
+      if (k + 1 < weights_.size())
+        control::activation_apply(activation_, z, h);  // the network's own hidden activation
+      else
+        h = std::move(z);
     }
     return h;
   }
