@@ -317,12 +317,8 @@ void add_launch_commands(CLI::App& app) {
   add_policy_launch_options(local, *policy);
   on_run(local, [o, job, policy, style] {
     if (*job != "policy") return run_local(*o);
-    if (style->count() > 0) {
-      if (!(o->learner.style_weight >= 0 && o->learner.style_weight <= 1))
-        return report(
-            Error{"launch: --job policy: --style-weight (AMP's w_S) must be within [0, 1]"});
-      policy->style_weight = o->learner.style_weight;
-    }
+    if (auto ok = take_policy_style_weight(*style, o->learner.style_weight, *policy, "launch"); !ok)
+      return report(ok.error());
     return run_local_policy(policy_launch(*o, *policy));
   });
   add_launch_cluster_command(launch);

@@ -7,11 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "core/common/error.hpp"
 #include "idl/bus/security.hpp"
 
 namespace CLI {
 class App;
-}
+class Option;
+}  // namespace CLI
 
 namespace dancerl::cli {
 
@@ -40,8 +42,13 @@ struct PolicyLaunchOptions {
 };
 
 // The policy job's own flags on `local` (--rollouts, --steps, --episode-steps,
-// --checkpoint-every, --style-weight, --policy-lr, --tiny, --no-amp).
+// --checkpoint-every, --policy-lr, --tiny, --no-amp).
 void add_policy_launch_options(CLI::App* local, PolicyLaunchOptions& options);
+// A launch's --style-weight serves both jobs: the fine-tuning's dance-prior weight, or with
+// --job policy, when given (`style` counted it), AMP's w_S (`weight`, within [0, 1]; the
+// options keep their 0.5 otherwise). The error names `command`.
+Status take_policy_style_weight(const CLI::Option& style, double weight,
+                                PolicyLaunchOptions& options, const std::string& command);
 // The policy learner's training flags (--rollouts ... --seed, --tiny, --no-amp), which
 // `launch local` and `launch slurm` pass alike.
 std::vector<std::string> policy_training_args(const PolicyLaunchOptions& options);

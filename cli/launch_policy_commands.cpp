@@ -141,17 +141,20 @@ void add_policy_launch_options(CLI::App* local, PolicyLaunchOptions& o) {
                    "--job policy: iterations between state saves")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  // `launch local` declares --style-weight for both jobs (the fine-tuning's dance prior) and
-  // passes it on (launch_commands.cpp); a command without it gets the policy job's own.
-  if (local->get_option_no_throw("--style-weight") == nullptr)
-    local->add_option("--style-weight", o.style_weight, "--job policy: AMP's w_S (w_G = 1 - w_S)")
-        ->check(CLI::Range(0.0, 1.0))
-        ->capture_default_str();
   local->add_option("--policy-lr", o.lr, "--job policy: the policy's Adam learning rate")
       ->check(CLI::Range(1e-8, 1e-1))
       ->capture_default_str();
   local->add_flag("--tiny", o.tiny, "--job policy: tiny networks (for tests)");
   local->add_flag("--no-amp", o.no_amp, "--job policy: PPO on the imitation reward alone");
+}
+
+Status take_policy_style_weight(const CLI::Option& style, double weight, PolicyLaunchOptions& o,
+                                const std::string& command) {
+  if (style.count() == 0) return {};
+  if (!(weight >= 0 && weight <= 1))
+    return fail(command + ": --job policy: --style-weight (AMP's w_S) must be within [0, 1]");
+  o.style_weight = weight;
+  return {};
 }
 
 int run_local_policy(PolicyLaunchOptions o) {

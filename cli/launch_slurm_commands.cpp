@@ -489,11 +489,10 @@ void add_launch_slurm_command(CLI::App* launch) {
                   "file system");
   add_policy_launch_options(cmd, o->policy);
   on_run(cmd, [o, style] {
-    if (o->is_policy() && style->count() > 0) {
-      if (!(o->style_weight >= 0 && o->style_weight <= 1))
-        return report(
-            Error{"launch slurm: --job policy: --style-weight (AMP's w_S) must be within [0, 1]"});
-      o->policy.style_weight = o->style_weight;
+    if (o->is_policy()) {
+      if (auto ok = take_policy_style_weight(*style, o->style_weight, o->policy, "launch slurm");
+          !ok)
+        return report(ok.error());
       o->style_weight = 0;  // not the fine-tuning learner's dance prior
     }
     return run_slurm(*o);
