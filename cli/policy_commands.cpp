@@ -24,8 +24,8 @@
 #include "core/policy/evaluation.hpp"
 #include "core/policy/policy_imitator.hpp"
 #include "core/policy/serial_trainer.hpp"
-#include "storage/corpus/references.hpp"
 #include "plot/plot.hpp"
+#include "storage/corpus/references.hpp"
 
 namespace dancerl::cli {
 namespace {
@@ -57,7 +57,8 @@ struct TrainArgs {
   bool no_amp = false;
   bool no_root_pd = false;
   bool tiny = false;
-  std::string init;  // a policy file whose weights and normalizer a new run starts from
+  std::string init;       // a policy file whose weights and normalizer a new run starts from
+  double physics_hz = 0;  // 0: the environment's default for a new run, the state's on --resume
 };
 
 struct Corpora {
@@ -100,13 +101,18 @@ std::string progress_detail(const policy::IterationStats& s, double steps_per_s)
 }
 
 // A new run's state, or the saved one with --resume (checked against the environment).
+// On --resume the physics rate is the state's (a run keeps its dynamics; another rate is a new
+// run with --init).
 Result<control::TrainingState> start_state(const TrainArgs& args, const std::string& state_path,
-                                           const physics::TrackingEnvConfig& env_config,
+                                           physics::TrackingEnvConfig& env_config,
                                            const policy::ReferenceSet& train,
                                            const Matrix<float>& real) {
   if (args.resume) {
     auto state = control::load_training_state(state_path);
     if (!state) return state;
+    if (auto s = policy::take_state_physics_rate(*state, args.physics_hz, env_config, state_path);
+        !s)
+      return std::unexpected(s.error());
     if (auto s = policy::check_state_environment(*state, env_config, train.height_m, state_path);
         !s)
       return std::unexpected(s.error());
@@ -135,6 +141,7 @@ int run_train(const TrainArgs& args) {
   if (!real) return report(real.error());
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = !args.no_root_pd;
+  if (args.physics_hz > 0) env_config.physics_hz = args.physics_hz;
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});
@@ -164,9 +171,10 @@ int run_train(const TrainArgs& args) {
   const int64_t first = state->iteration;
   std::printf(
       "policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
-      "iteration %lld -> %d, %d x %d steps per iteration\n",
+      "iteration %lld -> %d, %d x %d steps per iteration, %g Hz physics\n",
       corpora->train.size(), static_cast<long long>(real->rows()), corpora->held_out.size(),
-      static_cast<long long>(first), args.iterations, args.rollouts, args.steps);
+      static_cast<long long>(first), args.iterations, args.rollouts, args.steps,
+      env_config.physics_hz);
   std::fflush(stdout);
   Progress progress("policy", static_cast<size_t>(std::max<int64_t>(1, args.iterations - first)),
                     0.0);
@@ -394,6 +402,10 @@ void add_policy_commands(CLI::App& app) {
                   "PPO on the imitation reward alone (no discriminator)");
   train->add_flag("--tiny", train_args->tiny,
                   "tiny networks and minibatches (tests; as policy-learner --tiny)");
+  train
+      ->add_option("--physics-hz", train_args->physics_hz,
+                   "physics rate of a new run (default 120; --resume keeps the run's)")
+      ->check(CLI::Range(50.0, 2000.0));
   train->add_flag(
       "--no-root-pd", train_args->no_root_pd,
       "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");

@@ -45,6 +45,9 @@ void add_policy_learner_commands(CLI::App& app) {
   cmd->add_flag("--no-amp", [o](int64_t) { o->amp = false; }, "PPO on the imitation reward alone (no discriminator)");
   cmd->add_flag("--no-root-pd", [o](int64_t) { o->root_pd = false; },
                 "The pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
+  cmd->add_option("--physics-hz", o->physics_hz,
+                  "Physics rate of a new run (default 120; --resume keeps the run's)")
+      ->check(CLI::Range(50.0, 2000.0));
   cmd->add_flag("--tiny", o->tiny, "Tiny networks (for tests)");
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of a new run")->capture_default_str();

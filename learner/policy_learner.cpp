@@ -42,7 +42,7 @@ policy::NetworkConfig networks_of(const PolicyLearnerOptions& o) {
 
 // The run's state: a new one, or the saved one (its run and environment checked).
 Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const std::string& path,
-                                           const physics::TrackingEnvConfig& env_config,
+                                           physics::TrackingEnvConfig& env_config,
                                            const policy::ReferenceSet& clips,
                                            const Matrix<float>& real) {
   if (o.resume) {
@@ -51,6 +51,8 @@ Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const 
     const policy::RunInfo info = policy::run_info_from_bytes(state->extra);
     if (info.run_id != o.run)
       return fail_file(path, "belongs to run '" + info.run_id + "', not '" + o.run + "'");
+    if (auto s = policy::take_state_physics_rate(*state, o.physics_hz, env_config, path); !s)
+      return std::unexpected(s.error());
     if (auto s = policy::check_state_environment(*state, env_config, clips.height_m, path); !s)
       return std::unexpected(s.error());
     return state;
@@ -277,6 +279,7 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
   if (!real) return std::unexpected(real.error());
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = o.root_pd;
+  if (o.physics_hz > 0) env_config.physics_hz = o.physics_hz;
   auto state = start_state(o, state_path, env_config, *clips, *real);
   if (!state) return std::unexpected(state.error());
   std::error_code ec;
@@ -306,6 +309,7 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
       {"lr", o.learning_rate},
       {"style_weight", trainer.style_weight},
       {"root_pd", o.root_pd ? 1.0 : 0.0},
+      {"physics_hz", env_config.physics_hz},
       {"seed", static_cast<double>(state->rng.seed)}};
   PolicyLearnerReport report;
   while ((o.iterations == 0 || state->iteration < o.iterations) && !stop.load()) {

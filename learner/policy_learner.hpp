@@ -37,9 +37,11 @@ struct PolicyLearnerOptions {
   int checkpoint_every = 5;
   double style_weight = 0.5;  // AMP's w_S (w_G = 1 - w_S)
   double learning_rate = 5e-5;
-  bool amp = true;        // false: no discriminator, r = r_G
-  bool root_pd = true;    // the environment's root PD prior (TrackingEnvConfig::root_pd)
-  bool tiny = false;      // tiny networks (tests): hidden layers of 32, 16 for the discriminator
+  bool amp = true;      // false: no discriminator, r = r_G
+  bool root_pd = true;  // the environment's root PD prior (TrackingEnvConfig::root_pd)
+  // Physics rate of a new run (0: the environment's 120 Hz); --resume keeps the state's.
+  double physics_hz = 0;
+  bool tiny = false;  // tiny networks (tests): hidden layers of 32, 16 for the discriminator
   int domain = 0;
   uint64_t seed = 1;
   // Hold the first version this process publishes, and the last, until an evaluator of the

@@ -116,6 +116,16 @@ Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
   return c;
 }
 
+bool layouts_differ_in_rate_only(const std::string& a, const std::string& b) {
+  auto ca = env_config_from_layout(a), cb = env_config_from_layout(b);
+  if (!ca || !cb || ca->physics_hz == cb->physics_hz) return false;
+  ca->physics_hz = cb->physics_hz;
+  return ca->future_frames == cb->future_frames &&
+         ca->hinge_action_scale_rad == cb->hinge_action_scale_rad &&
+         ca->residual_force_max_bw == cb->residual_force_max_bw &&
+         ca->residual_torque_max_bw_h == cb->residual_torque_max_bw_h && ca->root_pd == cb->root_pd;
+}
+
 Result<std::shared_ptr<const EnvReference>> prepare_env_reference(const Humanoid& h,
                                                                   const Motion& reference) {
   if (auto ok = check_motion(reference, "reference"); !ok) return std::unexpected(ok.error());
@@ -281,9 +291,10 @@ std::pair<Vec3, Vec3> TrackingEnv::root_pd_wrench(const Target& target, const Ve
                                config_.root_kd_ns_per_m * (target.root_velocity - velocity),
                            config_.residual_force_max_bw * weight);
   const Vec3 rot_error = rotation_vector(target.rotation[kPelvis] * orientation.conjugate());
-  const Vec3 t = clip_norm(torque + config_.root_kp_nm_per_rad * rot_error +
-                               config_.root_kd_nms_per_rad * (target.angular_velocity[kPelvis] - omega),
-                           config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
+  const Vec3 t =
+      clip_norm(torque + config_.root_kp_nm_per_rad * rot_error +
+                    config_.root_kd_nms_per_rad * (target.angular_velocity[kPelvis] - omega),
+                config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
   return {f, t};
 }
 
@@ -305,11 +316,9 @@ Result<StepResult> TrackingEnv::step(std::span<const double> action) {
   for (int i = 0; i < kHinges; ++i) offsets[i] = config_.hinge_action_scale_rad * action[i];
   const Quat heading = heading_quat(root_quat(d, h.joint(kPelvis)));
   const double weight = h.body_weight_n();
-  Vec3 force =
-      heading * squash(action.data() + kHinges, config_.residual_force_max_bw * weight);
-  Vec3 torque =
-      heading * squash(action.data() + kHinges + 3,
-                       config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
+  Vec3 force = heading * squash(action.data() + kHinges, config_.residual_force_max_bw * weight);
+  Vec3 torque = heading * squash(action.data() + kHinges + 3,
+                                 config_.residual_torque_max_bw_h * weight * h.skeleton().height_m);
   saved_qpos_.assign(d->qpos, d->qpos + m->nq);
   saved_qvel_.assign(d->qvel, d->qvel + m->nv);
 

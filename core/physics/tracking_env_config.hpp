@@ -48,4 +48,9 @@ inline constexpr int kEnvActionSize = 69 + 6;  // hinge offsets, residual force 
 Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
                                                  const TrackingEnvConfig& base = {});
 
+// Whether two tracking layouts differ in the physics rate alone: the same observation and
+// action (sizes, future frames, action scales, bounds, root_pd), other dynamics. A policy
+// trained at one rate can start a run at another (`policy train --init --physics-hz`).
+bool layouts_differ_in_rate_only(const std::string& a, const std::string& b);
+
 }  // namespace dancerl::physics

@@ -3,13 +3,16 @@
 #include <chrono>
 #include <thread>
 
+#include "core/common/number.hpp"
 #include "core/nn/random.hpp"
+#include "core/physics/tracking_env_config.hpp"
 
 namespace dancerl::policy {
 
 namespace {
 
-Result<physics::TrackingEnv> probe_env(const physics::TrackingEnvConfig& env_config, double height_m) {
+Result<physics::TrackingEnv> probe_env(const physics::TrackingEnvConfig& env_config,
+                                       double height_m) {
   auto humanoid = physics::make_env_humanoid(motion::make_skeleton(height_m), env_config);
   if (!humanoid) return std::unexpected(humanoid.error());
   return physics::TrackingEnv::create(*humanoid, env_config);
@@ -23,8 +26,8 @@ Result<control::TrainingState> new_training_state(const NetworkConfig& networks,
                                                   const Matrix<float>& real, uint64_t seed) {
   auto env = probe_env(env_config, references.height_m);
   if (!env) return std::unexpected(env.error());
-  return initial_state(networks, env->observation_size(), env->action_size(), env->amp_feature_size(),
-                       env->observation_layout(), real, seed);
+  return initial_state(networks, env->observation_size(), env->action_size(),
+                       env->amp_feature_size(), env->observation_layout(), real, seed);
 }
 
 Status check_state_environment(const control::TrainingState& state,
@@ -38,16 +41,27 @@ Status check_state_environment(const control::TrainingState& state,
   return {};
 }
 
+Status take_state_physics_rate(const control::TrainingState& state, double requested_hz,
+                               physics::TrackingEnvConfig& env_config, const std::string& source) {
+  auto saved = physics::env_config_from_layout(state.observation_layout);
+  if (!saved) return {};  // not a tracking layout: check_state_environment names it
+  if (requested_hz > 0 && requested_hz != saved->physics_hz)
+    return fail_file(source, "the run trains at " + shortest_number(saved->physics_hz) +
+                                 " Hz physics, not " + shortest_number(requested_hz) +
+                                 " (another rate is a new run from its policy.model)");
+  env_config.physics_hz = saved->physics_hz;
+  return {};
+}
+
 uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task) {
   constexpr uint64_t kStream = 0x726f6c6c6f7574ULL;  // "rollout"
   return nn::random_bits(run_seed, kStream + static_cast<uint64_t>(iteration), task);
 }
 
-Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
-                                              const std::shared_ptr<const physics::Humanoid>& humanoid,
-                                              const physics::TrackingEnvConfig& env_config,
-                                              const PreparedReferences& references,
-                                              const RolloutConfig& config, int rollouts, int threads) {
+Result<std::vector<Rollout>> collect_rollouts(
+    const control::TrainingState& state, const std::shared_ptr<const physics::Humanoid>& humanoid,
+    const physics::TrackingEnvConfig& env_config, const PreparedReferences& references,
+    const RolloutConfig& config, int rollouts, int threads) {
   const ActingPolicy policy(state.policy_model());
   std::vector<Result<Rollout>> results(static_cast<size_t>(rollouts), fail("not collected"));
   auto work = [&](int worker, int workers) {
@@ -57,8 +71,9 @@ Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& stat
         results[k] = std::unexpected(env.error());
         continue;
       }
-      results[k] = collect_rollout(*env, policy, references, config,
-                                   rollout_seed(state.rng.seed, state.iteration, static_cast<uint32_t>(k)));
+      results[k] =
+          collect_rollout(*env, policy, references, config,
+                          rollout_seed(state.rng.seed, state.iteration, static_cast<uint32_t>(k)));
       if (results[k]) {
         results[k]->version = static_cast<uint32_t>(state.iteration);
         results[k]->task_id = static_cast<uint32_t>(k);
@@ -83,7 +98,8 @@ Status train_serial(const SerialTrainerOptions& options, control::TrainingState&
                     const physics::TrackingEnvConfig& env_config, const ReferenceSet& references,
                     const Matrix<float>& real, const std::atomic<bool>& stop,
                     const IterationObserver& observe) {
-  auto humanoid = physics::make_env_humanoid(motion::make_skeleton(references.height_m), env_config);
+  auto humanoid =
+      physics::make_env_humanoid(motion::make_skeleton(references.height_m), env_config);
   if (!humanoid) return std::unexpected(humanoid.error());
   auto prepared = prepare_references(**humanoid, references);
   if (!prepared) return std::unexpected(prepared.error());
@@ -94,7 +110,8 @@ Status train_serial(const SerialTrainerOptions& options, control::TrainingState&
     if (!rollouts) return std::unexpected(rollouts.error());
     auto stats = train_iteration(options.trainer, state, *rollouts, real);
     if (!stats) return std::unexpected(stats.error());
-    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (observe)
       if (auto s = observe(*stats, state); !s) return s;
   }

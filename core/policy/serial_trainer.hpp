@@ -19,7 +19,7 @@
 namespace dancerl::policy {
 
 struct SerialTrainerOptions {
-  int iterations = 0;       // train until the state's iteration reaches this
+  int iterations = 0;  // train until the state's iteration reaches this
   int rollouts_per_iteration = 8;
   RolloutConfig rollout;
   TrainerConfig trainer;
@@ -39,6 +39,12 @@ Status check_state_environment(const control::TrainingState& state,
                                const physics::TrackingEnvConfig& env_config, double height_m,
                                const std::string& source);
 
+// The physics rate of a resumed run: the state's (a run keeps its dynamics), set in
+// `env_config`. `requested_hz` > 0 (a --physics-hz given) must be the same rate: another rate
+// is a new run that starts from the run's policy file.
+Status take_state_physics_rate(const control::TrainingState& state, double requested_hz,
+                               physics::TrackingEnvConfig& env_config, const std::string& source);
+
 // The seed of task `task` of iteration `iteration` of a run whose training stream starts at
 // `run_seed` (the state's rng.seed): a pure function, so the learner can publish it and any
 // actor reproduce the rollout.
@@ -46,11 +52,10 @@ uint64_t rollout_seed(uint64_t run_seed, int64_t iteration, uint32_t task);
 
 // Collects the rollouts of the state's current version on `threads` threads.
 // `references` prepared for `humanoid` (prepare_references).
-Result<std::vector<Rollout>> collect_rollouts(const control::TrainingState& state,
-                                              const std::shared_ptr<const physics::Humanoid>& humanoid,
-                                              const physics::TrackingEnvConfig& env_config,
-                                              const PreparedReferences& references,
-                                              const RolloutConfig& config, int rollouts, int threads);
+Result<std::vector<Rollout>> collect_rollouts(
+    const control::TrainingState& state, const std::shared_ptr<const physics::Humanoid>& humanoid,
+    const physics::TrackingEnvConfig& env_config, const PreparedReferences& references,
+    const RolloutConfig& config, int rollouts, int threads);
 
 using IterationObserver = std::function<Status(const IterationStats&, control::TrainingState&)>;
 

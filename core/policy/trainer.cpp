@@ -7,6 +7,7 @@
 #include "core/common/binary_io.hpp"
 #include "core/common/checksum.hpp"
 #include "core/physics/amp_features.hpp"
+#include "core/physics/tracking_env_config.hpp"
 
 namespace dancerl::policy {
 
@@ -90,10 +91,13 @@ Result<control::TrainingState> initial_state(const NetworkConfig& networks, Inde
 
 Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
                         const std::string& source) {
-  if (auto s = control::check_observation_layout(model, state.observation_layout,
-                                                 state.observation_layout_hash, source);
-      !s)
-    return s;
+  // A policy of another physics rate sees the same observation and acts the same way: it
+  // starts the run (its new dynamics are what the run trains it on).
+  if (!physics::layouts_differ_in_rate_only(model.observation_layout, state.observation_layout))
+    if (auto s = control::check_observation_layout(model, state.observation_layout,
+                                                   state.observation_layout_hash, source);
+        !s)
+      return s;
   if (!(model.config == state.policy_config))
     return fail_file(source, "its policy network is not this run's (another size or activation)");
   state.policy.params = model.params;

@@ -35,7 +35,7 @@ struct TrainerConfig {
                          .value_adam = {.learning_rate = 3e-4}};
   control::GaeConfig gae;
   control::DiscriminatorConfig discriminator;  // AMP's: w_gp 10, Adam 1e-5
-  double goal_weight = 0.5;   // w_G
+  double goal_weight = 0.5;                    // w_G
   double style_weight = 0.5;  // w_S; 0, or a state without a discriminator: r = r_G
   Index disc_minibatch = 512;
   int disc_steps = 8;  // discriminator Adam steps per iteration
@@ -86,13 +86,14 @@ struct IterationStats {
   std::optional<control::DiscStats> disc;
   double collect_seconds = 0;  // summed over the rollouts
   double train_seconds = 0;
-  double wall_seconds = 0;     // the whole iteration, collection included (the runner's)
+  double wall_seconds = 0;  // the whole iteration, collection included (the runner's)
 };
 
 // A new run's state that starts from a trained policy (its weights-only file): the policy's
 // parameters and observation normalizer replace the fresh ones; the value function, the
 // discriminator and the optimizers stay fresh. The model must be of the state's config and
-// observation layout; `source` names it in errors.
+// observation layout, or of a layout that differs in the physics rate alone; `source` names
+// it in errors.
 Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
                         const std::string& source);
 
@@ -114,6 +115,7 @@ Result<Matrix<float>> reference_transitions(const ReferenceSet& references);
 // One iteration; `state` becomes version iteration + 1. Every rollout must be valid for the
 // state's sizes (Rollout::validate).
 Result<IterationStats> train_iteration(const TrainerConfig& config, control::TrainingState& state,
-                                       std::span<const Rollout> rollouts, const Matrix<float>& real);
+                                       std::span<const Rollout> rollouts,
+                                       const Matrix<float>& real);
 
 }  // namespace dancerl::policy

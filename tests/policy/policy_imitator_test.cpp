@@ -121,6 +121,27 @@ TEST(EnvConfigFromLayout, RoundTripsAndRefusesOthers) {
   EXPECT_FALSE(physics::env_config_from_layout(env->observation_layout() + " extra"));
 }
 
+TEST(EnvConfigFromLayout, TellsALayoutThatDiffersInTheRateAlone) {
+  physics::TrackingEnvConfig c120, c240;
+  c240.physics_hz = 240;
+  auto layout = [](const physics::TrackingEnvConfig& c) {
+    auto env = physics::TrackingEnv::create(
+        *physics::make_env_humanoid(motion::make_skeleton(1.70), c), c);
+    return env->observation_layout();
+  };
+  const std::string a = layout(c120), b = layout(c240);
+  ASSERT_NE(a, b);
+  EXPECT_TRUE(physics::layouts_differ_in_rate_only(a, b));
+  EXPECT_TRUE(physics::layouts_differ_in_rate_only(b, a));
+  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, a));  // not a different rate
+  c240.root_pd = !c240.root_pd;
+  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, layout(c240)));
+  c240.root_pd = c120.root_pd;
+  c240.residual_force_max_bw = 0.1;
+  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, layout(c240)));
+  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, "tracking-v2 bodies=24"));
+}
+
 }  // namespace
 }  // namespace dancerl::policy
 

@@ -28,7 +28,8 @@ struct TrainerTest : ::testing::Test {
 
   std::vector<Rollout> rollouts(const control::TrainingState& s) {
     const auto prepared = *prepare_references(*testing::env_humanoid(), references);
-    return *collect_rollouts(s, testing::env_humanoid(), testing::env_config(), prepared, rollout, 2, 2);
+    return *collect_rollouts(s, testing::env_humanoid(), testing::env_config(), prepared, rollout,
+                             2, 2);
   }
 };
 
@@ -55,7 +56,8 @@ TEST_F(TrainerTest, OneIterationStepsEveryNetworkAndTheNormalizers) {
   EXPECT_NEAR(s.obs_normalizer.count(), before.obs_normalizer.count() + 96, 1e-6);
   ASSERT_TRUE(stats->disc.has_value());
   // r = w_G r_G + w_S r_S with 0.5 / 0.5.
-  EXPECT_NEAR(stats->mean_reward, 0.5 * stats->mean_goal_reward + 0.5 * stats->mean_style_reward, 1e-6);
+  EXPECT_NEAR(stats->mean_reward, 0.5 * stats->mean_goal_reward + 0.5 * stats->mean_style_reward,
+              1e-6);
   EXPECT_GT(stats->mean_goal_reward, 0.0);
   EXPECT_GE(stats->mean_style_reward, 0.0);
   EXPECT_LE(stats->mean_style_reward, 1.0);
@@ -80,8 +82,8 @@ TEST_F(TrainerTest, WithoutDiscriminatorTheRewardIsTheGoal) {
   NetworkConfig networks = testing::tiny_networks();
   networks.disc_hidden.clear();
   auto env = physics::TrackingEnv::create(testing::env_humanoid(), testing::env_config());
-  auto s = initial_state(networks, env->observation_size(), env->action_size(), env->amp_feature_size(),
-                         env->observation_layout(), real, 3);
+  auto s = initial_state(networks, env->observation_size(), env->action_size(),
+                         env->amp_feature_size(), env->observation_layout(), real, 3);
   ASSERT_TRUE(s);
   EXPECT_FALSE(s->discriminator_config.has_value());
   const auto batch = rollouts(*s);
@@ -116,11 +118,13 @@ TEST_F(TrainerTest, ResumedTrainingContinuesBitForBit) {
   control::TrainingState first = testing::tiny_state(real);
   options.iterations = 1;
   ASSERT_TRUE(train_serial(options, first, testing::env_config(), references, real, stop, {}));
-  auto restored = control::training_state_from_bytes(control::training_state_to_bytes(first), "state");
+  auto restored =
+      control::training_state_from_bytes(control::training_state_to_bytes(first), "state");
   ASSERT_TRUE(restored);
   options.iterations = 3;
   ASSERT_TRUE(train_serial(options, *restored, testing::env_config(), references, real, stop, {}));
-  EXPECT_EQ(control::training_state_to_bytes(*restored), control::training_state_to_bytes(straight));
+  EXPECT_EQ(control::training_state_to_bytes(*restored),
+            control::training_state_to_bytes(straight));
 }
 
 TEST_F(TrainerTest, RolloutSeedsDifferByTaskAndIteration) {
@@ -154,6 +158,36 @@ TEST_F(TrainerTest, ANewRunStartsFromAPolicyFile) {
   auto refused = start_from_model(fresh, other, "p.model");
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("p.model"), std::string::npos);
+}
+
+// The same layout at another physics rate: the observation and action are the same, so a
+// policy trained at 120 Hz starts a 240 Hz run; a resumed run keeps the rate it was made with.
+TEST_F(TrainerTest, APolicyOfAnotherPhysicsRateStartsARunAndAResumeKeepsItsRate) {
+  const control::TrainingState trained = testing::tiny_state(real);
+  control::PolicyModel model = trained.policy_model();
+  const std::string at120 = model.observation_layout;
+  const size_t rate = at120.find("physics_hz=120 ");
+  ASSERT_NE(rate, std::string::npos) << at120;
+  std::string at240 = at120;
+  at240.replace(rate, 15, "physics_hz=240 ");
+
+  control::TrainingState fresh = testing::tiny_state(real, 8);
+  fresh.observation_layout = at240;
+  ASSERT_TRUE(start_from_model(fresh, model, "p.model"));
+  EXPECT_EQ(fresh.policy.params, trained.policy.params);
+  EXPECT_EQ(fresh.observation_layout, at240);  // the run's own rate
+
+  physics::TrackingEnvConfig env;  // 120 Hz by default
+  ASSERT_TRUE(take_state_physics_rate(fresh, 0, env, "policy.state"));
+  EXPECT_EQ(env.physics_hz, 240);
+  ASSERT_TRUE(take_state_physics_rate(fresh, 240, env, "policy.state"));
+  auto other = take_state_physics_rate(fresh, 120, env, "runs/p/policy.state");
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().message.find("runs/p/policy.state"), std::string::npos);
+  EXPECT_NE(other.error().message.find("240 Hz"), std::string::npos) << other.error().message;
+
+  model.observation_layout = at240 + " x";  // more than the rate differs: refused
+  EXPECT_FALSE(start_from_model(fresh, model, "p.model"));
 }
 
 }  // namespace
