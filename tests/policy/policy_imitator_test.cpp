@@ -164,6 +164,21 @@ TEST(ShippedPolicy, LoadsAndTracksAStandingBody) {
   EXPECT_LT(worst, 0.05);
 }
 
+// The policy trained on 240 Hz physics scores on its own rate (the layout's) and stands.
+TEST(ShippedPolicy, The240HzPolicyScoresOnItsOwnRate) {
+  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small-240hz.model";
+  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  auto imitator = PolicyImitator::load(path, skeleton);
+  ASSERT_TRUE(imitator) << imitator.error().message;
+  EXPECT_EQ((*imitator)->config().physics_hz, 240);
+  auto imitation = (*imitator)->imitate(physics::testing::standing(60, skeleton));
+  ASSERT_TRUE(imitation) << imitation.error().message;
+  EXPECT_FALSE(imitation->failed);
+  double worst = 0;
+  for (double d : imitation->body_distance_m) worst = std::max(worst, d);
+  EXPECT_LT(worst, 0.05);
+}
+
 // The imitator's one-row mean (matrix-vector products) acts as the network's forward does:
 // the same squat danced step by step with GaussianPolicy::mean in a TrackingEnv of the same
 // configuration ends in the same place.
