@@ -85,16 +85,20 @@ Result<TrackingEnv> TrackingEnv::create(std::shared_ptr<const Humanoid> humanoid
   return env;
 }
 
-std::string TrackingEnv::observation_layout() const {
+std::string observation_layout_of(const TrackingEnvConfig& c) {
   char text[256];
   std::snprintf(text, sizeof text,
                 "tracking-v1 bodies=%d hinges=%d future=%d obs=%d action=%d amp=%d "
                 "physics_hz=%g hinge_scale=%g force_bw=%g torque_bwh=%g%s",
-                kNumJoints, kHinges, config_.future_frames, observation_size(), action_size(),
-                kAmpFeatureSize, config_.physics_hz, config_.hinge_action_scale_rad,
-                config_.residual_force_max_bw, config_.residual_torque_max_bw_h,
-                config_.root_pd ? " root_pd" : "");
+                kNumJoints, kHinges, c.future_frames,
+                kEnvSelfSize + kEnvFutureSize * c.future_frames, kEnvActionSize, kAmpFeatureSize,
+                c.physics_hz, c.hinge_action_scale_rad, c.residual_force_max_bw,
+                c.residual_torque_max_bw_h, c.root_pd ? " root_pd" : "");
   return text;
+}
+
+std::string TrackingEnv::observation_layout() const {
+  return observation_layout_of(config_);
 }
 
 Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
@@ -120,10 +124,7 @@ bool layouts_differ_in_rate_only(const std::string& a, const std::string& b) {
   auto ca = env_config_from_layout(a), cb = env_config_from_layout(b);
   if (!ca || !cb || ca->physics_hz == cb->physics_hz) return false;
   ca->physics_hz = cb->physics_hz;
-  return ca->future_frames == cb->future_frames &&
-         ca->hinge_action_scale_rad == cb->hinge_action_scale_rad &&
-         ca->residual_force_max_bw == cb->residual_force_max_bw &&
-         ca->residual_torque_max_bw_h == cb->residual_torque_max_bw_h && ca->root_pd == cb->root_pd;
+  return observation_layout_of(*ca) == observation_layout_of(*cb);
 }
 
 Result<std::shared_ptr<const EnvReference>> prepare_env_reference(const Humanoid& h,

@@ -48,6 +48,10 @@ inline constexpr int kEnvActionSize = 69 + 6;  // hinge offsets, residual force 
 Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
                                                  const TrackingEnvConfig& base = {});
 
+// The observation layout string of an environment of `config` (TrackingEnv::observation_layout):
+// every field of the config that the observation, the action and the dynamics depend on.
+std::string observation_layout_of(const TrackingEnvConfig& config);
+
 // Whether two tracking layouts differ in the physics rate alone: the same observation and
 // action (sizes, future frames, action scales, bounds, root_pd), other dynamics. A policy
 // trained at one rate can start a run at another (`policy train --init --physics-hz`).
