@@ -13,6 +13,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "core/physics/score.hpp"
@@ -151,32 +153,37 @@ namespace {
 // The shipped policy (models/policy-small.model) fits this build's environment and stands a
 // standing reference up: a change to the observation or the action that it no longer fits
 // fails here rather than in a user's `score --imitator`.
-TEST(ShippedPolicy, LoadsAndTracksAStandingBody) {
-  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small.model";
+// A shipped policy file stands a 2 s standing reference within 5 cm of every body; returns
+// the loaded imitator for more checks.
+std::unique_ptr<PolicyImitator> expect_stands(const std::string& file) {
+  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/" + file;
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
   auto imitator = PolicyImitator::load(path, skeleton);
-  ASSERT_TRUE(imitator) << imitator.error().message;
+  if (!imitator) {
+    ADD_FAILURE() << imitator.error().message;
+    return nullptr;
+  }
   auto imitation = (*imitator)->imitate(physics::testing::standing(60, skeleton));
-  ASSERT_TRUE(imitation) << imitation.error().message;
+  if (!imitation) {
+    ADD_FAILURE() << imitation.error().message;
+    return nullptr;
+  }
   EXPECT_FALSE(imitation->failed);
   double worst = 0;
   for (double d : imitation->body_distance_m) worst = std::max(worst, d);
   EXPECT_LT(worst, 0.05);
+  return std::move(*imitator);
+}
+
+TEST(ShippedPolicy, LoadsAndTracksAStandingBody) {
+  expect_stands("policy-small.model");
 }
 
 // The policy trained on 240 Hz physics scores on its own rate (the layout's) and stands.
 TEST(ShippedPolicy, The240HzPolicyScoresOnItsOwnRate) {
-  const std::string path = std::string(DANCERL_SOURCE_DIR) + "/models/policy-small-240hz.model";
-  const motion::Skeleton skeleton = motion::make_skeleton(1.70);
-  auto imitator = PolicyImitator::load(path, skeleton);
-  ASSERT_TRUE(imitator) << imitator.error().message;
-  EXPECT_EQ((*imitator)->config().physics_hz, 240);
-  auto imitation = (*imitator)->imitate(physics::testing::standing(60, skeleton));
-  ASSERT_TRUE(imitation) << imitation.error().message;
-  EXPECT_FALSE(imitation->failed);
-  double worst = 0;
-  for (double d : imitation->body_distance_m) worst = std::max(worst, d);
-  EXPECT_LT(worst, 0.05);
+  const auto imitator = expect_stands("policy-small-240hz.model");
+  ASSERT_TRUE(imitator);
+  EXPECT_EQ(imitator->config().physics_hz, 240);
 }
 
 // The imitator's one-row mean (matrix-vector products) acts as the network's forward does:
