@@ -231,13 +231,22 @@ void Denoiser<T>::backward_music(ParamsView params, MusicWorkspace& ws, GradsVie
 template <class T>
 const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
                                       std::span<const int> timesteps, MusicWorkspace& music,
-                                      const nn::Pass& pass, DenoiseWorkspace& ws) const {
+                                      const nn::Pass& pass, DenoiseWorkspace& ws,
+                                      Index copies) const {
   const Index frames = config_.frames, w = config_.width;
   const Index sequences = music.sequences;
+  DANCERL_NN_CHECK(copies >= 1 && sequences % copies == 0, "copies must divide the sequences");
+  const Index shared = sequences / copies;
   DANCERL_NN_CHECK(x_t.cols() == config_.motion_channels, "x_t width");
-  DANCERL_NN_CHECK(x_t.rows() == sequences * frames, "x_t rows != music's sequences * frames");
+  DANCERL_NN_CHECK(x_t.rows() == shared * frames,
+                   "x_t rows != music's sequences / copies * frames");
   DANCERL_NN_CHECK(static_cast<Index>(timesteps.size()) == sequences, "timesteps size");
+  for (Index s = shared; s < sequences; ++s)
+    DANCERL_NN_CHECK(timesteps[static_cast<size_t>(s)] == timesteps[static_cast<size_t>(s % shared)],
+                     "copies sharing x_t must share the timestep");
+  DANCERL_NN_CHECK(!layers_.empty() || copies == 1, "copies need a decoder layer");
   ws.sequences = sequences;
+  ws.copies = copies;
 
   sinusoidal_embedding(timesteps, w, ws.time_embedding);
   const Matrix<T>& time_pre = time_linear_.forward(params, ws.time_embedding, ws.time_linear);
@@ -256,8 +265,11 @@ const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
   const Matrix<T>* h = &input_projection_.forward(params, x_t, ws.input);
   ws.layers.resize(layers_.size());
   for (size_t l = 0; l < layers_.size(); ++l)
-    h = &layers_[l].forward(params, *h, frames, music.cross[l], context, 2, film_cond, pass,
-                            ws.layers[l]);
+    h = l == 0 && copies > 1
+            ? &layers_[l].forward_shared(params, *h, frames, copies, music.cross[l], context, 2,
+                                         film_cond, pass, ws.layers[l])
+            : &layers_[l].forward(params, *h, frames, music.cross[l], context, 2, film_cond,
+                                  pass, ws.layers[l]);
   return final_layer_.forward(params, *h, ws.output);
 }
 

@@ -114,6 +114,7 @@ class Denoiser {
   // One denoise() pass and what its backward needs.
   struct DenoiseWorkspace {
     Index sequences = 0;
+    Index copies = 1;  // groups of sequences sharing x_t (denoise's copies)
     Matrix<T> time_embedding;                       // (S x W) sinusoidal
     typename nn::Linear<T>::Workspace time_linear;  // (S x 4W)
     typename nn::Activation<T>::Workspace time_activation;
@@ -157,8 +158,18 @@ class Denoiser {
                     const nn::Pass& pass, MusicWorkspace& ws) const;
   // x0_hat for the sequences of the last encode_music (same S); x_t and music must stay
   // alive and unchanged until backward_denoise (which adds to music's gradients).
+  //
+  // copies > 1: the S sequences are `copies` groups of P = S / copies that share x_t and the
+  // timestep (classifier-free guidance: the same latent with and without its music), x_t
+  // holds one group (P*F rows), timesteps all S (group g's sequence i at g * P + i, equal
+  // across groups). The input projection and the first layer's self-attention depend on
+  // x_t and t alone, so they run once for the P sequences (for the small preset an eighth
+  // of a pass's multiply-adds, and the attention's softmax and RoPE); x0_hat is still
+  // (S*F x 151), equal to a pass on x_t repeated up to the float sums' order. Dropout must
+  // be off.
   const Matrix<T>& denoise(ParamsView params, const Matrix<T>& x_t, std::span<const int> timesteps,
-                           MusicWorkspace& music, const nn::Pass& pass, DenoiseWorkspace& ws) const;
+                           MusicWorkspace& music, const nn::Pass& pass, DenoiseWorkspace& ws,
+                           Index copies = 1) const;
   // Backward of the last denoise: grads += its parameter gradient, and music's accumulated
   // gradients (d_tokens, d_hidden, the layers' cross.d_kv) += the gradient with respect to
   // the music condition.

@@ -25,12 +25,15 @@ class ParallelDenoiser {
   const Denoiser<T>& denoiser() const { return denoiser_; }
   nn::ThreadPool& pool() const { return pool_; }
   Index sequences() const { return sequences_; }
+  Index copies() const { return copies_; }
 
-  // music (S*F x 35), keep (S): every worker encodes its shard of the sequences.
+  // music (S*F x 35), keep (S): every worker encodes its shard of the sequences. copies > 1:
+  // the S sequences are `copies` groups of P = S / copies whose denoise shares x_t
+  // (Denoiser::denoise's copies); a worker then takes the same P-indices of every group.
   void encode_music(nn::ParamsView<T> params, const Matrix<T>& music,
-                    std::span<const uint8_t> keep_music, const nn::Pass& pass);
-  // x_t (S*F x 151), timesteps (S), S as in encode_music. Returns x0_hat (S*F x 151), owned
-  // here and valid until the next denoise.
+                    std::span<const uint8_t> keep_music, const nn::Pass& pass, Index copies = 1);
+  // x_t (S*F x 151, or P*F with copies), timesteps (S), S as in encode_music. Returns x0_hat
+  // (S*F x 151), owned here and valid until the next denoise.
   const Matrix<T>& denoise(nn::ParamsView<T> params, const Matrix<T>& x_t,
                            std::span<const int> timesteps, const nn::Pass& pass);
   // Backward of the last denoise for dL/dx0_hat = d_x0 (S*F x 151): worker w adds its
@@ -48,11 +51,13 @@ class ParallelDenoiser {
     Matrix<T> x_t;    // (shard*F x 151)
     Matrix<T> d_x0;   // (shard*F x 151)
     std::vector<int> timesteps;
+    std::vector<uint8_t> keep;  // (shard's sequences) of encode_music's mask
   };
 
   const Denoiser<T>& denoiser_;
   nn::ThreadPool& pool_;
   Index sequences_ = 0;
+  Index copies_ = 1;
   std::vector<Worker> workers_;
   Matrix<T> x0_hat_;  // (S*F x 151)
 };

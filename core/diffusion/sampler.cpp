@@ -73,17 +73,16 @@ void Sampler<T>::encode(nn::ParamsView<T> params, const Matrix<T>& music) {
   keep_.assign(static_cast<size_t>(passes_ * sequences_), 0);
   for (int p = 0; p < passes_; ++p) music_batch_.middleRows(p * music.rows(), music.rows()) = music;
   std::fill(keep_.begin(), keep_.begin() + sequences_, 1);  // the conditional pass comes first
-  runner_.encode_music(params, music_batch_, keep_, nn::Pass{});
+  // The passes share each step's latent and timestep (ParallelDenoiser's copies).
+  runner_.encode_music(params, music_batch_, keep_, nn::Pass{}, passes_);
 }
 
 template <class T>
 const Matrix<T>& Sampler<T>::guided_prediction(nn::ParamsView<T> params, const Matrix<T>& x_t,
                                                int t) {
   const Index rows = x_t.rows();
-  x_batch_.resize(passes_ * rows, x_t.cols());
-  for (int p = 0; p < passes_; ++p) x_batch_.middleRows(p * rows, rows) = x_t;
   batch_t_.assign(static_cast<size_t>(passes_ * sequences_), t);
-  const Matrix<T>& y = runner_.denoise(params, x_batch_, batch_t_, nn::Pass{});
+  const Matrix<T>& y = runner_.denoise(params, x_t, batch_t_, nn::Pass{});
   if (passes_ == 1) {
     pre_ = y;
   } else {

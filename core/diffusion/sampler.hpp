@@ -141,7 +141,6 @@ class Sampler {
   Matrix<T> music_batch_;      // (passes*S*F x 35)
   std::vector<uint8_t> keep_;  // (passes*S)
   std::vector<int> batch_t_;   // (passes*S)
-  Matrix<T> x_batch_;          // (passes*S*F x 151)
   Matrix<T> pre_;              // (S*F x 151) guided, before the clamp
   Matrix<T> x0_;               // (S*F x 151) clamped
   Matrix<T> mean_;             // (S*F x 151)

@@ -121,7 +121,7 @@ const Matrix<T>& DecoderLayer<T>::forward(ParamsView<T> params, const Matrix<T>&
                                           const Matrix<T>& context, Index context_tokens,
                                           const Matrix<T>& cond, const Pass& pass,
                                           Workspace& ws) const {
-  return forward_with(params, x, tokens, nullptr, context, context_tokens, cond, pass, ws);
+  return forward_with(params, x, tokens, 1, nullptr, context, context_tokens, cond, pass, ws);
 }
 
 template <class T>
@@ -129,19 +129,38 @@ const Matrix<T>& DecoderLayer<T>::forward(ParamsView<T> params, const Matrix<T>&
                                           FixedContext<T>& fixed, const Matrix<T>& context,
                                           Index context_tokens, const Matrix<T>& cond,
                                           const Pass& pass, Workspace& ws) const {
-  return forward_with(params, x, tokens, &fixed, context, context_tokens, cond, pass, ws);
+  return forward_with(params, x, tokens, 1, &fixed, context, context_tokens, cond, pass, ws);
+}
+
+template <class T>
+const Matrix<T>& DecoderLayer<T>::forward_shared(ParamsView<T> params, const Matrix<T>& x,
+                                                 Index tokens, Index copies,
+                                                 FixedContext<T>& fixed, const Matrix<T>& context,
+                                                 Index context_tokens, const Matrix<T>& cond,
+                                                 const Pass& pass, Workspace& ws) const {
+  return forward_with(params, x, tokens, copies, &fixed, context, context_tokens, cond, pass, ws);
 }
 
 template <class T>
 const Matrix<T>& DecoderLayer<T>::forward_with(ParamsView<T> params, const Matrix<T>& x,
-                                               Index tokens, FixedContext<T>* fixed,
+                                               Index tokens, Index copies, FixedContext<T>* fixed,
                                                const Matrix<T>& context, Index context_tokens,
                                                const Matrix<T>& cond, const Pass& pass,
                                                Workspace& ws) const {
+  DANCERL_NN_CHECK(copies >= 1, "copies must be >= 1");
+  DANCERL_NN_CHECK(copies == 1 || !pass.training || config_.dropout == 0.0,
+                   "a shared self-attention needs dropout off");
+  ws.copies = copies;
   const Matrix<T>& normed1 = norm1_.forward(params, x, ws.norm1);
   const Matrix<T>& attended = self_attn_.forward(params, normed1, tokens, pass, ws.self_attn);
   const Matrix<T>& dropped1 = dropout1_.forward(attended, tokens, pass, ws.dropout1);
-  ws.x1 = x + film1_.forward(params, dropped1, tokens, cond, ws.film1);
+  if (copies == 1) {
+    ws.x1 = x + film1_.forward(params, dropped1, tokens, cond, ws.film1);
+  } else {
+    ws.x_repeated = x.replicate(copies, 1);
+    ws.attended_repeated = dropped1.replicate(copies, 1);
+    ws.x1 = ws.x_repeated + film1_.forward(params, ws.attended_repeated, tokens, cond, ws.film1);
+  }
 
   const Matrix<T>& normed2 = norm2_.forward(params, ws.x1, ws.norm2);
   const Matrix<T>& crossed = fixed == nullptr
@@ -179,9 +198,23 @@ const Matrix<T>& DecoderLayer<T>::backward(ParamsView<T> params, const Matrix<T>
   // x1 = x + FiLM1(dropout1(SA(norm1(x))))
   const Matrix<T>& d_dropped1 = film1_.backward(params, ws.d_x1, ws.film1, grads);
   ws.d_cond += ws.film1.d_cond();
-  const Matrix<T>& d_attended = dropout1_.backward(d_dropped1, ws.dropout1);
+  if (ws.copies == 1) {
+    const Matrix<T>& d_attended = dropout1_.backward(d_dropped1, ws.dropout1);
+    const Matrix<T>& d_normed1 = self_attn_.backward(params, d_attended, ws.self_attn, grads);
+    ws.dx = ws.d_x1 + norm1_.backward(params, d_normed1, ws.norm1, grads);
+    return ws.dx;
+  }
+  // Shared: the copies' gradients of the one self-attention output and of x add up.
+  const Index rows = d_dropped1.rows() / ws.copies;
+  ws.d_attended_sum = d_dropped1.topRows(rows);
+  ws.dx = ws.d_x1.topRows(rows);
+  for (Index g = 1; g < ws.copies; ++g) {
+    ws.d_attended_sum += d_dropped1.middleRows(g * rows, rows);
+    ws.dx += ws.d_x1.middleRows(g * rows, rows);
+  }
+  const Matrix<T>& d_attended = dropout1_.backward(ws.d_attended_sum, ws.dropout1);
   const Matrix<T>& d_normed1 = self_attn_.backward(params, d_attended, ws.self_attn, grads);
-  ws.dx = ws.d_x1 + norm1_.backward(params, d_normed1, ws.norm1, grads);
+  ws.dx += norm1_.backward(params, d_normed1, ws.norm1, grads);
   return ws.dx;
 }
 

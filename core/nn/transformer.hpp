@@ -125,6 +125,12 @@ class DecoderLayer {
     Matrix<T> d_x1;
     Matrix<T> dx;      // (rows x width)
     Matrix<T> d_cond;  // (sequences x cond_width) after backward
+    // A shared forward's (copies > 1): x and the self-attention's output repeated copies
+    // times (what FiLM1 and the residual see), and the copies' gradients summed.
+    Index copies = 1;
+    Matrix<T> x_repeated;
+    Matrix<T> attended_repeated;
+    Matrix<T> d_attended_sum;
     // (sequences*context_tokens x context_width) after backward
     const Matrix<T>& d_context() const { return cross_attn.d_context(); }
   };
@@ -146,6 +152,17 @@ class DecoderLayer {
   const Matrix<T>& forward(ParamsView<T> params, const Matrix<T>& x, Index tokens,
                            FixedContext<T>& fixed, const Matrix<T>& context, Index context_tokens,
                            const Matrix<T>& cond, const Pass& pass, Workspace& ws) const;
+  // The same for `copies` groups of sequences that share their input: x holds one group
+  // (P sequences), context and cond all copies * P (group g's sequence i is row block
+  // g * P + i). Everything before FiLM1 (norm1, the self-attention) depends on x alone, so it
+  // runs once for the P sequences; the output is copies * P sequences, the same as forward
+  // on x repeated copies times. Dropout must be off (pass.training false or rate 0), since
+  // a shared self-attention has one mask. backward returns dL/dx for the P sequences, the
+  // copies' gradients summed.
+  const Matrix<T>& forward_shared(ParamsView<T> params, const Matrix<T>& x, Index tokens,
+                                  Index copies, FixedContext<T>& fixed, const Matrix<T>& context,
+                                  Index context_tokens, const Matrix<T>& cond, const Pass& pass,
+                                  Workspace& ws) const;
   // Returns dL/dx; ws.d_context() and ws.d_cond hold the other two input gradients.
   const Matrix<T>& backward(ParamsView<T> params, const Matrix<T>& dy, Workspace& ws,
                             GradsView<T> grads) const;
@@ -161,9 +178,10 @@ class DecoderLayer {
   }
 
  private:
-  // forward with fixed == nullptr: the whole context in `context`.
+  // forward with fixed == nullptr: the whole context in `context`; copies as in
+  // forward_shared (1: not shared).
   const Matrix<T>& forward_with(ParamsView<T> params, const Matrix<T>& x, Index tokens,
-                                FixedContext<T>* fixed, const Matrix<T>& context,
+                                Index copies, FixedContext<T>* fixed, const Matrix<T>& context,
                                 Index context_tokens, const Matrix<T>& cond, const Pass& pass,
                                 Workspace& ws) const;
 

@@ -198,4 +198,49 @@ TEST(ParallelDenoiser, MatchesOneWorkspaceForAnyThreadCount) {
 }
 
 }  // namespace
+// Guidance's two passes share x_t and t (copies): the shared input projection and first
+// self-attention give what the plain pass on x_t repeated gives, output and gradient, for
+// any thread count (a worker takes the same sequences of both groups).
+TEST(ParallelDenoiser, SharedCopiesMatchTheRepeatedInput) {
+  const Denoiser<double> model(tiny_config(kFrames, 0.1));
+  const Buffer<double> params = jittered_params<double>(model.layout(), 13);
+  constexpr Index kShared = 3, kCopies = 2;
+  Inputs in = make_inputs(kShared * kCopies, 60);
+  const Md x_shared = in.x_t.topRows(kShared * kFrames);
+  in.x_t = x_shared.replicate(kCopies, 1);
+  for (Index s = kShared; s < kShared * kCopies; ++s)
+    in.timesteps[static_cast<size_t>(s)] = in.timesteps[static_cast<size_t>(s % kShared)];
+  for (Index s = 0; s < kShared * kCopies; ++s) in.keep[static_cast<size_t>(s)] = s < kShared;
+  const nn::Pass pass{};  // dropout off, as sharing needs
+  Denoiser<double>::Workspace ws;
+  const Md y = model.forward(params, in.x_t, in.timesteps, in.music, in.keep, pass, ws);
+  Buffer<double> grads = model.layout().zeros<double>();
+  model.backward(params, in.weights, ws, grads);
+  for (const int threads : {1, 2, 3}) {
+    nn::ThreadPool pool(threads);
+    ParallelDenoiser<double> runner(model, pool);
+    runner.encode_music(params, in.music, in.keep, pass, kCopies);
+    const Md y_shared = runner.denoise(params, x_shared, in.timesteps, pass);
+    nn::WorkerGradients<double> worker_grads(threads, model.layout().size());
+    runner.backward_denoise(params, in.weights, worker_grads);
+    runner.backward_music(params, worker_grads);
+    Buffer<double> g_shared = model.layout().zeros<double>();
+    worker_grads.reduce(g_shared, &pool);
+    EXPECT_LT(relative_difference(y_shared, y), 1e-12) << threads << " threads";
+    EXPECT_LT(relative_difference(g_shared, grads), 1e-12) << threads << " threads";
+  }
+  // Copies must share the timestep, and sharing needs dropout off.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  Denoiser<double>::MusicWorkspace music;
+  Denoiser<double>::DenoiseWorkspace denoise;
+  model.encode_music(params, in.music, in.keep, pass, music);
+  std::vector<int> other_t = in.timesteps;
+  other_t.back() += 1;
+  EXPECT_DEATH(model.denoise(params, x_shared, other_t, music, pass, denoise, kCopies),
+               "must share the timestep");
+  EXPECT_DEATH(model.denoise(params, x_shared, in.timesteps, music, nn::Pass{true, 1, 0}, denoise,
+                             kCopies),
+               "needs dropout off");
+}
+
 }  // namespace dancerl::diffusion
