@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "core/common/number.hpp"
 #include "core/motion/fk.hpp"
@@ -98,19 +99,42 @@ void hold_contacts(motion::Motion& dance, const motion::RowMatrixXd& contacts,
   auto down = [&](int t, int s) {
     return std::max(contacts(t, s), contacts(t, 2 + s)) > threshold;
   };
-  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  // The correction's per-frame step: the opposite of the held feet's mean horizontal step.
+  std::vector<Eigen::Vector2d> step(static_cast<size_t>(frames), Eigen::Vector2d::Zero());
   for (int t = 1; t < frames; ++t) {
-    Eigen::Vector2d step = Eigen::Vector2d::Zero();
     int held = 0;
     for (int s = 0; s < 2; ++s) {
       if (!down(t - 1, s) || !down(t, s)) continue;
       const int c = 3 * foot[static_cast<size_t>(s)];
-      step += Eigen::Vector2d(positions(t, c) - positions(t - 1, c),
-                              positions(t, c + 1) - positions(t - 1, c + 1));
+      step[static_cast<size_t>(t)] -= Eigen::Vector2d(positions(t, c) - positions(t - 1, c),
+                                                      positions(t, c + 1) - positions(t - 1, c + 1));
       ++held;
     }
-    // The held foot's corrected position p(t) + offset(t) equals p(t-1) + offset(t-1).
-    if (held > 0) offset -= step / held;
+    if (held > 1) step[static_cast<size_t>(t)] /= held;
+  }
+  // Eased: each step is spread over the frames around it by a Gaussian of kHoldEaseFrames
+  // (truncated at 3 sigma, normalized over the frames of the dance, so the whole correction
+  // is kept), so the root's velocity ramps in and out over a few frames where a hold starts or
+  // ends instead of jumping by the foot's speed (a jump of v in one frame is an acceleration
+  // of 30 v; it would become the clip's largest root acceleration, which PFC divides by).
+  const int reach = static_cast<int>(std::ceil(3 * kHoldEaseFrames));
+  std::vector<double> kernel(static_cast<size_t>(2 * reach + 1));
+  for (int d = -reach; d <= reach; ++d)
+    kernel[static_cast<size_t>(d + reach)] =
+        std::exp(-0.5 * d * d / (kHoldEaseFrames * kHoldEaseFrames));
+  std::vector<Eigen::Vector2d> eased(static_cast<size_t>(frames), Eigen::Vector2d::Zero());
+  for (int u = 1; u < frames; ++u) {
+    if (step[static_cast<size_t>(u)].isZero()) continue;
+    const int first = std::max(1, u - reach), last = std::min(frames - 1, u + reach);
+    double weight = 0;
+    for (int t = first; t <= last; ++t) weight += kernel[static_cast<size_t>(t - u + reach)];
+    for (int t = first; t <= last; ++t)
+      eased[static_cast<size_t>(t)] +=
+          (kernel[static_cast<size_t>(t - u + reach)] / weight) * step[static_cast<size_t>(u)];
+  }
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  for (int t = 1; t < frames; ++t) {
+    offset += eased[static_cast<size_t>(t)];
     dance.root_position(t, 0) += offset.x();
     dance.root_position(t, 1) += offset.y();
   }

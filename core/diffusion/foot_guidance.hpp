@@ -25,9 +25,10 @@
 // Contact hold (after sampling, on the decoded dance): while a side's predicted contact lasts
 // (the label of its foot or ankle above the threshold on two consecutive frames), its foot
 // joint is held still horizontally by moving the root: the root's x, y get the opposite of
-// the supporting feet's mean horizontal step, accumulated, so the rest of the dance is
-// carried along without a jump. No skating where the model says a foot is down; the height is
-// the guidance's to fix.
+// the supporting feet's mean horizontal step, eased over a few frames (kHoldEaseFrames) and
+// accumulated, so the rest of the dance is carried along without a jump in position or in
+// velocity. No skating inside a hold, a little near its ends; the height is the guidance's to
+// fix.
 
 #include <Eigen/Core>
 #include <array>
@@ -76,6 +77,10 @@ class FootGuidance {
   FrameKinematics<double> kinematics_;
   std::array<double, 4> standing_{};
 };
+
+// The contact hold's easing: the standard deviation, in frames, of the Gaussian that spreads
+// the root's correction (hold_contacts).
+inline constexpr double kHoldEaseFrames = 2.0;
 
 // The contact hold on a decoded dance, in place: contacts (frames x 4) as decode gives them.
 void hold_contacts(motion::Motion& dance, const motion::RowMatrixXd& contacts,

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/diffusion/sampler.hpp"
@@ -109,30 +110,37 @@ TEST(FootGuidance, ConfigCheckNamesWhatIsWrong) {
   EXPECT_FALSE(check_foot_guidance({.weight = 1, .contact_threshold = 1.0}));
 }
 
-// A dance that slides 1 cm per frame along x with both feet down on frames 0-4 and lifted on
-// 5-6: held, the feet stand still on 0-4 (the root carries -1 cm per frame), and from then on
-// the root keeps the offset of frame 4 (-4 cm), so nothing jumps.
+// A dance that slides 1 cm per frame along x with both feet down on frames 10-49: held, the
+// feet stand still inside the hold (frames 16-43, beyond the easing's reach of its ends), the
+// root carries the whole slide away (-39 cm from then on, so nothing jumps back), and its
+// velocity eases in and out instead of stepping by 1 cm a frame in one frame.
 TEST(FootGuidance, HoldContactsStopsSkatingWhileTheLabelsSayDown) {
   const motion::Skeleton skeleton = motion::make_skeleton(1.70);
+  constexpr int kDance = 60;
   motion::Motion m;
   m.fps = 30;
-  m.root_position = motion::RowMatrixXd::Zero(7, 3);
-  m.local_rotation = motion::RowMatrixXd::Zero(7, 72);
-  for (int t = 0; t < 7; ++t) {
+  m.root_position = motion::RowMatrixXd::Zero(kDance, 3);
+  m.local_rotation = motion::RowMatrixXd::Zero(kDance, 72);
+  for (int t = 0; t < kDance; ++t) {
     m.root_position(t, 0) = 0.01 * t;
     m.root_position(t, 2) = skeleton.offsets(0, 2);
   }
-  motion::RowMatrixXd contacts = motion::RowMatrixXd::Zero(7, 4);
-  contacts.topRows(5).setConstant(1.0);
+  motion::RowMatrixXd contacts = motion::RowMatrixXd::Zero(kDance, 4);
+  contacts.middleRows(10, 40).setConstant(1.0);
   hold_contacts(m, contacts, skeleton);
   const motion::RowMatrixXd p = motion::joint_positions(m, skeleton);
-  for (int t = 1; t < 5; ++t) {
-    EXPECT_NEAR(p(t, 3 * motion::kLeftFoot), p(0, 3 * motion::kLeftFoot), 1e-12) << "frame " << t;
-    EXPECT_NEAR(p(t, 3 * motion::kRightFoot), p(0, 3 * motion::kRightFoot), 1e-12) << "frame " << t;
+  for (int t = 17; t <= 43; ++t) {
+    EXPECT_NEAR(p(t, 3 * motion::kLeftFoot), p(16, 3 * motion::kLeftFoot), 1e-12) << "frame " << t;
+    EXPECT_NEAR(p(t, 3 * motion::kRightFoot), p(16, 3 * motion::kRightFoot), 1e-12) << "frame " << t;
   }
-  EXPECT_NEAR(m.root_position(5, 0), 0.05 - 0.04, 1e-12);
-  EXPECT_NEAR(m.root_position(6, 0), 0.06 - 0.04, 1e-12);
-  EXPECT_NEAR(m.root_position(6, 2), skeleton.offsets(0, 2), 1e-15);  // heights untouched
+  for (int t = 56; t < kDance; ++t) EXPECT_NEAR(m.root_position(t, 0), 0.01 * t - 0.39, 1e-12);
+  double largest = 0;  // the root's largest second difference (m a frame a frame)
+  for (int t = 1; t + 1 < kDance; ++t)
+    largest = std::max(largest, std::abs(m.root_position(t + 1, 0) - 2 * m.root_position(t, 0) +
+                                         m.root_position(t - 1, 0)));
+  EXPECT_GT(largest, 0.0);
+  EXPECT_LT(largest, 0.25 * 0.01);  // a hold without easing: 0.01, at its start and its end
+  EXPECT_NEAR(m.root_position(kDance - 1, 2), skeleton.offsets(0, 2), 1e-15);  // heights untouched
 }
 
 constexpr Index kFrames = 8;
