@@ -244,9 +244,7 @@ const Matrix<T>& Denoiser<T>::denoise(ParamsView params, const Matrix<T>& x_t,
   for (Index s = shared; s < sequences; ++s)
     DANCERL_NN_CHECK(timesteps[static_cast<size_t>(s)] == timesteps[static_cast<size_t>(s % shared)],
                      "copies sharing x_t must share the timestep");
-  DANCERL_NN_CHECK(!layers_.empty() || copies == 1, "copies need a decoder layer");
   ws.sequences = sequences;
-  ws.copies = copies;
 
   sinusoidal_embedding(timesteps, w, ws.time_embedding);
   const Matrix<T>& time_pre = time_linear_.forward(params, ws.time_embedding, ws.time_linear);

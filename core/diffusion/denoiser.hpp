@@ -114,7 +114,6 @@ class Denoiser {
   // One denoise() pass and what its backward needs.
   struct DenoiseWorkspace {
     Index sequences = 0;
-    Index copies = 1;  // groups of sequences sharing x_t (denoise's copies)
     Matrix<T> time_embedding;                       // (S x W) sinusoidal
     typename nn::Linear<T>::Workspace time_linear;  // (S x 4W)
     typename nn::Activation<T>::Workspace time_activation;

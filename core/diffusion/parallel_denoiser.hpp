@@ -25,7 +25,6 @@ class ParallelDenoiser {
   const Denoiser<T>& denoiser() const { return denoiser_; }
   nn::ThreadPool& pool() const { return pool_; }
   Index sequences() const { return sequences_; }
-  Index copies() const { return copies_; }
 
   // music (S*F x 35), keep (S): every worker encodes its shard of the sequences. copies > 1:
   // the S sequences are `copies` groups of P = S / copies whose denoise shares x_t

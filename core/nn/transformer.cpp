@@ -157,9 +157,9 @@ const Matrix<T>& DecoderLayer<T>::forward_with(ParamsView<T> params, const Matri
   if (copies == 1) {
     ws.x1 = x + film1_.forward(params, dropped1, tokens, cond, ws.film1);
   } else {
-    ws.x_repeated = x.replicate(copies, 1);
     ws.attended_repeated = dropped1.replicate(copies, 1);
-    ws.x1 = ws.x_repeated + film1_.forward(params, ws.attended_repeated, tokens, cond, ws.film1);
+    ws.x1 = film1_.forward(params, ws.attended_repeated, tokens, cond, ws.film1);
+    for (Index g = 0; g < copies; ++g) ws.x1.middleRows(g * x.rows(), x.rows()) += x;
   }
 
   const Matrix<T>& normed2 = norm2_.forward(params, ws.x1, ws.norm2);
@@ -198,21 +198,20 @@ const Matrix<T>& DecoderLayer<T>::backward(ParamsView<T> params, const Matrix<T>
   // x1 = x + FiLM1(dropout1(SA(norm1(x))))
   const Matrix<T>& d_dropped1 = film1_.backward(params, ws.d_x1, ws.film1, grads);
   ws.d_cond += ws.film1.d_cond();
-  if (ws.copies == 1) {
-    const Matrix<T>& d_attended = dropout1_.backward(d_dropped1, ws.dropout1);
-    const Matrix<T>& d_normed1 = self_attn_.backward(params, d_attended, ws.self_attn, grads);
-    ws.dx = ws.d_x1 + norm1_.backward(params, d_normed1, ws.norm1, grads);
-    return ws.dx;
-  }
-  // Shared: the copies' gradients of the one self-attention output and of x add up.
+  // Shared (copies > 1): the copies' gradients of the one self-attention output and of x
+  // add up.
   const Index rows = d_dropped1.rows() / ws.copies;
-  ws.d_attended_sum = d_dropped1.topRows(rows);
+  const Matrix<T>* d_shared = &d_dropped1;
   ws.dx = ws.d_x1.topRows(rows);
-  for (Index g = 1; g < ws.copies; ++g) {
-    ws.d_attended_sum += d_dropped1.middleRows(g * rows, rows);
-    ws.dx += ws.d_x1.middleRows(g * rows, rows);
+  if (ws.copies > 1) {
+    ws.d_attended_sum = d_dropped1.topRows(rows);
+    for (Index g = 1; g < ws.copies; ++g) {
+      ws.d_attended_sum += d_dropped1.middleRows(g * rows, rows);
+      ws.dx += ws.d_x1.middleRows(g * rows, rows);
+    }
+    d_shared = &ws.d_attended_sum;
   }
-  const Matrix<T>& d_attended = dropout1_.backward(ws.d_attended_sum, ws.dropout1);
+  const Matrix<T>& d_attended = dropout1_.backward(*d_shared, ws.dropout1);
   const Matrix<T>& d_normed1 = self_attn_.backward(params, d_attended, ws.self_attn, grads);
   ws.dx += norm1_.backward(params, d_normed1, ws.norm1, grads);
   return ws.dx;

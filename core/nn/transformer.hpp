@@ -125,10 +125,9 @@ class DecoderLayer {
     Matrix<T> d_x1;
     Matrix<T> dx;      // (rows x width)
     Matrix<T> d_cond;  // (sequences x cond_width) after backward
-    // A shared forward's (copies > 1): x and the self-attention's output repeated copies
-    // times (what FiLM1 and the residual see), and the copies' gradients summed.
+    // A shared forward's (copies > 1): the self-attention's output repeated copies times
+    // (FiLM1's input), and the copies' gradients of it summed.
     Index copies = 1;
-    Matrix<T> x_repeated;
     Matrix<T> attended_repeated;
     Matrix<T> d_attended_sum;
     // (sequences*context_tokens x context_width) after backward

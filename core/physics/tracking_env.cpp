@@ -91,7 +91,7 @@ std::string observation_layout_of(const TrackingEnvConfig& c) {
                 "tracking-v1 bodies=%d hinges=%d future=%d obs=%d action=%d amp=%d "
                 "physics_hz=%g hinge_scale=%g force_bw=%g torque_bwh=%g%s",
                 kNumJoints, kHinges, c.future_frames,
-                kEnvSelfSize + kEnvFutureSize * c.future_frames, kEnvActionSize, kAmpFeatureSize,
+                observation_size_of(c), kEnvActionSize, kAmpFeatureSize,
                 c.physics_hz, c.hinge_action_scale_rad, c.residual_force_max_bw,
                 c.residual_torque_max_bw_h, c.root_pd ? " root_pd" : "");
   return text;

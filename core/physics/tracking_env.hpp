@@ -107,7 +107,7 @@ class TrackingEnv {
   static Result<TrackingEnv> create(std::shared_ptr<const Humanoid> humanoid,
                                     const TrackingEnvConfig& config = {});
 
-  int observation_size() const { return kEnvSelfSize + kEnvFutureSize * config_.future_frames; }
+  int observation_size() const { return observation_size_of(config_); }
   static constexpr int action_size() { return kEnvActionSize; }
   static constexpr int amp_feature_size() { return kAmpFeatureSize; }
   // "tracking-v1 bodies=24 hinges=69 future=2 obs=1357 action=75 amp=232 physics_hz=120

@@ -42,6 +42,11 @@ inline constexpr int kEnvSelfSize = 499;       // the body's own part of the obs
 inline constexpr int kEnvFutureSize = 429;     // per future reference frame
 inline constexpr int kEnvActionSize = 69 + 6;  // hinge offsets, residual force and torque
 
+// The observation's size for `config`: the body's part and future_frames reference frames.
+inline int observation_size_of(const TrackingEnvConfig& config) {
+  return kEnvSelfSize + kEnvFutureSize * config.future_frames;
+}
+
 // The configuration an observation layout string (TrackingEnv::observation_layout) was
 // made with: its rates, action scales, bounds and root_pd, over `base` (the rest: rewards,
 // humanoid). Fails on a string that is not a tracking layout of this build.
