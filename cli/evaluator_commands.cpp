@@ -39,10 +39,11 @@ void add_evaluator_commands(CLI::App& app) {
       std::fprintf(stderr,
                    "dancerl: error: %s: the archive is incomplete: %lld records not written, %lld "
                    "lost to a full "
-                   "queue, %lld evaluations failed%s%s\n",
+                   "queue, %lld evaluations failed, %lld not made%s%s\n",
                    o->db.c_str(), static_cast<long long>(result->unwritten),
                    static_cast<long long>(result->lost),
                    static_cast<long long>(result->failed_evaluations),
+                   static_cast<long long>(result->unmade_evaluations),
                    result->last_error.empty() ? "" : "; last error: ", result->last_error.c_str());
       return 3;
     }

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
+#include <span>
 
 namespace dancerl::evaluator {
 
@@ -87,9 +89,10 @@ bool ArchiveWriter::write(const ArchiveJob& job, int64_t& rows) {
       rows = static_cast<int64_t>(job.samples.size());
       break;
     case ArchiveJob::Kind::kIteration:
-      s = store_.put(job.run);
-      if (s) s = store_.put(job.iteration);
-      if (s) s = store_.settle(job.iteration.run_id, job.iteration.version, job.samples);
+      s = store_.put_iteration(
+          job.run, job.iteration,
+          job.settle ? std::optional<std::span<const metrics_store::SampleRecord>>(job.samples)
+                     : std::nullopt);
       rows = 1;
       break;
     case ArchiveJob::Kind::kEvaluation:
@@ -134,10 +137,15 @@ void ArchiveWriter::run() {
         case ArchiveJob::Kind::kSamples:
           counts_.shown += rows;
           break;
-        case ArchiveJob::Kind::kIteration:
-          counts_.iterations += 1;
-          counts_.samples += static_cast<int64_t>(job.samples.size());
+        case ArchiveJob::Kind::kIteration: {
+          const int64_t used = static_cast<int64_t>(job.samples.size());
+          const auto [entry, fresh] =
+              settled_.try_emplace({job.iteration.run_id, job.iteration.version}, 0);
+          if (fresh) counts_.iterations += 1;
+          counts_.samples += used - entry->second;
+          entry->second = used;
           break;
+        }
         case ArchiveJob::Kind::kEvaluation:
           counts_.evaluations += 1;
           break;

@@ -14,9 +14,11 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "storage/metrics_store/store.hpp"
@@ -30,6 +32,7 @@ struct ArchiveJob {
       samples;                                 // kSamples: live rows; kIteration: the accepted
   metrics_store::RunRecord run;                // kIteration: the run and its params
   metrics_store::IterationRecord iteration;    // kIteration
+  bool settle = true;  // kIteration: the record lists its samples (else the rows stay as they are)
   metrics_store::EvaluationRecord evaluation;  // kEvaluation
   std::vector<metrics_store::ActorRecord>
       actors;  // kActors: the newest view (replaces an older one queued)
@@ -77,6 +80,9 @@ class ArchiveWriter {
   std::condition_variable wake_, written_;
   std::deque<ArchiveJob> queue_;
   ArchiveCounts counts_;
+  // (run, version) -> the samples its committed iteration used: a record delivered again (a
+  // resumed learner republishing it, a redone version) counts once, with its newest samples.
+  std::map<std::pair<std::string, int64_t>, int64_t> settled_;
   std::chrono::steady_clock::time_point failing_since_;
   std::chrono::steady_clock::time_point last_commit_;
   double next_report_s_ = 10;  // the next "still cannot write" line, seconds into a failure

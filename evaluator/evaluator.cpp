@@ -40,6 +40,10 @@ class EvaluationWorker {
     if (thread_.joinable()) thread_.join();
   }
   bool busy() const { return busy_.load(); }
+  // Waits for the evaluation that is running, if one is (its result is then there to take).
+  void wait() {
+    if (thread_.joinable()) thread_.join();
+  }
   // Evaluates version `version` of run `run`: the catalog's tracks and the weights' model,
   // converted here (evaluation_wire.hpp), then evaluated on the worker thread.
   void start(const msg::Catalog& catalog, wire::WireModel model, std::string run,
@@ -86,7 +90,8 @@ void finish_report(EvaluatorReport& report, const ArchiveWriter& writer) {
   report.unwritten = c.queued + c.refused;
   report.lost = c.lost;
   report.last_error = c.last_error;
-  report.complete = report.unwritten == 0 && report.lost == 0 && report.failed_evaluations == 0;
+  report.complete = report.unwritten == 0 && report.lost == 0 && report.failed_evaluations == 0 &&
+                    report.unmade_evaluations == 0;
 }
 
 }  // namespace
@@ -166,6 +171,26 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
   bool finished = false;
   std::optional<Clock::time_point> finish_at;  // a last second of reading, then exit
 
+  // The worker's finished evaluation, if there is one, to the writer.
+  auto archive_evaluation = [&] {
+    auto done = worker.take();
+    if (!done) return;
+    if (!*done) {
+      ++in.report.failed_evaluations;
+      std::fprintf(stderr, "dancerl evaluator: ARCHIVE INCOMPLETE: evaluation failed: %s\n",
+                   done->error().message.c_str());
+      return;
+    }
+    in.runs[(*done)->run_id].evaluated.insert(static_cast<uint32_t>((*done)->version));
+    if (o.verbose)
+      std::fprintf(stderr, "dancerl evaluator: evaluated v%lld of %s\n",
+                   static_cast<long long>((*done)->version), (*done)->run_id.c_str());
+    ArchiveJob job;
+    job.kind = ArchiveJob::Kind::kEvaluation;
+    job.evaluation = std::move(**done);
+    writer.push(std::move(job));
+  };
+
   while (!stop.load() && !finished) {
     (*iteration_reader)->wait(std::chrono::milliseconds(100));
     std::vector<msg::Catalog> catalogs;
@@ -190,22 +215,7 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       last_flush = Clock::now();
     }
     // Evaluations.
-    if (auto done = worker.take()) {
-      if (!*done) {
-        ++in.report.failed_evaluations;
-        std::fprintf(stderr, "dancerl evaluator: ARCHIVE INCOMPLETE: evaluation failed: %s\n",
-                     done->error().message.c_str());
-      } else {
-        in.runs[(*done)->run_id].evaluated.insert(static_cast<uint32_t>((*done)->version));
-        if (o.verbose)
-          std::fprintf(stderr, "dancerl evaluator: evaluated v%lld of %s\n",
-                       static_cast<long long>((*done)->version), (*done)->run_id.c_str());
-        ArchiveJob job;
-        job.kind = ArchiveJob::Kind::kEvaluation;
-        job.evaluation = std::move(**done);
-        writer.push(std::move(job));
-      }
-    }
+    archive_evaluation();
     archive_policy_evaluations(**policy, writer, in.report.failed_evaluations, o.verbose);
     if (!worker.busy())
       for (auto& [run_id, r] : in.runs)
@@ -251,6 +261,19 @@ Result<EvaluatorReport> run_evaluator(const EvaluatorOptions& o, const std::atom
       finish_at = Clock::now() + std::chrono::seconds(1);
     if (finish_at && Clock::now() > *finish_at) finished = true;
   }
+  // Stopped: the evaluation that is running is finished and archived, not thrown away; the
+  // ones still waiting are not made, and the report says so (the archive is incomplete).
+  worker.wait();
+  archive_evaluation();
+  archive_policy_evaluations(**policy, writer, in.report.failed_evaluations, o.verbose);
+  for (const auto& [run_id, r] : in.runs)
+    in.report.unmade_evaluations += static_cast<int64_t>(r.pending.size());
+  in.report.unmade_evaluations += (*policy)->waiting();
+  if (in.report.unmade_evaluations > 0)
+    std::fprintf(stderr,
+                 "dancerl evaluator: ARCHIVE INCOMPLETE: stopped with %lld evaluations due "
+                 "and not made\n",
+                 static_cast<long long>(in.report.unmade_evaluations));
   in.flush();
   in.push_actors();
   const auto ms = [](double s) {

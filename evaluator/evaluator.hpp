@@ -47,6 +47,7 @@ struct EvaluatorOptions {
 struct EvaluatorReport {
   int64_t samples = 0, iterations = 0, evaluations = 0, refused = 0;
   int64_t unwritten = 0, lost = 0, failed_evaluations = 0, conflicts = 0;
+  int64_t unmade_evaluations = 0;  // due but not made when the evaluator was stopped
   bool complete = true;
   std::string last_error;  // of the file, when it failed
 };

@@ -52,7 +52,8 @@ ArchiveJob iteration_job(const msg::Iteration& it) {
     rec.dropped.emplace_back(c.name(), static_cast<int64_t>(c.value()));
   rec.finished_unix_s = it.time_unix_s();
   // A learner older than the accepted list sends none: the live rows then stay as they are.
-  if (it.accepted().size() == it.samples())
+  job.settle = it.accepted().size() == it.samples();
+  if (job.settle)
     for (const msg::AcceptedSample& a : it.accepted())
       job.samples.push_back(
           sample_of(it.run_id(), it.version(), wire::read_accepted_sample(a), a.received_unix_s()));

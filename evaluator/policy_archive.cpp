@@ -158,6 +158,12 @@ int64_t PolicyTracking::holds(const std::string& run) const {
   return r == runs_.end() || !r->second.any ? -1 : static_cast<int64_t>(r->second.version);
 }
 
+int64_t PolicyTracking::waiting() const {
+  int64_t n = busy_.load() ? 1 : 0;
+  for (const auto& [run_id, r] : runs_) n += static_cast<int64_t>(r.pending.size());
+  return n;
+}
+
 bool PolicyTracking::finished(uint32_t version) const {
   if (busy_.load()) return false;
   for (const auto& [run_id, r] : runs_)

@@ -75,6 +75,8 @@ class PolicyTracking {
   // Some run's weights reached `version`, its evaluation is taken and nothing else waits.
   bool finished(uint32_t version) const;
   int64_t conflicts() const { return conflicts_; }
+  // Evaluations taken but not made yet: waiting, and the one running.
+  int64_t waiting() const;
   // The newest version of `run` taken (-1: none), for the evaluator's heartbeat.
   int64_t holds(const std::string& run) const;
 

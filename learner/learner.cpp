@@ -28,6 +28,7 @@
 #include "idl/wire/wire.hpp"
 #include "learner/advantage.hpp"
 #include "learner/iteration.hpp"
+#include "learner/last_iteration.hpp"
 #include "learner/rl_state.hpp"
 #include "learner/rl_update.hpp"
 #include "learner/style_prior.hpp"
@@ -36,38 +37,6 @@
 namespace dancerl::learner {
 
 namespace {
-
-// The last iteration record, CDR-serialized beside the state file (written like it: a
-// temporary file, then renamed). A resumed learner republishes it: the learner can die
-// before a late-matching evaluator took the record, and the evaluator upserts iterations.
-// It is written every iteration and the state every --checkpoint-every: a learner killed
-// between two saves leaves a record newer than its state, which is not the state's (the
-// resumed learner redoes that iteration and sends the new record). Loaded only when it is
-// the record of the iteration that made the state of `run` at `version`.
-std::string last_iteration_path(const std::string& state_path) {
-  return state_path + ".last_iteration";
-}
-
-void save_last_iteration(const std::string& state_path, msg::Iteration& it) {
-  msg::IterationPubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&it)());
-  if (!type.serialize(&it, &payload)) return;
-  (void)write_file_atomic(last_iteration_path(state_path),
-                          std::as_bytes(std::span(payload.data, payload.length)));
-}
-
-std::optional<msg::Iteration> load_last_iteration(const std::string& state_path, const std::string& run,
-                                                  uint32_t version) {
-  const auto bytes = read_file_bytes(last_iteration_path(state_path));
-  if (!bytes || bytes->empty()) return std::nullopt;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes->size()));
-  std::memcpy(payload.data, bytes->data(), bytes->size());
-  payload.length = static_cast<uint32_t>(bytes->size());
-  msg::IterationPubSubType type;
-  msg::Iteration it;
-  if (!type.deserialize(&payload, &it) || it.run_id() != run || it.version() + 1 != version) return std::nullopt;
-  return it;
-}
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {

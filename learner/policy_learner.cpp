@@ -17,6 +17,7 @@
 #include "idl/rlPubSubTypes.h"
 #include "idl/statusPubSubTypes.h"
 #include "idl/wire/policy_wire.hpp"
+#include "learner/last_iteration.hpp"
 #include "learner/policy_record.hpp"
 #include "storage/corpus/references.hpp"
 
@@ -295,6 +296,10 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
   if (!bus) return std::unexpected(bus.error());
   if (auto w = bus->motions->write(wire::make_motion_catalog(o.run, *clips)); !w)
     return std::unexpected(w.error());
+  // The record of the iteration that made the saved state, once more (learner/last_iteration.hpp).
+  if (o.resume)
+    if (auto last = load_last_iteration(state_path, o.run, static_cast<uint32_t>(state->iteration)))
+      (void)bus->iterations->write(*last);
   Heart heart(*bus->status, o.run);
 
   policy::TrainerConfig trainer;
@@ -371,8 +376,13 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
                              .origins = collector.origins(),
                              .dropped = {collector.dropped().begin(), collector.dropped().end()},
                              .params = params};
-    const msg::Iteration it = policy_iteration_record(record, wire::unix_now());
+    msg::Iteration it = policy_iteration_record(record, wire::unix_now());
     (void)bus->iterations->write(it);
+    save_last_iteration(state_path, it);
+    // The record reaches the evaluator before the next version's work reaches the actors (up
+    // to 1 s; no matched evaluator: at once), so that a learner killed while they collect
+    // does not take an unacknowledged record with it.
+    (void)bus->iterations->dds()->wait_for_acknowledgments({1, 0});
     if (o.checkpoint_every > 0 && state->iteration % o.checkpoint_every == 0)
       if (auto s = save(); !s) return std::unexpected(s.error());
     if (on_iteration) {

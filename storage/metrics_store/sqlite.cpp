@@ -78,14 +78,21 @@ Result<sqlite3_stmt*> Connection::prepare(const std::string& sql, std::string_vi
 }
 
 Status Connection::transaction(const std::function<Status()>& body, std::string_view what) {
+  auto run_body = [&]() -> Status {
+    ++transaction_depth_;
+    Status result;
+    try {
+      result = body();
+    } catch (const std::exception& e) {
+      result = fail_file(path_, std::string(what) + ": unexpected failure: " + e.what());
+    }
+    --transaction_depth_;
+    return result;
+  };
+  if (transaction_depth_ > 0) return run_body();  // part of the transaction already open
   last_failure_ = SQLITE_OK;
   if (auto begun = exec("BEGIN IMMEDIATE", what); !begun) return begun;
-  Status result;
-  try {
-    result = body();
-  } catch (const std::exception& e) {
-    result = fail_file(path_, std::string(what) + ": unexpected failure: " + e.what());
-  }
+  Status result = run_body();
   if (result) {
     const int code = sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
     if (code == SQLITE_OK) return {};

@@ -43,6 +43,8 @@ class Connection {
   Result<sqlite3_stmt*> prepare(const std::string& sql, std::string_view what);
 
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT; rolls back when it fails (or throws).
+  // Called from inside another transaction's body it runs `body` as part of that one (which
+  // commits or rolls back the whole), so writes compose into one transaction.
   Status transaction(const std::function<Status()>& body, std::string_view what);
 
   // SQLite's primary result code of the last failure error() described (SQLITE_BUSY,
@@ -62,6 +64,7 @@ class Connection {
   std::string path_;
   int busy_timeout_ms_;
   mutable int last_failure_ = SQLITE_OK;
+  int transaction_depth_ = 0;  // transaction() bodies running
   std::unordered_map<std::string, StatementPtr> statements_;
 };
 

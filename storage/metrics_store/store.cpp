@@ -364,6 +364,20 @@ Status MetricsStore::put(const IterationRecord& it) {
       "writing " + record);
 }
 
+Status MetricsStore::put_iteration(const RunRecord& run, const IterationRecord& it,
+                                   std::optional<std::span<const SampleRecord>> accepted) {
+  impl_->db->forget_failure();
+  return impl_->db->transaction(
+      [&]() -> Status {
+        if (auto s = put(run); !s) return s;
+        if (auto s = put(it); !s) return s;
+        if (accepted)
+          if (auto s = settle(it.run_id, it.version, *accepted); !s) return s;
+        return {};
+      },
+      "writing iteration " + std::to_string(it.version) + " of '" + it.run_id + "'");
+}
+
 Status MetricsStore::put(const EvaluationRecord& ev) {
   impl_->db->forget_failure();
   const std::string record = "evaluation " + std::to_string(ev.version) + " of '" + ev.run_id + "'";

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -96,6 +97,12 @@ class MetricsStore {
   // dropped counts (a learner resumed from an older checkpoint redoes versions; a replay is
   // identical and changes nothing).
   Status put(const IterationRecord& iteration);
+  // A learner's iteration record as one transaction: put(run), put(iteration) and, where the
+  // record carries the samples the learner used (`accepted`; nullopt: a record without that
+  // list, whose version's rows then stay as they are), settle(). Nothing is written unless all
+  // of it is: a version is never left with its iteration row but unsettled samples.
+  Status put_iteration(const RunRecord& run, const IterationRecord& iteration,
+                       std::optional<std::span<const SampleRecord>> accepted);
   // Key (run_id, version): replaced as for iterations.
   Status put(const EvaluationRecord& evaluation);
   // Key (run_id, actor_id): role and host are the newest; first_seen is the earliest,

@@ -1,6 +1,7 @@
 // ArchiveWriter: a record waits through a lock and is written once it ends, the counts are
 // of committed rows only, a full queue refuses and counts what it cannot hold, and a record
-// the store refuses does not block the ones behind it.
+// the store refuses does not block the ones behind it, and a record delivered twice counts
+// once.
 #include "evaluator/archive_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -122,6 +123,27 @@ TEST(ArchiveWriter, ARefusedRecordDoesNotBlockTheOthers) {
   EXPECT_EQ(c.refused, 1);
   EXPECT_EQ(c.iterations, 1);
   EXPECT_EQ(c.samples, 2);
+}
+
+// The same record delivered again (a resumed learner republishing it, a redone version with
+// other samples) replaces its rows and counts once, with the newest samples.
+TEST(ArchiveWriter, ARecordDeliveredAgainCountsOnce) {
+  TempFile f;
+  auto store = metrics_store::MetricsStore::open(f.db());
+  ASSERT_TRUE(store);
+  ArchiveWriter writer(std::move(*store), 8);
+  ASSERT_TRUE(writer.push(iteration(0, 3)));
+  ASSERT_TRUE(writer.push(iteration(0, 3)));
+  ASSERT_TRUE(writer.push(iteration(1, 2)));
+  ASSERT_TRUE(writer.push(iteration(1, 1)));  // redone with fewer samples
+  EXPECT_TRUE(writer.drain(10s, 10s));
+  const ArchiveCounts c = writer.counts();
+  EXPECT_EQ(c.iterations, 2);
+  EXPECT_EQ(c.samples, 4);
+  auto read = metrics_store::MetricsStore::open(f.db(), {.read_only = true});
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->counts("run")->samples, 4);
+  EXPECT_EQ(read->counts("run")->iterations, 2);
 }
 
 }  // namespace

@@ -215,5 +215,48 @@ TEST_F(PolicyJob, ActorKilledMidRunLosesNothingAndCountsNothingTwice) {
   expect_archive(run, pids);
 }
 
+// A record nobody took is not lost with the learner: a run of 2 iterations with no evaluator
+// on the domain, then `--resume` at its end with one. The resumed learner republishes the
+// record of the iteration its state was made by (version 1, with its 2 rollouts); version 0's,
+// sent while nobody listened, is gone, as a record the evaluator missed while the learner
+// lived would be redelivered by DDS but not once the learner has exited.
+TEST_F(PolicyJob, ResumedLearnerRepublishesTheRecordOfItsState) {
+  const fs::path dir = dir_ / "republish";
+  fs::create_directories(dir);
+  const std::string d = " --domain " + std::to_string(120 + (getpid() + 35) % 80);
+  const std::string learner = "'" + testing::dancerl_exe() + "' policy-learner --run rep --corpus " +
+                              corpus_ + " --rollouts 2 --steps 256 --episode-steps 100 --tiny " +
+                              "--seed 5 --iterations 2" + d;
+  const int actor = start("actor --job policy --exit-idle 20" + d, dir / "actor.log");
+  const auto first = run_shell("cd '" + dir.string() + "' && " + learner + " 2>&1");
+  kill(actor, SIGTERM);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  ASSERT_TRUE(fs::exists(dir / "runs/rep/policy.state.last_iteration"));
+
+  const int evaluator =
+      start("evaluator --run rep --eval-every 0 --exit-after-version 2 --windows-per-track 1 "
+            "--corpus " + corpus_ + " --db " + (dir / "metrics.db").string() + d,
+            dir / "evaluator.log");
+  const auto second = run_shell("cd '" + dir.string() + "' && " + learner +
+                                " --resume --wait-for-evaluator 60 2>&1");
+  EXPECT_EQ(second.exit_code, 0) << second.output;
+  for (int i = 0; i < 600 && kill(evaluator, 0) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  if (kill(evaluator, 0) == 0) kill(evaluator, SIGINT);
+
+  auto store =
+      metrics_store::MetricsStore::open((dir / "metrics.db").string(), {.read_only = true});
+  ASSERT_TRUE(store.has_value()) << store.error().message << read_text(dir / "evaluator.log");
+  const auto iterations = store->iterations("rep");
+  ASSERT_TRUE(iterations.has_value()) << iterations.error().message;
+  ASSERT_EQ(iterations->size(), 1u) << read_text(dir / "evaluator.log");
+  EXPECT_EQ(iterations->front().version, 1);
+  EXPECT_EQ(iterations->front().samples, 2);
+  const auto samples = store->samples("rep");
+  ASSERT_TRUE(samples.has_value()) << samples.error().message;
+  ASSERT_EQ(samples->size(), 2u);
+  for (const auto& s : *samples) EXPECT_EQ(s.version, 1);
+}
+
 }  // namespace
 }  // namespace dancerl

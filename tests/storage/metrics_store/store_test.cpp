@@ -425,6 +425,38 @@ TEST(MetricsStoreSettle, AVersionHoldsExactlyTheLearnersSamples) {
   EXPECT_EQ(store->last_failure(), SQLITE_OK);  // refused, not a failure of the file
 }
 
+// An iteration record is written whole or not at all: its run, its iteration row and the
+// settling of its samples are one transaction, so a refused settle (here a sample of another
+// version) leaves neither the iteration nor the run's params behind; a record without the
+// accepted list keeps the version's live rows; one with it settles them.
+TEST(MetricsStoreSettle, AnIterationRecordIsWrittenWholeOrNotAtAll) {
+  TempDir dir;
+  auto store = MetricsStore::open(dir.file("m.db"));
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->append(std::vector<SampleRecord>{make_sample("run", 3, 0, "h:1", 0.5),
+                                                      make_sample("run", 3, 1, "h:1", 0.6)}));
+  const RunRecord run{"run", 100.0, {{"lr", "0.001"}}};
+  const IterationRecord it{"run", 3, 1, false, {{"loss", 0.5}}, {}, 1000.0};
+  const SampleRecord other = make_sample("run", 5, 0, "h:1", 0.1);
+  EXPECT_FALSE(store->put_iteration(run, it, std::span(&other, 1)));
+  EXPECT_EQ(store->last_failure(), SQLITE_OK);  // refused, not a failure of the file
+  EXPECT_TRUE(store->iterations("run")->empty());
+  EXPECT_EQ(raw_query(dir.file("m.db"), "SELECT count(*) FROM params"), "0");
+  EXPECT_EQ(store->samples("run")->size(), 2u);
+
+  ASSERT_TRUE(store->put_iteration(run, it, std::nullopt));  // no accepted list
+  EXPECT_EQ(store->iterations("run")->size(), 1u);
+  EXPECT_EQ(store->samples("run")->size(), 2u);
+  EXPECT_EQ(raw_query(dir.file("m.db"), "SELECT value FROM params WHERE key = 'lr'"), "0.001");
+
+  const SampleRecord used = make_sample("run", 3, 1, "h:1", 0.6);
+  ASSERT_TRUE(store->put_iteration(run, it, std::span(&used, 1)));
+  const auto samples = store->samples("run");
+  ASSERT_EQ(samples->size(), 1u);
+  EXPECT_EQ((*samples)[0].task_id, 1);
+  EXPECT_EQ(store->iterations("run")->size(), 1u);
+}
+
 // A file whose pages are damaged is refused when opened (PRAGMA quick_check), read-only too.
 TEST(MetricsStoreSettle, ADamagedFileIsRefusedOnOpen) {
   TempDir dir;
