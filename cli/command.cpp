@@ -3,7 +3,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -82,6 +86,31 @@ static CLI::Validator path_check(Status (*check)(const std::string&), const char
       kind, name);
 }
 
+namespace {
+std::string shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+CLI::Validator bound(double min, bool inclusive) {
+  return CLI::Validator(
+      [min, inclusive](std::string& text) -> std::string {
+        double value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (ec != std::errc() || end != text.data() + text.size())
+          return "must be a number, got '" + text + "'";
+        if (inclusive ? value >= min : value > min) return {};
+        return std::string(inclusive ? "must be >= " : "must be > ") + shortest(min) + ", got '" +
+               text + "'";
+      },
+      "", "bound");
+}
+}  // namespace
+
+CLI::Validator at_least(double min) { return bound(min, true); }
+CLI::Validator greater_than(double min) { return bound(min, false); }
+
 CLI::Validator readable_file() {
   return path_check(check_readable_file, "FILE", "readable file");
 }
@@ -90,7 +119,62 @@ CLI::Validator readable_dir() {
   return path_check(check_readable_dir, "DIR", "readable folder");
 }
 
+std::string number_problem(std::string_view kind, std::string_view text) {
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  const std::string shown = "'" + std::string(text) + "'";
+  if (kind == "FLOAT") {
+    double value = 0;
+    const auto [end, ec] = std::from_chars(first, last, value);
+    if (ec == std::errc::result_out_of_range) return "must be a finite number, got " + shown;
+    if (ec != std::errc() || end != last) return "must be a number, got " + shown;
+    if (!std::isfinite(value)) return "must be a finite number, got " + shown;
+    return {};
+  }
+  if (kind != "INT" && kind != "UINT") return {};
+  const std::string_view digits = text.starts_with('-') ? text.substr(1) : text;
+  const bool is_decimal = !digits.empty() && std::all_of(digits.begin(), digits.end(), [](char c) {
+    return c >= '0' && c <= '9';
+  });
+  if (!is_decimal) return "must be a whole number in decimal, got " + shown;
+  if (digits.size() > 1 && digits.front() == '0')
+    return "must be a whole number in decimal without a leading 0 (which would read as "
+           "octal), got " + shown;
+  std::errc ec{};
+  if (kind == "UINT") {
+    if (text.starts_with('-')) return "must be a whole number >= 0, got " + shown;
+    uint64_t value = 0;
+    ec = std::from_chars(first, last, value).ec;
+  } else {
+    int64_t value = 0;
+    ec = std::from_chars(first, last, value).ec;
+  }
+  if (ec == std::errc::result_out_of_range) return "is out of range, got " + shown;
+  return {};
+}
+
+void check_values(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    if (option->get_type_size_max() == 0) continue;  // a flag: no value of its own
+    if (option->check_lname("out"))
+      option->transform(CLI::Validator(
+          [](std::string& text) {
+            return text.empty() ? std::string("must name a file or folder, got ''") : std::string();
+          },
+          "", "not empty"));
+    std::string kind = option->get_type_name();
+    if (const size_t colon = kind.find(':'); colon != std::string::npos) kind.resize(colon);
+    if (kind != "FLOAT" && kind != "INT" && kind != "UINT") continue;
+    // A transform runs before the option's own checks (a range check would otherwise say
+    // "not in range" of "abc"); it leaves the text as it is and has no help text of its own.
+    option->transform(CLI::Validator(
+        [kind](std::string& text) { return number_problem(kind, text); }, "", "number"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) check_values(*sub);
+}
+
 int parse_and_run(CLI::App& app, int argc, char** argv) {
+  check_values(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <string_view>
 
 #include "core/common/error.hpp"
 
@@ -37,9 +38,27 @@ int report(const Error& error);
 Status check_readable_file(const std::string& path);
 // A folder a command reads: there and a directory.
 Status check_readable_dir(const std::string& path);
+// A number option at least `min` (or, for greater_than, above it): "must be >= 0, got '-1'",
+// where CLI11's NonNegativeNumber and PositiveNumber name the largest double as their upper
+// end. The value is a number already (check_numbers runs first).
+CLI::Validator at_least(double min);
+CLI::Validator greater_than(double min);
+
 // The two as CLI11 checks of an option or positional (`->check(readable_file())`).
 CLI::Validator readable_file();
 CLI::Validator readable_dir();
+
+// What is wrong with `text` as the value of a number option whose CLI11 type is `kind`
+// ("FLOAT", "INT" or "UINT"; any other kind: nothing), or "" when nothing is. CLI11 converts
+// with strtold and base-0 strtoll, so by itself it takes "nan" and "inf" (and a range check
+// compares false with NaN), reads "010" as 8 and "0x10" as 16, clamps an overflow and wraps
+// "-1" around in an unsigned option. These are refused: a FLOAT must be a finite number, an
+// INT or UINT a whole number in plain decimal within its 64 bits (a UINT without a sign).
+std::string number_problem(std::string_view kind, std::string_view text);
+// Puts number_problem in front of the checks of every FLOAT, INT and UINT option of `app` and
+// of its subcommands, all the way down, and refuses an empty --out ("" would write into the
+// working folder, or fail only after the work); parse_and_run does this before it parses.
+void check_values(CLI::App& app);
 
 // Parses the command line and runs the command; a parse error is one line "dancerl: error:
 // ..." with exit code 1, as every other error (help and --version print and exit 0).

@@ -104,7 +104,7 @@ void add_diffusion_commands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--start-frame", o->start_frame,
                   "Dance the music from this frame on (30 fps; an RL task's window starts there)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::at_least(0))
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads")
       ->check(CLI::Range(1, cli::kMaxThreads))

@@ -129,8 +129,13 @@ Result<Cluster> parse_hosts_file(const std::string& path) {
         if (!parse_int(value, 0, 232, c.domain))
           return fail(where + ": domain must be 0..232, not '" + value + "'");
       } else if (key == "run") {
-        if (value.find_first_of(" \t'\"\\$`") != std::string::npos)
-          return fail(where + ": the run id '" + value + "' has spaces or quotes");
+        // It goes into the remote shell's command line: the same letters as a Slurm run id.
+        if (value.find_first_not_of(
+                "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-") !=
+                std::string::npos ||
+            value.front() == '-')
+          return fail(where + ": the run id '" + value +
+                      "' may hold letters, digits, '.', '_' and '-' only");
         c.run = value;
       } else if (key == "discovery-server") {
         const size_t colon = value.rfind(':');

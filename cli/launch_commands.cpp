@@ -255,6 +255,26 @@ PolicyLaunchOptions policy_launch(const LaunchOptions& o, PolicyLaunchOptions p)
   return p;
 }
 
+// A flag of one job given with the other would be ignored: refused instead, in one line.
+Status refuse_the_other_jobs_flags(const CLI::App& local, const std::string& job) {
+  std::vector<std::string> finetune_only = {"--base", "--imitator", "--fgd-guidance",
+                                            "--hold-contacts", "--actor-threads",
+                                            "--learner-threads"};
+  for (const std::string& flag : learner_training_flags())
+    if (flag != "--style-weight" && flag != "--seed") finetune_only.push_back(flag);
+  const std::vector<std::string> policy_only = {"--rollouts",   "--steps",     "--episode-steps",
+                                                "--checkpoint-every", "--policy-lr", "--tiny",
+                                                "--no-amp"};
+  const bool policy = job == "policy";
+  for (const std::string& flag : policy ? finetune_only : policy_only)
+    if (local.count(flag) > 0)
+      return fail("launch: " + flag + " is an option of --job " +
+                  (policy ? "finetune" : "policy") + ", not of --job " + job +
+                  " (it would be ignored)" +
+                  (flag == "--lr" ? "; the policy's learning rate is --policy-lr" : ""));
+  return {};
+}
+
 }  // namespace
 
 void add_launch_cluster_command(CLI::App* launch);  // cli/launch_cluster_commands.cpp
@@ -286,10 +306,12 @@ void add_launch_commands(CLI::App& app) {
   actor_options().declare(local, o->actor, {"--imitator", "--fgd-guidance", "--hold-contacts"});
   local
       ->add_option("--eval-every", o->evaluator.eval_every, "Versions between held-out evaluations")
+      ->check(cli::at_least(0))
       ->capture_default_str();
   local
       ->add_option("--eval-windows", o->evaluator.windows_per_track,
                    "Held-out windows per test track in an evaluation")
+      ->check(cli::at_least(1))
       ->capture_default_str();
   local->add_option("--actor-threads", o->actor.threads, "Threads per actor")
       ->check(CLI::Range(1, cli::kMaxThreads))
@@ -315,7 +337,8 @@ void add_launch_commands(CLI::App& app) {
       "most 10) or --job policy: w_S (w_G = 1 - w_S; 0.5 unless given)");
   auto policy = std::make_shared<PolicyLaunchOptions>();
   add_policy_launch_options(local, *policy);
-  on_run(local, [o, job, policy, style] {
+  on_run(local, [local, o, job, policy, style] {
+    if (auto ok = refuse_the_other_jobs_flags(*local, *job); !ok) return report(ok.error());
     if (*job != "policy") return run_local(*o);
     if (auto ok = take_policy_style_weight(*style, o->learner.style_weight, *policy, "launch"); !ok)
       return report(ok.error());

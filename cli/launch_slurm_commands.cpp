@@ -32,6 +32,7 @@
 #include "core/control/training_state.hpp"
 #include "core/policy/trainer.hpp"
 #include "idl/bus/security.hpp"
+#include "learner/iteration.hpp"
 #include "learner/learner.hpp"
 #include "learner/rl_state.hpp"
 #include "learner/style_prior.hpp"
@@ -242,6 +243,20 @@ Result<Job> plan_job(SlurmOptions o) {
     return fail(
         "launch slurm: --iterations, --samples-per-iter, --samples-per-track, --ddim-steps, "
         "the threads and --eval-windows must be positive (--eval-every not negative)");
+  if (!o.is_policy()) {
+    // What the learner would refuse on the node, refused here before anything is submitted.
+    learner::LearnerOptions l;
+    l.run = "planned";  // the run id is checked below
+    l.samples_per_iter = o.samples_per_iter;
+    l.samples_per_track = o.samples_per_track;
+    l.ddim_steps = o.ddim_steps;
+    l.learning_rate = o.lr;
+    l.style_weight = o.style_weight;
+    l.style_prior = o.style_prior;
+    l.threads = o.learner_threads;
+    if (auto ok = learner::check_learner_options(l); !ok)
+      return fail("launch slurm: " + ok.error().message);
+  }
   if (o.warning_s < 1 || o.warning_s > 65535)
     return fail("launch slurm: --warning must be 1..65535 seconds (sbatch --signal), not " +
                 std::to_string(o.warning_s));
@@ -453,7 +468,8 @@ void add_launch_slurm_command(CLI::App* launch) {
   cmd->add_option("--iteration-seconds", o->iteration_s,
                   "Expected seconds of one iteration, to refuse a --time too short for one "
                   "(default: measured on "
-                  "the run's database, else 60)");
+                  "the run's database, else 60)")
+      ->check(at_least(0));
   cmd->add_option("--samples-per-iter", o->samples_per_iter, "Trajectories per update")
       ->capture_default_str();
   cmd->add_option("--samples-per-track", o->samples_per_track,

@@ -113,7 +113,7 @@ void add_motion_commands(CLI::App& app) {
         ->check(CLI::IsMember({"y", "z"}))
         ->capture_default_str();
     import->add_option("--fps", args->fps, "frame rate to resample to")
-        ->check(CLI::PositiveNumber)
+        ->check(cli::greater_than(0))
         ->capture_default_str();
     import
         ->add_option("--height", args->height_m,

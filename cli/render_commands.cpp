@@ -106,6 +106,9 @@ int run_render(const RenderArgs& args) {
   options.width = args.width;
   options.height = args.height;
   if (auto ok = render::check_size(args.width, args.height); !ok) return report(ok.error());
+  if (auto ok = render::check_output_kind(args.out, args.frame >= 0); !ok) return report(ok.error());
+  if (args.frame >= 0 && !args.music.empty())
+    return report(Error{"--music makes no sense with --frame"});
   if (args.seconds < 0) return report(Error{"--seconds must be positive"});
   if (args.body_height_m < 0.5 || args.body_height_m > 2.5)
     return report(Error{"--body-height must be in 0.5..2.5 m"});
@@ -120,7 +123,6 @@ int run_render(const RenderArgs& args) {
   const std::span<const render::BodyTrack> tracks(*made);
 
   if (args.frame >= 0) {
-    if (!args.music.empty()) return report(Error{"--music makes no sense with --frame"});
     const auto image = render::render_still(tracks, args.frame, options);
     if (!image) return report(Error{args.motion_path + ": " + image.error().message});
     if (auto ok = render::write_still(args.out, *image); !ok) return report(ok.error());

@@ -12,9 +12,11 @@ const OptionTable<actor::ActorOptions>& actor_options() {
     t.option("--threads", &O::threads, "Sampler threads", ShowDefault::kYes,
              [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
     t.option("--run", &O::run, "Work only for this run id", ShowDefault::kNo);
-    t.option("--max-samples", &O::max_samples, "Exit after publishing this many (0: never)");
+    t.option("--max-samples", &O::max_samples, "Exit after publishing this many (0: never)",
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--exit-idle", &O::exit_idle_s,
-             "Exit after this many seconds without new weights (0: never)");
+             "Exit after this many seconds without new weights (0: never)", ShowDefault::kYes,
+             [](CLI::Option* o) { o->check(at_least(0)); });
     t.flag("-v,--verbose", &O::verbose, "One line per sample");
     t.option("--job", &O::job,
              "finetune: sample and score dances; policy: rollouts for the imitation policy",
@@ -92,16 +94,17 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
     t.option("--ddim-steps", &O::ddim_steps, "DDIM steps the actors sample with");
     t.option("--eta", &O::eta, "DDIM eta (> 0)");
     t.option("--guidance", &O::guidance, "Classifier-free guidance w");
-    t.option("--iterations", &O::iterations, "Stop after this many updates (0: until stopped)");
+    t.option("--iterations", &O::iterations, "Stop after this many updates (0: until stopped)",
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--until-version", &O::until_version,
              "Stop once this version is published, the saved versions of --resume "
              "counted (instead of --iterations)",
-             ShowDefault::kNo, [](CLI::Option* o) { o->check(CLI::NonNegativeNumber); });
+             ShowDefault::kNo, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--checkpoint-every", &O::checkpoint_every, "Iterations between state saves");
     t.option("--wait-for-evaluator", &O::wait_for_evaluator_s,
              "Seconds to hold the first version published until an evaluator of the run reports it "
              "has taken it (0: do not wait)",
-             ShowDefault::kYes, [](CLI::Option* o) { o->check(CLI::NonNegativeNumber); });
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--threads", &O::threads, "Threads of the gradient computation", ShowDefault::kYes,
              [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
     t.option("--domain", &O::domain, "DDS domain");
@@ -145,13 +148,16 @@ const OptionTable<evaluator::EvaluatorOptions>& evaluator_options() {
              [](CLI::Option* o) { o->required(); });
     t.option("--domain", &O::domain, "DDS domain");
     t.option("--run", &O::run, "Archive only this run id", ShowDefault::kNo);
-    t.option("--eval-every", &O::eval_every, "Versions between evaluations (0: never)");
-    t.option("--windows-per-track", &O::windows_per_track, "Evaluation windows per test track");
+    t.option("--eval-every", &O::eval_every, "Versions between evaluations (0: never)",
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
+    t.option("--windows-per-track", &O::windows_per_track, "Evaluation windows per test track",
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(1)); });
     t.option("--threads", &O::threads, "Evaluation threads", ShowDefault::kYes,
              [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
     t.option("--corpus", &O::corpus_dir, "Corpus whose test clips are the ground truth of Div/FID");
     t.option("--exit-after-version", &O::exit_after_version,
-             "Exit once this version is archived (and evaluated)", ShowDefault::kNo);
+             "Exit once this version is archived (and evaluated)", ShowDefault::kNo,
+             [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--queue", &O::queue_capacity,
              "Records that may wait for the database (a longer lock or "
              "failure loses what does not fit, and says so)",

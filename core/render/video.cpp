@@ -238,10 +238,17 @@ Result<cv::Mat> render_still(std::span<const BodyTrack> tracks, int frame,
   return image;
 }
 
-Status write_still(const std::string& path, const cv::Mat& image) {
+Status check_output_kind(const std::string& path, bool still) {
   const std::string ext = lower_extension(path);
-  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+  if (still && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
     return fail_file(path, "a still frame is written as .png or .jpg");
+  if (!still && ext != ".mp4" && ext != ".avi")
+    return fail_file(path, "a video is written as .mp4 (mp4v) or .avi (MJPG)");
+  return {};
+}
+
+Status write_still(const std::string& path, const cv::Mat& image) {
+  if (auto ok = check_output_kind(path, true); !ok) return ok;
   const std::string tmp = temporary_path(path, "tmp");
   bool written = false;
   try {
@@ -265,14 +272,10 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
                                 const std::string& path, const VideoOptions& video) {
   const auto start = std::chrono::steady_clock::now();
   if (auto ok = check_size(options.width, options.height); !ok) return std::unexpected(ok.error());
+  if (auto ok = check_output_kind(path, false); !ok) return std::unexpected(ok.error());
   const std::string ext = lower_extension(path);
-  int fourcc = 0;
-  if (ext == ".mp4")
-    fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-  else if (ext == ".avi")
-    fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
-  else
-    return fail_file(path, "a video is written as .mp4 (mp4v) or .avi (MJPG)");
+  const int fourcc = ext == ".mp4" ? cv::VideoWriter::fourcc('m', 'p', '4', 'v')
+                                   : cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
   if (!video.music_path.empty()) {
     std::error_code ec;
     if (!fs::is_regular_file(video.music_path, ec))

@@ -89,4 +89,8 @@ Result<VideoReport> write_video(std::span<const BodyTrack> tracks, const RenderO
 // Checks the size before anything is allocated: 16..4096, even (the video codecs need it).
 Status check_size(int width, int height);
 
+// Checks that `path` names a file write_still (still) or write_video can write, by its
+// extension, so that a command can refuse it before the work that would make the picture.
+Status check_output_kind(const std::string& path, bool still);
+
 }  // namespace dancerl::render

@@ -11,6 +11,10 @@ add_dependencies(cli_dance_tests dancerl)
 dancerl_test(cli_file_tests SOURCES files_test.cpp DEPS SQLite::SQLite3)
 add_dependencies(cli_file_tests dancerl)
 
+# cli/command's number checks, then every number option of the real binary given nan, 010 or -1.
+dancerl_test(cli_number_tests SOURCES numbers_test.cpp DEPS dancerl_cli)
+add_dependencies(cli_number_tests dancerl)
+
 # cli/role_options: the roles' flags, each a struct field turned into an argument and back.
 dancerl_test(cli_option_tests SOURCES role_options_test.cpp DEPS dancerl_role_options)
 
