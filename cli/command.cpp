@@ -93,20 +93,40 @@ std::string shortest(double v) {
   return std::string(buf, r.ptr);
 }
 
-CLI::Validator bound(double min, bool inclusive) {
+// A check of a number option's value against `outside` (a message when it is outside, else
+// ""); text that is not a number is said to be so.
+CLI::Validator number_check(std::function<std::string(double)> outside, std::string description,
+                            std::string name) {
   return CLI::Validator(
-      [min, inclusive](std::string& text) -> std::string {
+      [outside = std::move(outside)](std::string& text) -> std::string {
         double value = 0;
         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
         if (ec != std::errc() || end != text.data() + text.size())
           return "must be a number, got '" + text + "'";
-        if (inclusive ? value >= min : value > min) return {};
-        return std::string(inclusive ? "must be >= " : "must be > ") + shortest(min) + ", got '" +
-               text + "'";
+        const std::string problem = outside(value);
+        return problem.empty() ? problem : problem + ", got '" + text + "'";
+      },
+      std::move(description), std::move(name));
+}
+
+CLI::Validator bound(double min, bool inclusive) {
+  return number_check(
+      [min, inclusive](double v) -> std::string {
+        if (inclusive ? v >= min : v > min) return {};
+        return std::string(inclusive ? "must be >= " : "must be > ") + shortest(min);
       },
       "", "bound");
 }
 }  // namespace
+
+CLI::Validator bounded(double min, double max, std::string description) {
+  return number_check(
+      [min, max](double v) -> std::string {
+        if (v >= min && v <= max) return {};
+        return "must be in [" + shortest(min) + ", " + shortest(max) + "]";
+      },
+      std::move(description), "range");
+}
 
 CLI::Validator at_least(double min) { return bound(min, true); }
 CLI::Validator greater_than(double min) { return bound(min, false); }

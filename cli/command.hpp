@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <string_view>
 
@@ -43,6 +44,16 @@ Status check_readable_dir(const std::string& path);
 // end. The value is a number already (check_numbers runs first).
 CLI::Validator at_least(double min);
 CLI::Validator greater_than(double min);
+// A number option in [min, max]: "must be in [1e-08, 0.1], got '1e-09'" (CLI11's Range prints
+// its bounds with six decimals, 1e-08 as 0.000000); --help shows "TYPE in [min - max]" as
+// CLI11's does.
+CLI::Validator bounded(double min, double max, std::string description);
+template <class T>
+CLI::Validator range(T min, T max) {
+  std::ostringstream description;
+  description << CLI::detail::type_name<T>() << " in [" << min << " - " << max << "]";
+  return bounded(static_cast<double>(min), static_cast<double>(max), description.str());
+}
 
 // The two as CLI11 checks of an option or positional (`->check(readable_file())`).
 CLI::Validator readable_file();

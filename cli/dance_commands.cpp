@@ -59,7 +59,7 @@ void add_dance_commands(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "length of the dance (default: the whole song)");
   cmd->add_option("--seed", o->sampling.seed, "sampling seed")->capture_default_str();
   cmd->add_option("--threads", o->sampling.threads, "worker threads")
-      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
   cmd->add_option("--steps", o->sampling.sampler.steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", o->sampling.sampler.guidance, "classifier-free guidance w")

@@ -109,7 +109,7 @@ void add_dashboard_commands(CLI::App& app) {
         "evaluations, base against last; with --domain the live participants");
     cmd->add_option("--db", a->server.db, "the metrics database (runs/RUN/metrics.db)")->required();
     cmd->add_option("--domain", a->domain, "DDS domain of a running launch: live participants")
-        ->check(CLI::Range(0, 232));
+        ->check(cli::range(0, 232));
     cmd->add_option("--port", a->server.port, "TCP port (0: any free one)")->capture_default_str();
     cmd->add_option("--host", a->server.host,
                     "address to listen on (another than 127.0.0.1 exposes the page)")

@@ -107,13 +107,13 @@ void add_diffusion_commands(CLI::App& app) {
       ->check(cli::at_least(0))
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads")
-      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
   cmd->add_option("--steps", o->steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance weight w")
       ->capture_default_str();
   cmd->add_option("--eta", o->eta, "DDIM eta (0: deterministic, 1: EDGE's and the RL loop's)")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(cli::range(0.0, 1.0))
       ->capture_default_str();
   on_run(cmd, [o] { return run_generate(*o); });
 }

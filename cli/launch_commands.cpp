@@ -314,10 +314,10 @@ void add_launch_commands(CLI::App& app) {
       ->check(cli::at_least(1))
       ->capture_default_str();
   local->add_option("--actor-threads", o->actor.threads, "Threads per actor")
-      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
   local->add_option("--learner-threads", o->learner.threads, "Learner threads")
-      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
   local->add_option(
       "--secure", o->security.dir,

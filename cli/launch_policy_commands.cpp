@@ -126,23 +126,23 @@ std::vector<std::string> policy_learner_args(const PolicyLaunchOptions& o,
 
 void add_policy_launch_options(CLI::App* local, PolicyLaunchOptions& o) {
   local->add_option("--rollouts", o.rollouts, "--job policy: rollouts per iteration")
-      ->check(CLI::Range(1, 4096))
+      ->check(cli::range(1, 4096))
       ->capture_default_str();
   local->add_option("--steps", o.steps, "--job policy: environment steps per rollout")
-      ->check(CLI::Range(1, 1000000))
+      ->check(cli::range(1, 1000000))
       ->capture_default_str();
   local
       ->add_option("--episode-steps", o.episode_steps,
                    "--job policy: an episode is cut after this many steps")
-      ->check(CLI::Range(1, 1000000))
+      ->check(cli::range(1, 1000000))
       ->capture_default_str();
   local
       ->add_option("--checkpoint-every", o.checkpoint_every,
                    "--job policy: iterations between state saves")
-      ->check(CLI::Range(0, 1000000))
+      ->check(cli::range(0, 1000000))
       ->capture_default_str();
   local->add_option("--policy-lr", o.lr, "--job policy: the policy's Adam learning rate")
-      ->check(CLI::Range(1e-8, 1e-1))
+      ->check(cli::range(1e-8, 1e-1))
       ->capture_default_str();
   local->add_flag("--tiny", o.tiny, "--job policy: tiny networks (for tests)");
   local->add_flag("--no-amp", o.no_amp, "--job policy: PPO on the imitation reward alone");

@@ -484,7 +484,7 @@ void add_launch_slurm_command(CLI::App* launch) {
              "--style-weight", o->style_weight,
              "Weight of AMP's style reward: the learner's dance-prior weight (fine-tuning, "
              "0: off) or --job policy: w_S (w_G = 1 - w_S; 0.5 unless given)")
-          ->check(CLI::Range(0.0, learner::kMaxStyleWeight));
+          ->check(cli::range(0.0, learner::kMaxStyleWeight));
   cmd->add_option("--style-prior", o->style_prior,
                   "A dance prior file (runs/RUN/style.prior) the learner starts from, with "
                   "--style-weight (fine-tuning)");

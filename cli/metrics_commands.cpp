@@ -348,10 +348,10 @@ void add_metrics_commands(CLI::App& app) {
     plot_cmd->add_option("--run", args->runs, "a run to draw (repeatable; default: every run)");
     plot_cmd->add_option("--out", args->out, "the .png file to write")->required();
     plot_cmd->add_option("--width", args->width, "image width (pixels)")
-        ->check(CLI::Range(200, 8000))
+        ->check(cli::range(200, 8000))
         ->capture_default_str();
     plot_cmd->add_option("--height", args->height, "image height (pixels)")
-        ->check(CLI::Range(120, 8000))
+        ->check(cli::range(120, 8000))
         ->capture_default_str();
     plot_cmd->add_option("--title", args->title, "a title above the panels");
     on_run(plot_cmd, [args] { return plot(*args); });

@@ -106,24 +106,24 @@ void add_monitor_commands(CLI::App& app) {
       "in place on a terminal, prints plain snapshots otherwise; Ctrl-C ends it");
   cmd->add_option("--domain", o->domain, "DDS domain")
       ->capture_default_str()
-      ->check(CLI::Range(0, 232));
+      ->check(cli::range(0, 232));
   cmd->add_flag("--once", o->once,
                 "Listen --listen seconds, print one snapshot and exit (for scripts)");
   cmd->add_flag("--json", o->json, "JSON: one object (--once) or one object per line per refresh");
   cmd->add_option("--listen", o->listen_s, "With --once: seconds to listen before the snapshot")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
+      ->check(cli::range(0.1, 3600.0));
   cmd->add_option("--interval", o->interval_s, "Seconds between refreshes of the live view")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
+      ->check(cli::range(0.1, 3600.0));
   cmd->add_option("--window", o->window_s,
                   "Rates are taken over the last this many seconds (live view)")
       ->capture_default_str()
-      ->check(CLI::Range(1.0, 3600.0));
+      ->check(cli::range(1.0, 3600.0));
   cmd->add_option("--stale-after", o->stale_after_s,
                   "A heartbeat older than this many seconds is stale")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
+      ->check(cli::range(0.1, 3600.0));
   cmd->add_flag("!--no-heartbeat", o->heartbeat, "Do not announce this monitor on dancerl/status");
   add_security_options(cmd, o->security, "monitor");
   on_run(cmd, [o] { return run_monitor(*o); });

@@ -118,7 +118,7 @@ void add_motion_commands(CLI::App& app) {
     import
         ->add_option("--height", args->height_m,
                      "body height used to put the feet on the floor (m)")
-        ->check(CLI::Range(0.5, 2.5))
+        ->check(cli::range(0.5, 2.5))
         ->capture_default_str();
     import->add_flag("--no-ground", args->no_ground, "keep the file's vertical translation");
     on_run(import, [args] {

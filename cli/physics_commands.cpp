@@ -31,10 +31,10 @@ struct ModelArgs {
 
 void add_model_options(CLI::App* cmd, ModelArgs& args) {
   cmd->add_option("--height", args.height_m, "body height (m)")
-      ->check(CLI::Range(0.5, 2.5))
+      ->check(cli::range(0.5, 2.5))
       ->capture_default_str();
   cmd->add_option("--hz", args.physics_hz, "physics rate (steps per second)")
-      ->check(CLI::Range(60.0, 2000.0))
+      ->check(cli::range(60.0, 2000.0))
       ->capture_default_str();
 }
 
@@ -90,7 +90,7 @@ void add_physics_commands(CLI::App& app) {
     imitate->add_option("--imitator", args->imitator,
                         "a policy file (dancerl policy train) imitates instead of the PD tracker");
     imitate->add_option("--fmax", args->force_max_bw, "residual force bound (x body weight)")
-        ->check(CLI::Range(0.0, 10.0))
+        ->check(cli::range(0.0, 10.0))
         ->capture_default_str();
     imitate->add_flag("--json", args->json, "print one JSON object");
     add_model_options(imitate, args->model);

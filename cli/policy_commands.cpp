@@ -353,7 +353,7 @@ void add_policy_commands(CLI::App& app) {
   train
       ->add_option("--iterations", train_args->iterations,
                    "train until this many iterations in all")
-      ->check(CLI::Range(1, 10000000))
+      ->check(cli::range(1, 10000000))
       ->capture_default_str();
   train->add_flag("--resume", train_args->resume,
                   "continue the run of --out from its policy.state");
@@ -363,40 +363,40 @@ void add_policy_commands(CLI::App& app) {
                    "value function, discriminator and optimizer)")
       ->excludes("--resume");
   train->add_option("--rollouts", train_args->rollouts, "rollouts per iteration")
-      ->check(CLI::Range(1, 4096))
+      ->check(cli::range(1, 4096))
       ->capture_default_str();
   train->add_option("--steps", train_args->steps, "environment steps per rollout")
-      ->check(CLI::Range(1, 1000000))
+      ->check(cli::range(1, 1000000))
       ->capture_default_str();
   train
       ->add_option("--episode-steps", train_args->episode_steps,
                    "an episode is cut after this many steps")
-      ->check(CLI::Range(1, 1000000))
+      ->check(cli::range(1, 1000000))
       ->capture_default_str();
   train->add_option("--threads", train_args->threads, "rollout threads")
-      ->check(CLI::Range(1, kMaxThreads))
+      ->check(cli::range(1, kMaxThreads))
       ->capture_default_str();
   train->add_option("--seed", train_args->seed, "seed of a new run")->capture_default_str();
   train
       ->add_option("--checkpoint-every", train_args->checkpoint_every,
                    "save the state every N iterations")
-      ->check(CLI::Range(0, 1000000))
+      ->check(cli::range(0, 1000000))
       ->capture_default_str();
   train
       ->add_option("--eval-every", train_args->eval_every,
                    "held-out tracking evaluation every N (0: never)")
-      ->check(CLI::Range(0, 1000000))
+      ->check(cli::range(0, 1000000))
       ->capture_default_str();
   train->add_option("--eval-windows", train_args->eval_windows, "held-out 5 s windows evaluated")
-      ->check(CLI::Range(1, 100000))
+      ->check(cli::range(1, 100000))
       ->capture_default_str();
   train
       ->add_option("--style-weight", train_args->style_weight,
                    "w_S of AMP's r = (1 - w_S) r_G + w_S r_S")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(cli::range(0.0, 1.0))
       ->capture_default_str();
   train->add_option("--lr", train_args->policy_lr, "the policy's Adam learning rate")
-      ->check(CLI::Range(1e-8, 1e-1))
+      ->check(cli::range(1e-8, 1e-1))
       ->capture_default_str();
   train->add_flag("--no-amp", train_args->no_amp,
                   "PPO on the imitation reward alone (no discriminator)");
@@ -405,7 +405,7 @@ void add_policy_commands(CLI::App& app) {
   train
       ->add_option("--physics-hz", train_args->physics_hz,
                    "physics rate of a new run (default 120; --resume keeps the run's)")
-      ->check(CLI::Range(50.0, 2000.0));
+      ->check(cli::range(50.0, 2000.0));
   train->add_flag(
       "--no-root-pd", train_args->no_root_pd,
       "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
@@ -417,10 +417,10 @@ void add_policy_commands(CLI::App& app) {
   eval->add_option("--model", eval_args->model, "policy file (empty: the PD tracker alone)");
   eval->add_option("--corpus", eval_args->corpus, "corpus folder")->capture_default_str();
   eval->add_option("--windows", eval_args->windows, "held-out 5 s windows")
-      ->check(CLI::Range(1, 100000))
+      ->check(cli::range(1, 100000))
       ->capture_default_str();
   eval->add_option("--threads", eval_args->threads, "threads")
-      ->check(CLI::Range(1, kMaxThreads))
+      ->check(cli::range(1, kMaxThreads))
       ->capture_default_str();
   on_run(eval, [eval_args] { return run_eval(*eval_args); });
 

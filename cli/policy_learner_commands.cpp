@@ -28,33 +28,33 @@ void add_policy_learner_commands(CLI::App& app) {
   cmd->add_option("--state", o->state, "Training state file (default runs/RUN/policy.state)");
   cmd->add_flag("--resume", o->resume, "Continue the run from its state file");
   cmd->add_option("--iterations", o->iterations, "Train until this many iterations in all (0: until stopped)")
-      ->check(CLI::Range(0, 100000000))
+      ->check(cli::range(0, 100000000))
       ->capture_default_str();
   cmd->add_option("--rollouts", o->rollouts_per_iteration, "Rollouts per iteration")
-      ->check(CLI::Range(1, 4096))
+      ->check(cli::range(1, 4096))
       ->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Environment steps per rollout")->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Environment steps per rollout")->check(cli::range(1, 1000000))->capture_default_str();
   cmd->add_option("--episode-steps", o->episode_steps, "An episode is cut after this many steps")
-      ->check(CLI::Range(1, 1000000))
+      ->check(cli::range(1, 1000000))
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Iterations between state saves")
-      ->check(CLI::Range(0, 1000000))
+      ->check(cli::range(0, 1000000))
       ->capture_default_str();
-  cmd->add_option("--style-weight", o->style_weight, "AMP's w_S (w_G = 1 - w_S)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  cmd->add_option("--lr", o->learning_rate, "The policy's Adam learning rate")->check(CLI::Range(1e-8, 1e-1))->capture_default_str();
+  cmd->add_option("--style-weight", o->style_weight, "AMP's w_S (w_G = 1 - w_S)")->check(cli::range(0.0, 1.0))->capture_default_str();
+  cmd->add_option("--lr", o->learning_rate, "The policy's Adam learning rate")->check(cli::range(1e-8, 1e-1))->capture_default_str();
   cmd->add_flag("--no-amp", [o](int64_t) { o->amp = false; }, "PPO on the imitation reward alone (no discriminator)");
   cmd->add_flag("--no-root-pd", [o](int64_t) { o->root_pd = false; },
                 "The pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");
   cmd->add_option("--physics-hz", o->physics_hz,
                   "Physics rate of a new run (default 120; --resume keeps the run's)")
-      ->check(CLI::Range(50.0, 2000.0));
+      ->check(cli::range(50.0, 2000.0));
   cmd->add_flag("--tiny", o->tiny, "Tiny networks (for tests)");
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of a new run")->capture_default_str();
   cmd->add_option("--wait-for-evaluator", o->wait_for_evaluator_s,
                   "Hold the first and the last version until an evaluator of the run has taken "
                   "them, at most this many seconds (0: never wait)")
-      ->check(CLI::Range(0.0, 3600.0))
+      ->check(cli::range(0.0, 3600.0))
       ->capture_default_str();
   add_security_options(cmd, o->security, "learner");
   on_run(cmd, [o] {

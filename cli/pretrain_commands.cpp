@@ -78,7 +78,7 @@ void add_pretrain_commands(CLI::App& app) {
                   "optimizer, EMA and schedule")
       ->check(CLI::ExistingFile);
   cmd->add_option("--threads", options->threads, "Worker threads (results depend on it)")
-      ->check(CLI::Range(1, cli::kMaxThreads))
+      ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Seed of a new run")->capture_default_str();
   cmd->add_option("--checkpoint-every", options->checkpoint_every, "Steps between checkpoints")

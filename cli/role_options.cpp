@@ -10,7 +10,7 @@ const OptionTable<actor::ActorOptions>& actor_options() {
     OptionTable<O> t;
     t.option("--domain", &O::domain, "DDS domain");
     t.option("--threads", &O::threads, "Sampler threads", ShowDefault::kYes,
-             [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
+             [](CLI::Option* o) { o->check(cli::range(1, kMaxThreads)); });
     t.option("--run", &O::run, "Work only for this run id", ShowDefault::kNo);
     t.option("--max-samples", &O::max_samples, "Exit after publishing this many (0: never)",
              ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
@@ -106,7 +106,7 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
              "has taken it (0: do not wait)",
              ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--threads", &O::threads, "Threads of the gradient computation", ShowDefault::kYes,
-             [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
+             [](CLI::Option* o) { o->check(cli::range(1, kMaxThreads)); });
     t.option("--domain", &O::domain, "DDS domain");
     t.option(
         "--seed", &O::seed,
@@ -153,7 +153,7 @@ const OptionTable<evaluator::EvaluatorOptions>& evaluator_options() {
     t.option("--windows-per-track", &O::windows_per_track, "Evaluation windows per test track",
              ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(1)); });
     t.option("--threads", &O::threads, "Evaluation threads", ShowDefault::kYes,
-             [](CLI::Option* o) { o->check(CLI::Range(1, kMaxThreads)); });
+             [](CLI::Option* o) { o->check(cli::range(1, kMaxThreads)); });
     t.option("--corpus", &O::corpus_dir, "Corpus whose test clips are the ground truth of Div/FID");
     t.option("--exit-after-version", &O::exit_after_version,
              "Exit once this version is archived (and evaluated)", ShowDefault::kNo,
@@ -161,9 +161,9 @@ const OptionTable<evaluator::EvaluatorOptions>& evaluator_options() {
     t.option("--queue", &O::queue_capacity,
              "Records that may wait for the database (a longer lock or "
              "failure loses what does not fit, and says so)",
-             ShowDefault::kYes, [](CLI::Option* o) { o->check(CLI::Range(1, 1 << 24)); });
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(cli::range(1, 1 << 24)); });
     t.option("--lock-wait", &O::lock_wait_s, "At exit: seconds to wait out a lock on the database",
-             ShowDefault::kYes, [](CLI::Option* o) { o->check(CLI::Range(0.0, 86400.0)); });
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(cli::range(0.0, 86400.0)); });
     t.flag("-v,--verbose", &O::verbose, "Log every evaluation");
     t.option("--fgd-guidance", &O::foot_guidance, &diffusion::FootGuidanceConfig::weight,
              "Foot-ground guidance weight of the evaluation's sampling, as the actors' (0: off)");

@@ -164,17 +164,17 @@ void add_score_commands(CLI::App& app) {
   cmd->add_option("--imitator", args->imitator,
                   "a policy file (dancerl policy train) imitates instead of the PD tracker");
   cmd->add_option("--height", args->height_m, "body height (m)")
-      ->check(CLI::Range(0.5, 2.5))
+      ->check(cli::range(0.5, 2.5))
       ->capture_default_str();
   cmd->add_option("--hz", args->physics_hz, "physics rate (steps per second)")
-      ->check(CLI::Range(60.0, 2000.0))
+      ->check(cli::range(60.0, 2000.0))
       ->capture_default_str();
   cmd->add_option("--fmax", args->force_max_bw, "residual force bound (x body weight)")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(cli::range(0.0, 10.0))
       ->capture_default_str();
   cmd->add_option("--self-contact-margin", args->self_contact_margin_m,
                   "experiment: body parts meet this far apart (m) in the simulation")
-      ->check(CLI::Range(0.0, 0.1))
+      ->check(cli::range(0.0, 0.1))
       ->capture_default_str();
   cmd->add_flag("--physics-volumes", args->physics_volumes,
                 "count penetration on the humanoid's collision geoms, not the metric's");

@@ -48,10 +48,12 @@ TEST(CliNumbers, IntegersMustBePlainDecimal) {
   EXPECT_EQ(number_problem("TEXT", "nan"), "");  // not a number option
 }
 
-// The check runs before the option's own (a range would say "not in range" of "abc" and
-// let NaN through) and leaves flags, text options and good values alone; --out must not be
+// The check runs before the option's own (CLI11's range would say "not in range" of "abc"
+// and let NaN through) and leaves flags, text options and good values alone; --out must not be
 // empty.
 TEST(CliNumbers, TheCheckComesBeforeTheOptionsOwn) {
+  EXPECT_EQ(cli::range(1e-8, 0.1).get_description(), "FLOAT in [1e-08 - 0.1]");
+  EXPECT_EQ(cli::range(1, 256).get_description(), "INT in [1 - 256]");
   auto parse = [](std::vector<std::string> args) -> std::string {
     CLI::App app;
     double x = 0;
@@ -60,7 +62,7 @@ TEST(CliNumbers, TheCheckComesBeforeTheOptionsOwn) {
     std::string text;
     bool flag = false;
     auto* sub = app.add_subcommand("sub");
-    sub->add_option("--x", x)->check(CLI::Range(0.0, 1.0));
+    sub->add_option("--x", x)->check(cli::range(0.0, 1.0));
     sub->add_option("--n", n);
     sub->add_option("--u", u);
     sub->add_option("--text", text);
@@ -81,7 +83,7 @@ TEST(CliNumbers, TheCheckComesBeforeTheOptionsOwn) {
   };
   EXPECT_EQ(parse({"sub", "--x", "nan"}), "--x: must be a finite number, got 'nan'");
   EXPECT_EQ(parse({"sub", "--x", "abc"}), "--x: must be a number, got 'abc'");
-  EXPECT_NE(parse({"sub", "--x", "2"}).find("not in range"), std::string::npos);
+  EXPECT_EQ(parse({"sub", "--x", "2"}), "--x: must be in [0, 1], got '2'");
   EXPECT_NE(parse({"sub", "--n", "010"}).find("--n: must be a whole number in decimal without"),
             std::string::npos);
   EXPECT_EQ(parse({"sub", "--u", "-1"}), "--u: must be a whole number >= 0, got '-1'");

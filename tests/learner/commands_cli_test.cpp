@@ -215,7 +215,7 @@ TEST_F(CommandsCli, ThreadCountsAreCheckedByEveryCommand) {
         std::string("launch local --actor-threads 999"), std::string("launch local --learner-threads 0")}) {
     const CommandResult r = run(args);
     EXPECT_NE(r.exit_code, 0) << args << ": " << r.output;
-    EXPECT_NE(r.output.find("not in range 1 to 256"), std::string::npos) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("must be in [1, 256], got"), std::string::npos) << args << ": " << r.output;
   }
   EXPECT_FALSE(fs::exists(out));
 }

@@ -111,7 +111,7 @@ TEST(MonitorCommand, BadFlagsAreClearErrors) {
        {"monitor --once --listen -1", "monitor --domain 999 --once", "monitor --interval 0"}) {
     const auto r = testing::run_dancerl(args);
     EXPECT_NE(r.exit_code, 0) << args << ": " << r.output;
-    EXPECT_NE(r.output.find("not in range"), std::string::npos) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("must be in ["), std::string::npos) << args << ": " << r.output;
   }
   const auto help = testing::run_dancerl("monitor --help");
   EXPECT_EQ(help.exit_code, 0);
