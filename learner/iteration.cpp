@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <utility>
 
+#include "core/common/number.hpp"
 #include "core/music/features.hpp"
 #include "core/nn/random.hpp"
 #include "idl/wire/wire.hpp"
@@ -106,11 +108,18 @@ std::vector<msg::Task> make_tasks(const Music& music, const LearnerOptions& o, u
 
 Result<RewardSources> check_learner_options(const LearnerOptions& o) {
   if (o.run.empty()) return fail("learner: --run names the run");
-  if (o.samples_per_iter < 1 || o.samples_per_track < 1 || o.threads < 1 ||
-      o.checkpoint_every < 1 || o.ddim_steps < 1 || !(o.eta > 0) || !(o.learning_rate > 0))
-    return fail(
-        "learner: --samples-per-iter, --samples-per-track, --threads, --checkpoint-every, "
-        "--ddim-steps, --eta and --lr must be positive");
+  const std::pair<const char*, double> positive[] = {
+      {"--samples-per-iter", static_cast<double>(o.samples_per_iter)},
+      {"--samples-per-track", static_cast<double>(o.samples_per_track)},
+      {"--threads", static_cast<double>(o.threads)},
+      {"--checkpoint-every", static_cast<double>(o.checkpoint_every)},
+      {"--ddim-steps", static_cast<double>(o.ddim_steps)},
+      {"--eta", o.eta},
+      {"--lr", o.learning_rate}};
+  for (const auto& [name, value] : positive)
+    if (!(value > 0) || !std::isfinite(value))
+      return fail("learner: " + std::string(name) + " must be a positive number, got " +
+                  shortest_number(value));
   if (auto ok = diffusion::check_sampler_config(
           {.steps = o.ddim_steps, .eta = o.eta, .guidance = o.guidance});
       !ok)

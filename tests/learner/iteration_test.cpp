@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -162,6 +163,21 @@ TEST(Collection, AStyleWeightNeedsTheScoredMotionAndAddsItsAdvantage) {
   EXPECT_EQ(terms.extra[3].fallbacks, 2);
   terms.save_to(f.rl);
   EXPECT_EQ(f.rl.style_buffers.size(), 2u);
+}
+
+// A count or rate that is not positive is refused naming the option and its value (not a
+// list of every option that could be wrong).
+TEST(CheckLearnerOptions, ANonPositiveSettingIsNamedWithItsValue) {
+  Fixture f;
+  f.o.samples_per_track = 0;
+  auto refused = check_learner_options(f.o);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().message, "learner: --samples-per-track must be a positive number, got 0");
+  Fixture g;
+  g.o.learning_rate = std::numeric_limits<double>::infinity();
+  refused = check_learner_options(g.o);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().message, "learner: --lr must be a positive number, got inf");
 }
 
 TEST(CheckLearnerOptions, AStyleWeightOutOfRangeOrAPriorWithoutOneIsRefused) {
