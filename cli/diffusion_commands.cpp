@@ -89,7 +89,8 @@ void add_diffusion_commands(CLI::App& app) {
   cmd->add_option("--music", o->music, "Music file (WAV, FLAC, OGG, MP3)")
       ->required()
       ->check(readable_file());
-  cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)");
+  cmd->add_option("--seconds", o->seconds, "Length of the dance (default: the whole music)")
+      ->check(cli::at_least(0));
   cmd->add_option("--out", o->out, "Motion file to write (.motion)")->required();
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
   cmd->add_option(
@@ -109,8 +110,11 @@ void add_diffusion_commands(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "Worker threads")
       ->check(cli::range(1, cli::kMaxThreads))
       ->capture_default_str();
-  cmd->add_option("--steps", o->steps, "DDIM steps")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "DDIM steps")
+      ->check(cli::at_least(1))
+      ->capture_default_str();
   cmd->add_option("--guidance", o->guidance, "Classifier-free guidance weight w")
+      ->check(cli::at_least(0))
       ->capture_default_str();
   cmd->add_option("--eta", o->eta, "DDIM eta (0: deterministic, 1: EDGE's and the RL loop's)")
       ->check(cli::range(0.0, 1.0))

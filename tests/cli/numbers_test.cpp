@@ -145,5 +145,20 @@ TEST(CliNumbers, EveryNumberOptionOfEveryCommandRefusesWhatItCannotMean) {
   EXPECT_GT(checked, 100);
 }
 
+// Bounds an option has of its own are said at parse time, with the option and the value.
+TEST(CliNumbers, BoundsAreSaidWithTheOptionAndTheValue) {
+  const std::string generate = "generate --ckpt none.ckpt --music none.wav --out x.motion ";
+  for (const auto& [args, line] : std::vector<std::pair<std::string, std::string>>{
+           {generate + "--steps 0", "--steps: must be >= 1, got '0'"},
+           {generate + "--guidance -1", "--guidance: must be >= 0, got '-1'"},
+           {generate + "--seconds -2", "--seconds: must be >= 0, got '-2'"},
+           {"actor --max-samples -1", "--max-samples: must be >= 0, got '-1'"},
+           {"policy train --lr 1e-9", "--lr: must be in [1e-08, 0.1], got '1e-9'"}}) {
+    const auto r = testing::run_dancerl(args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_EQ(r.output, "dancerl: error: " + line + " (dancerl --help)\n") << args;
+  }
+}
+
 }  // namespace
 }  // namespace dancerl
