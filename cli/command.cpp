@@ -13,6 +13,8 @@
 #include <exception>
 #include <string>
 
+#include "core/common/number.hpp"
+
 namespace dancerl::cli {
 namespace {
 int g_exit_code = 0;
@@ -87,10 +89,19 @@ static CLI::Validator path_check(Status (*check)(const std::string&), const char
 }
 
 namespace {
-std::string shortest(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+// `text` read as a double by from_chars (no '+', no spaces), its error, and whether all of
+// the text was read.
+struct ParsedNumber {
+  double value = 0;
+  std::errc ec{};
+  bool whole = false;
+};
+ParsedNumber parse_number(std::string_view text) {
+  ParsedNumber n;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), n.value);
+  n.ec = ec;
+  n.whole = ec == std::errc() && end == text.data() + text.size();
+  return n;
 }
 
 // A check of a number option's value against `outside` (a message when it is outside, else
@@ -99,11 +110,9 @@ CLI::Validator number_check(std::function<std::string(double)> outside, std::str
                             std::string name) {
   return CLI::Validator(
       [outside = std::move(outside)](std::string& text) -> std::string {
-        double value = 0;
-        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-        if (ec != std::errc() || end != text.data() + text.size())
-          return "must be a number, got '" + text + "'";
-        const std::string problem = outside(value);
+        const ParsedNumber n = parse_number(text);
+        if (!n.whole) return "must be a number, got '" + text + "'";
+        const std::string problem = outside(n.value);
         return problem.empty() ? problem : problem + ", got '" + text + "'";
       },
       std::move(description), std::move(name));
@@ -113,7 +122,7 @@ CLI::Validator bound(double min, bool inclusive) {
   return number_check(
       [min, inclusive](double v) -> std::string {
         if (inclusive ? v >= min : v > min) return {};
-        return std::string(inclusive ? "must be >= " : "must be > ") + shortest(min);
+        return std::string(inclusive ? "must be >= " : "must be > ") + shortest_number(min);
       },
       "", "bound");
 }
@@ -123,7 +132,7 @@ CLI::Validator bounded(double min, double max, std::string description) {
   return number_check(
       [min, max](double v) -> std::string {
         if (v >= min && v <= max) return {};
-        return "must be in [" + shortest(min) + ", " + shortest(max) + "]";
+        return "must be in [" + shortest_number(min) + ", " + shortest_number(max) + "]";
       },
       std::move(description), "range");
 }
@@ -144,11 +153,10 @@ std::string number_problem(std::string_view kind, std::string_view text) {
   const char* last = text.data() + text.size();
   const std::string shown = "'" + std::string(text) + "'";
   if (kind == "FLOAT") {
-    double value = 0;
-    const auto [end, ec] = std::from_chars(first, last, value);
-    if (ec == std::errc::result_out_of_range) return "must be a finite number, got " + shown;
-    if (ec != std::errc() || end != last) return "must be a number, got " + shown;
-    if (!std::isfinite(value)) return "must be a finite number, got " + shown;
+    const ParsedNumber n = parse_number(text);
+    if (n.ec == std::errc::result_out_of_range) return "must be a finite number, got " + shown;
+    if (!n.whole) return "must be a number, got " + shown;
+    if (!std::isfinite(n.value)) return "must be a finite number, got " + shown;
     return {};
   }
   if (kind != "INT" && kind != "UINT") return {};

@@ -41,7 +41,7 @@ Status check_readable_file(const std::string& path);
 Status check_readable_dir(const std::string& path);
 // A number option at least `min` (or, for greater_than, above it): "must be >= 0, got '-1'",
 // where CLI11's NonNegativeNumber and PositiveNumber name the largest double as their upper
-// end. The value is a number already (check_numbers runs first).
+// end. The value is a number already (check_values runs first).
 CLI::Validator at_least(double min);
 CLI::Validator greater_than(double min);
 // A number option in [min, max]: "must be in [1e-08, 0.1], got '1e-09'" (CLI11's Range prints

@@ -36,9 +36,7 @@ class EvaluationWorker {
  public:
   EvaluationWorker(int threads, EvaluationOptions options, const GroundTruth* truth)
       : pool_(threads), options_(std::move(options)), truth_(truth) {}
-  ~EvaluationWorker() {
-    if (thread_.joinable()) thread_.join();
-  }
+  ~EvaluationWorker() { wait(); }
   bool busy() const { return busy_.load(); }
   // Waits for the evaluation that is running, if one is (its result is then there to take).
   void wait() {
@@ -48,7 +46,7 @@ class EvaluationWorker {
   // converted here (evaluation_wire.hpp), then evaluated on the worker thread.
   void start(const msg::Catalog& catalog, wire::WireModel model, std::string run,
              uint32_t version) {
-    if (thread_.joinable()) thread_.join();
+    wait();
     busy_.store(true);
     const diffusion::SamplerConfig sampler = model.sampler;
     thread_ = std::thread([this, tracks = evaluation_tracks(catalog),
