@@ -11,7 +11,11 @@
 //    the environment's step, of which MuJoCo's own stage timers (mjcb_time: position,
 //    velocity, actuation, acceleration, constraint; the integrator's update is left out, so
 //    that share is a lower bound), and the resets onto a new start frame. Shares of the loop's
-//    CPU time.
+//    CPU time, with the policy's mean taken both ways (matrix-vector products, as
+//    collect_rollout does, and the network's forward on one row), runs alternating.
+// 3. MuJoCo's stages one by one (kinematics, inertia, collision, constraint making and
+//    projection, velocity, actuation, acceleration, the constraint solver), with the contacts
+//    and constraint rows of a physics step.
 //
 // Run: `nice build/bench/policy_rollout_bench --model models/policy-small.model --corpus corpus`.
 
@@ -20,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <optional>
 #include <string>
 
 #include "bench/cpu_timers.hpp"
@@ -36,16 +41,29 @@ using bench::cpu_us;
 using bench::mujoco_us;
 using bench::thread_cpu_s;
 
+// MuJoCo's stages as its timers name them, in pipeline order.
+constexpr int kStages[] = {mjTIMER_POS_KINEMATICS, mjTIMER_POS_INERTIA, mjTIMER_POS_COLLISION,
+                           mjTIMER_POS_MAKE,       mjTIMER_POS_PROJECT, mjTIMER_VELOCITY,
+                           mjTIMER_ACTUATION,      mjTIMER_ACCELERATION, mjTIMER_CONSTRAINT};
+constexpr const char* kStageNames[] = {"kinematics", "inertia",  "collision",
+                                       "constraint making", "constraint projection", "velocity",
+                                       "actuation", "acceleration", "constraint solver"};
+constexpr int kNumStages = sizeof(kStages) / sizeof(kStages[0]);
+
 struct Split {
+  double stage_s[kNumStages] = {};
+  double contacts = 0, constraints = 0, physics_steps = 0;  // sums over physics steps
   double policy_s = 0, step_s = 0, mujoco_s = 0, reset_s = 0, total_s = 0;
   long steps = 0;
 };
 
 // The rollout loop's parts timed (the loop of collect_rollout without the bookkeeping of
-// its output, which step 1 measures whole).
+// its output, which step 1 measures whole). single_row: the mean as collect_rollout takes it
+// (matrix-vector products); otherwise through the network's forward over rows (sgemm on one
+// row), as it did before.
 Result<Split> timed_steps(physics::TrackingEnv& env, const policy::ActingPolicy& p,
                           const policy::PreparedReferences& refs, long steps, int episode_steps,
-                          uint64_t seed) {
+                          uint64_t seed, bool single_row) {
   Split s;
   control::Rng rng{seed, 0};
   typename control::GaussianPolicy<float>::Workspace ws;
@@ -72,16 +90,28 @@ Result<Split> timed_steps(physics::TrackingEnv& env, const policy::ActingPolicy&
     const auto& obs = env.observation();
     for (nn::Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
     const nn::Matrix<float> normalized = p.model.obs_normalizer.normalize(raw);
-    const nn::Matrix<float>& mean = p.network.mean(params, normalized, ws);
+    const nn::Matrix<float> mean =
+        single_row ? p.mean_of_one(normalized, ws) : p.network.mean(params, normalized, ws);
     action = p.network.sample_around(params, mean, rng);
     volatile float lp = p.network.log_prob_around(params, mean, action)(0);
     (void)lp;
     for (nn::Index j = 0; j < a; ++j) action_d[j] = action(0, j);
     const double t1 = thread_cpu_s();
-    const double mj0 = mujoco_us(env.data());
+    const mjData* d = env.data();
+    const double mj0 = mujoco_us(d);
+    double stage0[kNumStages];
+    for (int k = 0; k < kNumStages; ++k) stage0[k] = d->timer[kStages[k]].duration;
+    const int n0 = d->timer[mjTIMER_VELOCITY].number;
     auto step = env.step(action_d);
     if (!step) return std::unexpected(step.error());
-    s.mujoco_s += 1e-6 * (mujoco_us(env.data()) - mj0);
+    s.mujoco_s += 1e-6 * (mujoco_us(d) - mj0);
+    for (int k = 0; k < kNumStages; ++k)
+      s.stage_s[k] += 1e-6 * (d->timer[kStages[k]].duration - stage0[k]);
+    // The contacts and constraint rows of the step's last physics step, once per sub-step.
+    const int substeps = d->timer[mjTIMER_VELOCITY].number - n0;
+    s.physics_steps += substeps;
+    s.contacts += static_cast<double>(substeps) * d->ncon;
+    s.constraints += static_cast<double>(substeps) * d->nefc;
     const double t2 = thread_cpu_s();
     s.policy_s += t1 - t0;
     s.step_s += t2 - t1;
@@ -126,17 +156,38 @@ int run(const std::string& model_path, const std::string& corpus_dir, int rollou
   std::printf("collect_rollout: %d x %d steps, %.2f CPU s: %.0f steps per CPU second\n", rollouts,
               steps, cpu, total / cpu);
 
-  auto split = timed_steps(*env, acting, *refs, static_cast<long>(rollouts) * steps, 300, 77);
-  if (!split) return std::fprintf(stderr, "%s\n", split.error().message.c_str()), 1;
-  const Split& s = *split;
-  auto pct = [&](double x) { return 100.0 * x / s.total_s; };
-  std::printf("the loop taken apart: %.0f steps per CPU second\n", s.steps / s.total_s);
-  std::printf("  policy (normalize, forward, sample, log-prob) %5.1f %%\n", pct(s.policy_s));
-  std::printf("  environment step                              %5.1f %%\n", pct(s.step_s));
-  std::printf("    of which MuJoCo's stage timers (lower bound) %5.1f %%\n", pct(s.mujoco_s));
-  std::printf("  resets                                        %5.1f %%\n", pct(s.reset_s));
-  std::printf("  rest (timers, loop)                           %5.1f %%\n",
-              pct(s.total_s - s.policy_s - s.step_s - s.reset_s));
+  // The loop taken apart, both ways of computing the mean, alternating (best of 2 each).
+  std::optional<Split> fast, slow;
+  for (int rep = 0; rep < 2; ++rep)
+    for (bool single_row : {true, false}) {
+      auto split = timed_steps(*env, acting, *refs, static_cast<long>(rollouts) * steps, 300, 77,
+                               single_row);
+      if (!split) return std::fprintf(stderr, "%s\n", split.error().message.c_str()), 1;
+      std::optional<Split>& best = single_row ? fast : slow;
+      if (!best || split->total_s < best->total_s) best = *split;
+    }
+  for (bool single_row : {true, false}) {
+    const Split& s = single_row ? *fast : *slow;
+    auto pct = [&](double x) { return 100.0 * x / s.total_s; };
+    std::printf("the loop taken apart, the mean %s: %.0f steps per CPU second\n",
+                single_row ? "as matrix-vector products (collect_rollout's)"
+                           : "through the network's forward on one row",
+                s.steps / s.total_s);
+    std::printf("  policy (normalize, forward, sample, log-prob) %5.1f %%\n", pct(s.policy_s));
+    std::printf("  environment step                              %5.1f %%\n", pct(s.step_s));
+    std::printf("    of which MuJoCo's stage timers (lower bound) %5.1f %%\n", pct(s.mujoco_s));
+    std::printf("  resets                                        %5.1f %%\n", pct(s.reset_s));
+    std::printf("  rest (timers, loop)                           %5.1f %%\n",
+                pct(s.total_s - s.policy_s - s.step_s - s.reset_s));
+  }
+  const Split& s = *fast;
+  std::printf("MuJoCo's stages (%.0f physics steps, %.1f contacts and %.1f constraint rows a step):\n",
+              s.physics_steps, s.contacts / s.physics_steps, s.constraints / s.physics_steps);
+  for (int k = 0; k < kNumStages; ++k)
+    std::printf("  %-22s %6.2f us a physics step  %5.1f %% of the loop\n", kStageNames[k],
+                1e6 * s.stage_s[k] / s.physics_steps, 100.0 * s.stage_s[k] / s.total_s);
+  std::printf("matrix-vector mean against the forward on one row: %.2fx the steps per CPU second\n",
+              slow->total_s / fast->total_s);
   return 0;
 }
 

@@ -5,69 +5,16 @@
 #include <vector>
 
 #include "core/common/checksum.hpp"
-#include "core/control/mlp.hpp"
 #include "core/control/rng.hpp"
 #include "core/physics/humanoid.hpp"
 #include "core/physics/tracking_env.hpp"
 #include "core/policy/rollout.hpp"
 
 namespace dancerl::policy {
-namespace {
-
-using Vector = Eigen::VectorXf;
-
-// The policy's mean for one observation, layer by layer as matrix-vector products
-// (z_k = W_k h_k + b_k, h_{k+1} = f(z_k); W_k (out x in) as PyTorch's Linear stores it). The
-// network's forward is a matrix product over rows; with one row OpenBLAS's sgemm copies
-// (packs) every weight matrix on every call, which took a third of a clip's scoring time;
-// a product with a vector reads each weight once.
-class SingleRowMean {
- public:
-  // Null when the layout does not hold the "mu.<2k>.weight" / ".bias" tensors of an Mlp.
-  static std::unique_ptr<SingleRowMean> make(const ActingPolicy& policy) {
-    auto out = std::make_unique<SingleRowMean>();
-    const nn::ParamLayout& layout = policy.network.layout();
-    const auto& config = policy.model.config;
-    const size_t layers = config.hidden.size() + 1;
-    for (size_t k = 0; k < layers; ++k) {
-      const std::string name = "mu." + std::to_string(2 * k);
-      auto w = layout.find(name + ".weight");
-      auto b = layout.find(name + ".bias");
-      if (!w || !b || b->size() != w->rows) return nullptr;
-      out->weights_.push_back(*w);
-      out->biases_.push_back(*b);
-    }
-    out->activation_ = config.activation;
-    return out;
-  }
-
-  // (A) the mean action of the normalized observation x (O).
-  Vector operator()(nn::ParamsView<float> params, const Vector& x) const {
-    Matrix<float> h = x, z;  // (width x 1)
-    for (size_t k = 0; k < weights_.size(); ++k) {
-      const auto w = nn::view(params, weights_[k]);
-      const auto b = nn::row_view(params, biases_[k]);
-      z = w * h + b.transpose();
-      if (k + 1 < weights_.size())
-        control::activation_apply(activation_, z, h);  // the network's own hidden activation
-      else
-        h = std::move(z);
-    }
-    return h;
-  }
-
- private:
-  std::vector<nn::ParamSpan> weights_, biases_;
-  control::MlpActivation activation_ = control::MlpActivation::relu;
-};
-
-}  // namespace
 
 struct PolicyImitator::State {
-  explicit State(control::PolicyModel model)
-      : policy(std::move(model)), single(SingleRowMean::make(policy)) {}
+  explicit State(control::PolicyModel model) : policy(std::move(model)) {}
   ActingPolicy policy;
-  std::unique_ptr<SingleRowMean> single;  // null: the network's forward
   std::mutex pool_mutex;
   std::vector<std::unique_ptr<physics::TrackingEnv>> pool;  // one environment per caller
 };
@@ -152,10 +99,7 @@ Result<physics::Imitation> PolicyImitator::imitate(const motion::Motion& referen
       const auto& obs = env->observation();
       for (Index j = 0; j < o; ++j) raw(0, j) = static_cast<float>(obs[j]);
       const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
-      if (state_->single)
-        chosen.row(0) = (*state_->single)(params, normalized.row(0).transpose()).transpose();
-      else
-        chosen = policy.network.mean(params, normalized, ws);
+      chosen = policy.mean_of_one(normalized, ws);
       if (sample_) chosen = policy.network.sample_around(params, chosen, rng);
       for (Index j = 0; j < a; ++j) action[j] = chosen(0, j);
       auto step = env->step(action);

@@ -123,7 +123,7 @@ Result<Rollout> collect_rollout(physics::TrackingEnv& env, const ActingPolicy& p
     r.observations.row(t) = raw.row(0);
     const Matrix<float> normalized = policy.model.obs_normalizer.normalize(raw);
     // One forward pass gives the mean, the action and its log-probability.
-    const Matrix<float>& mean = policy.network.mean(params, normalized, ws);
+    const Matrix<float> mean = policy.mean_of_one(normalized, ws);
     action = config.deterministic ? mean : policy.network.sample_around(params, mean, rng);
     r.log_probs[t] = policy.network.log_prob_around(params, mean, action)(0);
     r.actions.row(t) = action.row(0);

@@ -18,6 +18,7 @@
 #include "core/motion/motion.hpp"
 #include "core/nn/tensor.hpp"
 #include "core/physics/tracking_env.hpp"
+#include "core/policy/acting_policy.hpp"
 #include "core/policy/references.hpp"
 
 namespace dancerl::policy {
@@ -70,14 +71,6 @@ struct RolloutConfig {
   int steps = 1024;             // environment steps per rollout (T)
   int max_episode_steps = 300;  // an episode is cut after this many (10 s at 30 fps)
   bool deterministic = false;   // the mean action instead of a sample (evaluation)
-};
-
-// The policy a version carries, ready to act: the model and its network.
-struct ActingPolicy {
-  control::PolicyModel model;
-  control::GaussianPolicy<float> network;
-
-  explicit ActingPolicy(control::PolicyModel m) : model(std::move(m)), network(model.config) {}
 };
 
 // Collects `config.steps` steps in `env` with `policy`: episodes start at a frame drawn
