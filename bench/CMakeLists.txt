@@ -24,3 +24,4 @@ dancerl_bench(learner_gradient SOURCES learner_gradient.cpp DEPS dancerl_learner
 # The policy job's actor on one core: steps per CPU second of collect_rollout, and the shares
 # of the policy, the environment step, MuJoCo and the resets (bench/policy_throughput.sh).
 dancerl_bench(policy_rollout_bench SOURCES policy_rollout_bench.cpp DEPS dancerl_policy dancerl_corpus)
+dancerl_bench(policy_update_bench SOURCES policy_update_bench.cpp DEPS dancerl_policy dancerl_corpus)

@@ -2,6 +2,8 @@
 
 #include <cblas.h>
 
+#include <algorithm>
+
 extern "C" char* openblas_get_corename();
 extern "C" void openblas_set_num_threads(int threads);
 
@@ -26,7 +28,8 @@ CBLAS_TRANSPOSE cblas_op(Op op) {
 }
 
 // One OpenBLAS thread per call (whatever OPENBLAS_NUM_THREADS says): the parallelism is the
-// ThreadPool's. Set once, before the first BLAS product (a thread-safe static).
+// ThreadPool's (or a ScopedBlasThreads'). Set once, before the first BLAS product (a
+// thread-safe static).
 void single_threaded_blas() {
   static const bool once = [] {
     openblas_set_num_threads(1);
@@ -74,6 +77,15 @@ void gemm(T alpha, const ConstMatrixRef<T>& a, Op op_a, const ConstMatrixRef<T>&
     cblas_dgemm(CblasRowMajor, cblas_op(op_a), cblas_op(op_b), mi, ni, ki, alpha, a.data(), lda,
                 b.data(), ldb, beta, c.data(), ldc);
   }
+}
+
+ScopedBlasThreads::ScopedBlasThreads(int threads) {
+  single_threaded_blas();  // the first product's own setting must not undo this one
+  openblas_set_num_threads(std::max(1, threads));
+}
+
+ScopedBlasThreads::~ScopedBlasThreads() {
+  openblas_set_num_threads(1);
 }
 
 const char* blas_kernel() {

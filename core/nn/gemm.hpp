@@ -36,6 +36,20 @@ template <class T>
 void gemm(T alpha, const ConstMatrixRef<T>& a, Op op_a, const ConstMatrixRef<T>& b, Op op_b, T beta,
           MatrixRef<T> c);
 
+// While alive, every OpenBLAS product runs on `threads` OpenBLAS threads (OpenBLAS splits the
+// output among them: another association of the sums than one thread's, the same for the same
+// count). For a step whose products run from one thread at a time (the PPO update); the
+// ThreadPool's workers, which each call gemm on their own shard, need the default of 1, which
+// the destructor restores. Not nestable; the products of other threads meanwhile run on the
+// same setting.
+class ScopedBlasThreads {
+ public:
+  explicit ScopedBlasThreads(int threads);
+  ~ScopedBlasThreads();
+  ScopedBlasThreads(const ScopedBlasThreads&) = delete;
+  ScopedBlasThreads& operator=(const ScopedBlasThreads&) = delete;
+};
+
 // The OpenBLAS kernel in use ("Cooperlake", "Haswell", ...), for benchmark reports.
 const char* blas_kernel();
 

@@ -6,6 +6,7 @@
 
 #include "core/common/binary_io.hpp"
 #include "core/common/checksum.hpp"
+#include "core/nn/gemm.hpp"
 #include "core/physics/amp_features.hpp"
 #include "core/physics/tracking_env_config.hpp"
 
@@ -172,6 +173,7 @@ Result<IterationStats> train_iteration(const TrainerConfig& config, control::Tra
                                        std::span<const Rollout> rollouts,
                                        const Matrix<float>& real) {
   const auto t0 = std::chrono::steady_clock::now();
+  const nn::ScopedBlasThreads blas(config.update_threads);
   const Index o = state.policy_config.observations, a = state.policy_config.actions;
   const bool amp = state.discriminator_config.has_value();
   const Index f = amp ? state.discriminator_config->in / 2 : physics::kAmpFeatureSize;

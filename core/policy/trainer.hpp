@@ -39,6 +39,9 @@ struct TrainerConfig {
   double style_weight = 0.5;  // w_S; 0, or a state without a discriminator: r = r_G
   Index disc_minibatch = 512;
   int disc_steps = 8;  // discriminator Adam steps per iteration
+  // OpenBLAS threads of the iteration's products (nn::ScopedBlasThreads): the actors wait
+  // while it runs. A fixed count, so that the same rollouts give the same version anywhere.
+  int update_threads = 2;
 };
 
 // The networks of a new training run.
