@@ -21,6 +21,7 @@ int run(const learner::LearnerOptions& o) {
   std::signal(SIGTERM, on_learner_signal);
   // Bad options and a dance prior file that does not fit: one line, before anything runs.
   if (auto ok = learner::check_learner_options(o); !ok) return report(ok.error());
+  if (!o.resume && o.base.empty()) return report(Error{"learner: --base is required for a new run"});
   if (!o.style_prior.empty())
     if (auto ok = learner::check_style_prior_file(o.style_prior); !ok) return report(ok.error());
   std::fprintf(stderr, "dancerl learner: run %s, %d samples per iteration (%d per track)\n",
@@ -47,10 +48,7 @@ void add_learner_commands(CLI::App& app) {
       "learner", "The learner role: publishes catalog and weights, collects trajectories, "
                  "takes the policy-gradient step");
   learner_options().declare(cmd, *o);
-  on_run(cmd, [o] {
-    if (!o->resume && o->base.empty()) return report(Error{"learner: --base is required for a new run"});
-    return run(*o);
-  });
+  on_run(cmd, [o] { return run(*o); });
 }
 
 }  // namespace dancerl::cli

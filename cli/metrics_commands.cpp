@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -104,6 +105,19 @@ std::string join(const std::vector<std::string>& items, const std::string& separ
   return out;
 }
 
+// Runs a command's reads and output inside one read transaction of the store: the tables it
+// reads one after another are of one moment even while an evaluator writes.
+int in_one_snapshot(const MetricsStore& store, const std::function<int()>& command) {
+  int rc = 0;
+  if (auto s = store.read_together([&]() -> Status {
+        rc = command();
+        return {};
+      });
+      !s)
+    return report(s.error());
+  return rc;
+}
+
 // The runs to show: the one asked for (which must exist), or every run.
 Result<std::vector<std::string>> select_runs(const MetricsStore& store,
                                              const std::vector<std::string>& wanted) {
@@ -137,126 +151,132 @@ Error no_values(const MetricsStore& store, const std::string& metric,
 int query_runs(const std::string& db, Format format) {
   const auto store = open_read_only(db);
   if (!store) return report(store.error());
-  const auto runs = store->runs();
-  if (!runs) return report(runs.error());
-  if (format == Format::kJson) {
-    Json out = Json::array();
-    for (const auto& r : *runs) {
-      Json params = Json::object();
-      for (const auto& [key, value] : r.run.params) params[key] = value;
-      out.push_back({{"run_id", r.run.run_id},
-                     {"started_unix_s", json_number(r.run.started_unix_s)},
-                     {"iterations", r.iterations},
-                     {"last_version", r.last_version},
-                     {"samples", r.samples},
-                     {"accepted_samples", r.accepted_samples},
-                     {"evaluations", r.evaluations},
-                     {"actors", r.actors},
-                     {"params", params}});
+  return in_one_snapshot(*store, [&]() -> int {
+    const auto runs = store->runs();
+    if (!runs) return report(runs.error());
+    if (format == Format::kJson) {
+      Json out = Json::array();
+      for (const auto& r : *runs) {
+        Json params = Json::object();
+        for (const auto& [key, value] : r.run.params) params[key] = value;
+        out.push_back({{"run_id", r.run.run_id},
+                       {"started_unix_s", json_number(r.run.started_unix_s)},
+                       {"iterations", r.iterations},
+                       {"last_version", r.last_version},
+                       {"samples", r.samples},
+                       {"accepted_samples", r.accepted_samples},
+                       {"evaluations", r.evaluations},
+                       {"actors", r.actors},
+                       {"params", params}});
+      }
+      std::printf("%s\n", out.dump(2).c_str());
+      return 0;
     }
-    std::printf("%s\n", out.dump(2).c_str());
+    Table table;
+    const bool csv = format == Format::kCsv;
+    table.header = {"run_id",      csv ? "started_unix_s" : "started (UTC)",
+                    "iterations",  "last_version",
+                    "samples",     "accepted",
+                    "evaluations", "actors",
+                    "params"};
+    table.numeric = {false, csv, true, true, true, true, true, true, false};
+    for (const auto& r : *runs) {
+      std::vector<std::string> params;
+      for (const auto& [key, value] : r.run.params) params.push_back(key + "=" + value);
+      table.rows.push_back(
+          {r.run.run_id, csv ? number(r.run.started_unix_s) : utc_time(r.run.started_unix_s),
+           std::to_string(r.iterations), std::to_string(r.last_version), std::to_string(r.samples),
+           std::to_string(r.accepted_samples), std::to_string(r.evaluations),
+           std::to_string(r.actors), join(params, csv ? ";" : " ")});
+    }
+    table.print(format);
     return 0;
-  }
-  Table table;
-  const bool csv = format == Format::kCsv;
-  table.header = {"run_id",      csv ? "started_unix_s" : "started (UTC)",
-                  "iterations",  "last_version",
-                  "samples",     "accepted",
-                  "evaluations", "actors",
-                  "params"};
-  table.numeric = {false, csv, true, true, true, true, true, true, false};
-  for (const auto& r : *runs) {
-    std::vector<std::string> params;
-    for (const auto& [key, value] : r.run.params) params.push_back(key + "=" + value);
-    table.rows.push_back(
-        {r.run.run_id, csv ? number(r.run.started_unix_s) : utc_time(r.run.started_unix_s),
-         std::to_string(r.iterations), std::to_string(r.last_version), std::to_string(r.samples),
-         std::to_string(r.accepted_samples), std::to_string(r.evaluations),
-         std::to_string(r.actors), join(params, csv ? ";" : " ")});
-  }
-  table.print(format);
-  return 0;
+  });
 }
 
 int query_curve(const std::string& db, const std::string& metric, const std::string& run,
                 Format format) {
   const auto store = open_read_only(db);
   if (!store) return report(store.error());
-  const auto runs =
-      select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
-  if (!runs) return report(runs.error());
-  Table table;
-  table.header = {"run_id", "version", metric, "count"};
-  table.numeric = {false, true, true, true};
-  Json out = Json::array();
-  for (const std::string& r : *runs) {
-    const auto points = store->curve(metric, r);
-    if (!points) return report(points.error());
-    for (const auto& p : *points) {
-      table.rows.push_back(
-          {r, std::to_string(p.version), number(p.value), std::to_string(p.count)});
-      out.push_back({{"run_id", r},
-                     {"version", p.version},
-                     {"value", json_number(p.value)},
-                     {"count", p.count}});
+  return in_one_snapshot(*store, [&]() -> int {
+    const auto runs =
+        select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
+    if (!runs) return report(runs.error());
+    Table table;
+    table.header = {"run_id", "version", metric, "count"};
+    table.numeric = {false, true, true, true};
+    Json out = Json::array();
+    for (const std::string& r : *runs) {
+      const auto points = store->curve(metric, r);
+      if (!points) return report(points.error());
+      for (const auto& p : *points) {
+        table.rows.push_back(
+            {r, std::to_string(p.version), number(p.value), std::to_string(p.count)});
+        out.push_back({{"run_id", r},
+                       {"version", p.version},
+                       {"value", json_number(p.value)},
+                       {"count", p.count}});
+      }
     }
-  }
-  if (table.rows.empty()) return report(no_values(*store, metric, *runs));
-  if (format == Format::kJson)
-    std::printf("%s\n", out.dump(2).c_str());
-  else
-    table.print(format);
-  return 0;
+    if (table.rows.empty()) return report(no_values(*store, metric, *runs));
+    if (format == Format::kJson)
+      std::printf("%s\n", out.dump(2).c_str());
+    else
+      table.print(format);
+    return 0;
+  });
 }
 
 int query_eval(const std::string& db, const std::string& run, Format format) {
   const auto store = open_read_only(db);
   if (!store) return report(store.error());
-  const auto runs =
-      select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
-  if (!runs) return report(runs.error());
-  std::vector<metrics_store::EvaluationRecord> all;
-  std::set<std::string> keys;
-  for (const std::string& r : *runs) {
-    const auto evaluations = store->evaluations(r);
-    if (!evaluations) return report(evaluations.error());
-    for (const auto& e : *evaluations) {
-      for (const auto& [key, value] : e.metrics) keys.insert(key);
-      all.push_back(e);
+  return in_one_snapshot(*store, [&]() -> int {
+    const auto runs =
+        select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
+    if (!runs) return report(runs.error());
+    std::vector<metrics_store::EvaluationRecord> all;
+    std::set<std::string> keys;
+    for (const std::string& r : *runs) {
+      const auto evaluations = store->evaluations(r);
+      if (!evaluations) return report(evaluations.error());
+      for (const auto& e : *evaluations) {
+        for (const auto& [key, value] : e.metrics) keys.insert(key);
+        all.push_back(e);
+      }
     }
-  }
-  if (format == Format::kJson) {
-    Json out = Json::array();
+    if (format == Format::kJson) {
+      Json out = Json::array();
+      for (const auto& e : all) {
+        Json metrics = Json::object();
+        for (const auto& [key, value] : e.metrics) metrics[key] = json_number(value);
+        out.push_back({{"run_id", e.run_id},
+                       {"version", e.version},
+                       {"samples", e.samples},
+                       {"finished_unix_s", json_number(e.finished_unix_s)},
+                       {"metrics", metrics}});
+      }
+      std::printf("%s\n", out.dump(2).c_str());
+      return 0;
+    }
+    Table table;
+    table.header = {"run_id", "version", "samples"};
+    table.header.insert(table.header.end(), keys.begin(), keys.end());
+    table.numeric = std::vector<bool>(table.header.size(), true);
+    table.numeric[0] = false;
     for (const auto& e : all) {
-      Json metrics = Json::object();
-      for (const auto& [key, value] : e.metrics) metrics[key] = json_number(value);
-      out.push_back({{"run_id", e.run_id},
-                     {"version", e.version},
-                     {"samples", e.samples},
-                     {"finished_unix_s", json_number(e.finished_unix_s)},
-                     {"metrics", metrics}});
+      std::map<std::string, double> by_key(e.metrics.begin(), e.metrics.end());
+      std::vector<std::string> row = {e.run_id, std::to_string(e.version), std::to_string(e.samples)};
+      for (const std::string& key : keys) {
+        const auto at = by_key.find(key);
+        row.push_back(at == by_key.end() ? (format == Format::kCsv ? "" : "-") : number(at->second));
+      }
+      table.rows.push_back(std::move(row));
     }
-    std::printf("%s\n", out.dump(2).c_str());
+    if (all.empty() && format == Format::kTable)
+      std::fprintf(stderr, "%s: no evaluations yet\n", db.c_str());
+    table.print(format);
     return 0;
-  }
-  Table table;
-  table.header = {"run_id", "version", "samples"};
-  table.header.insert(table.header.end(), keys.begin(), keys.end());
-  table.numeric = std::vector<bool>(table.header.size(), true);
-  table.numeric[0] = false;
-  for (const auto& e : all) {
-    std::map<std::string, double> by_key(e.metrics.begin(), e.metrics.end());
-    std::vector<std::string> row = {e.run_id, std::to_string(e.version), std::to_string(e.samples)};
-    for (const std::string& key : keys) {
-      const auto at = by_key.find(key);
-      row.push_back(at == by_key.end() ? (format == Format::kCsv ? "" : "-") : number(at->second));
-    }
-    table.rows.push_back(std::move(row));
-  }
-  if (all.empty() && format == Format::kTable)
-    std::fprintf(stderr, "%s: no evaluations yet\n", db.c_str());
-  table.print(format);
-  return 0;
+  });
 }
 
 struct PlotArgs {
@@ -268,29 +288,31 @@ struct PlotArgs {
 int plot(const PlotArgs& args) {
   const auto store = open_read_only(args.db);
   if (!store) return report(store.error());
-  const auto runs = select_runs(*store, args.runs);
-  if (!runs) return report(runs.error());
-  std::vector<metrics_store::PlotPanel> panels;
-  std::set<std::string> runs_drawn;
-  for (const std::string& metric : args.metrics) {
-    metrics_store::PlotPanel panel{metric, {}};
-    for (const std::string& run : *runs) {
-      auto points = store->curve(metric, run);
-      if (!points) return report(points.error());
-      if (points->empty()) continue;
-      runs_drawn.insert(run);
-      panel.series.push_back({run, std::move(*points)});
+  return in_one_snapshot(*store, [&]() -> int {
+    const auto runs = select_runs(*store, args.runs);
+    if (!runs) return report(runs.error());
+    std::vector<metrics_store::PlotPanel> panels;
+    std::set<std::string> runs_drawn;
+    for (const std::string& metric : args.metrics) {
+      metrics_store::PlotPanel panel{metric, {}};
+      for (const std::string& run : *runs) {
+        auto points = store->curve(metric, run);
+        if (!points) return report(points.error());
+        if (points->empty()) continue;
+        runs_drawn.insert(run);
+        panel.series.push_back({run, std::move(*points)});
+      }
+      if (panel.series.empty()) return report(no_values(*store, metric, *runs));
+      panels.push_back(std::move(panel));
     }
-    if (panel.series.empty()) return report(no_values(*store, metric, *runs));
-    panels.push_back(std::move(panel));
-  }
-  const auto image = metrics_store::draw_plot(
-      panels, {.width = args.width, .height = args.height, .title = args.title});
-  if (!image) return report(image.error());
-  if (auto s = metrics_store::write_png(args.out, *image); !s) return report(s.error());
-  std::printf("%s: %dx%d, %zu metric(s), %zu run(s)\n", args.out.c_str(), args.width, args.height,
-              panels.size(), runs_drawn.size());
-  return 0;
+    const auto image = metrics_store::draw_plot(
+        panels, {.width = args.width, .height = args.height, .title = args.title});
+    if (!image) return report(image.error());
+    if (auto s = metrics_store::write_png(args.out, *image); !s) return report(s.error());
+    std::printf("%s: %dx%d, %zu metric(s), %zu run(s)\n", args.out.c_str(), args.width, args.height,
+                panels.size(), runs_drawn.size());
+    return 0;
+  });
 }
 
 }  // namespace

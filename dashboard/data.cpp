@@ -95,7 +95,9 @@ const std::vector<std::pair<std::string, std::string>>& evaluation_metrics() {
   return metrics;
 }
 
-Result<DashboardData> read_dashboard(const MetricsStore& store, const std::string& run) {
+namespace {
+
+Result<DashboardData> read_dashboard_now(const MetricsStore& store, const std::string& run) {
   DashboardData data;
   data.db_path = store.path();
   data.read_unix_s =
@@ -132,6 +134,20 @@ Result<DashboardData> read_dashboard(const MetricsStore& store, const std::strin
   if (!actors) return std::unexpected(actors.error());
   detail.actors = std::move(*actors);
   data.run = std::move(detail);
+  return data;
+}
+
+}  // namespace
+
+// One read transaction for the page's queries: the runs, charts and actors of one moment.
+Result<DashboardData> read_dashboard(const MetricsStore& store, const std::string& run) {
+  Result<DashboardData> data = fail("not read");
+  if (auto s = store.read_together([&]() -> Status {
+        data = read_dashboard_now(store, run);
+        return {};
+      });
+      !s)
+    return std::unexpected(s.error());
   return data;
 }
 

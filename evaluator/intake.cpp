@@ -129,8 +129,6 @@ void Intake::on_trajectory(const msg::Trajectory& t) {
   }
   metrics_store::SampleRecord s = sample_of(t.run_id(), t.version(), *data, wire::unix_now());
   if (auto ok = metrics_store::check_sample(s); !ok) return log_once("sample", ok.error().message);
-  for (auto& [key, a] : actors)
-    if (key.first == s.run_id && key.second == s.actor_id) ++a.samples;
   batch.push_back(std::move(s));
 }
 

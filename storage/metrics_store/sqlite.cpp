@@ -78,6 +78,15 @@ Result<sqlite3_stmt*> Connection::prepare(const std::string& sql, std::string_vi
 }
 
 Status Connection::transaction(const std::function<Status()>& body, std::string_view what) {
+  return run_transaction("BEGIN IMMEDIATE", body, what);
+}
+
+Status Connection::read_transaction(const std::function<Status()>& body, std::string_view what) {
+  return run_transaction("BEGIN", body, what);
+}
+
+Status Connection::run_transaction(const char* begin, const std::function<Status()>& body,
+                                   std::string_view what) {
   auto run_body = [&]() -> Status {
     ++transaction_depth_;
     Status result;
@@ -91,7 +100,7 @@ Status Connection::transaction(const std::function<Status()>& body, std::string_
   };
   if (transaction_depth_ > 0) return run_body();  // part of the transaction already open
   last_failure_ = SQLITE_OK;
-  if (auto begun = exec("BEGIN IMMEDIATE", what); !begun) return begun;
+  if (auto begun = exec(begin, what); !begun) return begun;
   Status result = run_body();
   if (result) {
     const int code = sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);

@@ -47,6 +47,11 @@ class Connection {
   // commits or rolls back the whole), so writes compose into one transaction.
   Status transaction(const std::function<Status()>& body, std::string_view what);
 
+  // Runs `body` inside a read transaction (BEGIN ... COMMIT, no lock taken before the first
+  // read): every statement in it sees the file as of that first read, whatever writers commit
+  // meanwhile (WAL keeps that state for it). Inside another transaction: part of that one.
+  Status read_transaction(const std::function<Status()>& body, std::string_view what);
+
   // SQLite's primary result code of the last failure error() described (SQLITE_BUSY,
   // SQLITE_FULL, ...), so a caller can tell a lock that will pass from a full disk.
   int last_failure() const { return last_failure_; }
@@ -64,6 +69,9 @@ class Connection {
   std::string path_;
   int busy_timeout_ms_;
   mutable int last_failure_ = SQLITE_OK;
+  Status run_transaction(const char* begin, const std::function<Status()>& body,
+                         std::string_view what);
+
   int transaction_depth_ = 0;  // transaction() bodies running
   std::unordered_map<std::string, StatementPtr> statements_;
 };

@@ -417,15 +417,16 @@ Status MetricsStore::upsert(const ActorRecord& a) {
         return run_sql(
             db,
             "INSERT INTO actors (run_id, actor_id, role, host, first_seen_unix_s, "
-            "last_seen_unix_s, samples) VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT (run_id, "
+            "last_seen_unix_s, samples) VALUES (?1, ?2, ?3, ?4, ?5, ?6, (SELECT count(*) FROM "
+            "samples WHERE run_id = ?1 AND actor_id = ?2)) ON CONFLICT (run_id, "
             "actor_id) DO UPDATE SET role = excluded.role, host = excluded.host, "
             "first_seen_unix_s = coalesce(min(first_seen_unix_s, excluded.first_seen_unix_s), "
             "excluded.first_seen_unix_s), last_seen_unix_s = "
             "coalesce(max(last_seen_unix_s, excluded.last_seen_unix_s), "
-            "excluded.last_seen_unix_s), samples = max(samples, excluded.samples)",
+            "excluded.last_seen_unix_s), samples = excluded.samples",
             "writing an actor", std::string_view(a.run_id), std::string_view(a.actor_id),
             std::string_view(a.role), std::string_view(a.host), a.first_seen_unix_s,
-            a.last_seen_unix_s, a.samples);
+            a.last_seen_unix_s);
       },
       "writing " + record);
 }

@@ -14,6 +14,7 @@
 // processes may open the same file; the evaluator is meant to be its only writer.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -106,10 +107,17 @@ class MetricsStore {
   // Key (run_id, version): replaced as for iterations.
   Status put(const EvaluationRecord& evaluation);
   // Key (run_id, actor_id): role and host are the newest; first_seen is the earliest,
-  // last_seen and samples the largest seen (a replayed, older heartbeat never goes back).
+  // last_seen the largest seen (a replayed, older heartbeat never goes back); samples is
+  // counted here, the actor's rows in `samples` at the time of the write (actor.samples is
+  // not read), so that it is the same whoever archived them and after any restart.
   Status upsert(const ActorRecord& actor);
 
   // --- queries ---
+
+  // Runs `read` (which makes any of the queries below) inside one read transaction, so that a
+  // report reading several tables sees one state of the file: what a writer commits meanwhile
+  // shows in the next call only. What `read` returns is returned.
+  Status read_together(const std::function<Status()>& read) const;
 
   // Every run in the file (with any row), oldest first.
   Result<std::vector<RunSummary>> runs() const;

@@ -132,6 +132,10 @@ Status read_names(Connection& db, const std::string& sql_text, std::string_view 
 
 }  // namespace
 
+Status MetricsStore::read_together(const std::function<Status()>& read) const {
+  return impl_->db->read_transaction(read, "reading " + path());
+}
+
 Result<std::vector<RunSummary>> MetricsStore::runs() const {
   Connection& db = *impl_->db;
   std::vector<RunSummary> runs;

@@ -245,9 +245,57 @@ TEST(MetricsStore, ActorsAreUpdatedInPlaceAndNeverGoBack) {
   ASSERT_EQ(actors->size(), 2u);
   EXPECT_EQ((*actors)[0].first_seen_unix_s, 100);
   EXPECT_EQ((*actors)[0].last_seen_unix_s, 200);
-  EXPECT_EQ((*actors)[0].samples, 9);
+  EXPECT_EQ((*actors)[0].samples, 0);  // counted from the samples table, which has none
   EXPECT_EQ((*actors)[1].role, "learner");
   EXPECT_FALSE(store->upsert(ActorRecord{"run", "", "actor", "h", 1, 1, 0}));
+}
+
+// An actor's sample count is its rows in the samples table when its row is written, whatever
+// the writer counted itself: an evaluator restarted mid-run (its own count back at 0) still
+// writes the whole count, and rows a settle removes leave it.
+TEST(MetricsStore, AnActorsSampleCountIsItsArchivedRows) {
+  TempDir dir;
+  auto store = MetricsStore::open(dir.file("m.db"));
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->append(std::vector<SampleRecord>{make_sample("run", 0, 0, "h:1", 0.5),
+                                                      make_sample("run", 0, 1, "h:1", 0.5),
+                                                      make_sample("run", 0, 2, "h:2", 0.5)}));
+  ASSERT_TRUE(store->upsert(ActorRecord{"run", "h:1", "actor", "h", 100, 150, 7}));
+  ASSERT_EQ(store->actors("run")->at(0).samples, 2);
+  // A restarted evaluator: its heartbeat record counts 0; the archive holds 3 of h:1's now.
+  ASSERT_TRUE(store->append(std::vector<SampleRecord>{make_sample("run", 1, 0, "h:1", 0.5)}));
+  ASSERT_TRUE(store->upsert(ActorRecord{"run", "h:1", "actor", "h", 100, 160, 0}));
+  EXPECT_EQ(store->actors("run")->at(0).samples, 3);
+  // Version 1 settled to another actor's copy of task 0: h:1's copy goes, and so does its count.
+  ASSERT_TRUE(store->settle("run", 1, std::vector<SampleRecord>{make_sample("run", 1, 0, "h:2", 0.5)}));
+  ASSERT_TRUE(store->upsert(ActorRecord{"run", "h:1", "actor", "h", 100, 170, 0}));
+  EXPECT_EQ(store->actors("run")->at(0).samples, 2);
+}
+
+// A report's several queries inside read_together see one state of the file: a writer's
+// commit between two of them shows only in the next read_together (or a query outside one).
+TEST(MetricsStore, QueriesReadTogetherSeeOneMoment) {
+  TempDir dir;
+  const std::string path = dir.file("m.db");
+  auto writer = MetricsStore::open(path);
+  ASSERT_TRUE(writer);
+  ASSERT_TRUE(writer->put(RunRecord{"a", 1.0, {}}));
+  auto reader = MetricsStore::open(path, {.read_only = true, .busy_timeout_ms = 1000});
+  ASSERT_TRUE(reader) << reader.error().message;
+  size_t first = 0, second = 0;
+  ASSERT_TRUE(reader->read_together([&]() -> Status {
+    first = reader->runs()->size();
+    if (auto s = writer->put(RunRecord{"b", 2.0, {}}); !s) return s;  // commits meanwhile
+    second = reader->runs()->size();
+    return {};
+  }));
+  EXPECT_EQ(first, 1u);
+  EXPECT_EQ(second, 1u) << "the second query saw a commit made after the first";
+  EXPECT_EQ(reader->runs()->size(), 2u);
+  // What the body returns comes back.
+  const auto failed = reader->read_together([]() -> Status { return fail("stop here"); });
+  ASSERT_FALSE(failed);
+  EXPECT_EQ(failed.error().message, "stop here");
 }
 
 TEST(MetricsStore, AReaderBesideTheWriterSeesWholeBatchesOnly) {
