@@ -156,10 +156,11 @@ int run(const std::string& model_path, const std::string& corpus_dir, int rollou
   std::printf("collect_rollout: %d x %d steps, %.2f CPU s: %.0f steps per CPU second\n", rollouts,
               steps, cpu, total / cpu);
 
-  // The loop taken apart, both ways of computing the mean, alternating (best of 2 each).
+  // The loop taken apart, both ways of computing the mean, alternating in the order fast
+  // slow, slow fast (best of 2 each), so that the machine's drift falls on both.
   std::optional<Split> fast, slow;
   for (int rep = 0; rep < 2; ++rep)
-    for (bool single_row : {true, false}) {
+    for (bool single_row : {rep == 0, rep != 0}) {
       auto split = timed_steps(*env, acting, *refs, static_cast<long>(rollouts) * steps, 300, 77,
                                single_row);
       if (!split) return std::fprintf(stderr, "%s\n", split.error().message.c_str()), 1;

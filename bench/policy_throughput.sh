@@ -25,6 +25,10 @@ iterations=${2:-4}
 rollouts=${3:-8}
 steps=${4:-1024}
 rounds=${5:-2}
+[[ "$iterations" =~ ^[0-9]+$ && "$iterations" -ge 2 ]] ||
+  { echo "policy_throughput: ITERATIONS must be at least 2 (iteration 0 is left out), got '$iterations'" >&2; exit 2; }
+[[ "$rounds" =~ ^[0-9]+$ && "$rounds" -ge 1 ]] ||
+  { echo "policy_throughput: ROUNDS must be at least 1, got '$rounds'" >&2; exit 2; }
 dancerl="$build/dancerl"
 bench="$build/bench/policy_rollout_bench"
 [ -x "$dancerl" ] || { echo "policy_throughput: $dancerl not found (build first)" >&2; exit 1; }

@@ -7,7 +7,7 @@
 // A new run's state with the shipped networks' sizes (policy 512-256, value 256-128,
 // discriminator 256-128) on the corpus's training clips at the default physics, N rollouts of
 // T steps collected once with it (2 threads), then R rounds of the same iteration from copies
-// of that state with TrainerConfig::update_threads 1 and 2 alternating: wall seconds of each
+// of that state with TrainerConfig::update_threads 1 and 2 (in the order 1 2, 2 1, ...): wall seconds of each
 // (best of R), the ratio, and how far apart the two versions' policy parameters end (the
 // threads associate the products' sums differently).
 //
@@ -57,7 +57,7 @@ int run(const std::string& corpus_dir, int rollouts, int steps, int reps) {
   double best[3] = {1e30, 1e30, 1e30};
   control::TrainingState after[3];
   for (int rep = 0; rep < reps; ++rep)
-    for (int threads : {1, 2}) {
+    for (int threads : {1 + rep % 2, 2 - rep % 2}) {  // 1 2, 2 1, 1 2, ...
       policy::TrainerConfig config;
       config.update_threads = threads;
       control::TrainingState s = *state;

@@ -40,7 +40,8 @@ struct TrainerConfig {
   Index disc_minibatch = 512;
   int disc_steps = 8;  // discriminator Adam steps per iteration
   // OpenBLAS threads of the iteration's products (nn::ScopedBlasThreads): the actors wait
-  // while it runs. A fixed count, so that the same rollouts give the same version anywhere.
+  // while it runs. A fixed count, so that the same rollouts give the same version on any
+  // machine with the same OpenBLAS kernel (another kernel changes the last digits anyway).
   int update_threads = 2;
 };
 

@@ -72,7 +72,7 @@ struct ActorRecord {
   std::string host;
   double first_seen_unix_s = 0;
   double last_seen_unix_s = 0;
-  int64_t samples = 0;  // its rows in `samples` when the row was last written (read only)
+  int64_t samples = 0;  // its rows in `samples` (kept by the store; not read by upsert)
 };
 
 }  // namespace dancerl::metrics_store

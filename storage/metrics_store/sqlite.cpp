@@ -78,14 +78,14 @@ Result<sqlite3_stmt*> Connection::prepare(const std::string& sql, std::string_vi
 }
 
 Status Connection::transaction(const std::function<Status()>& body, std::string_view what) {
-  return run_transaction("BEGIN IMMEDIATE", body, what);
+  return run_transaction(false, body, what);
 }
 
 Status Connection::read_transaction(const std::function<Status()>& body, std::string_view what) {
-  return run_transaction("BEGIN", body, what);
+  return run_transaction(true, body, what);
 }
 
-Status Connection::run_transaction(const char* begin, const std::function<Status()>& body,
+Status Connection::run_transaction(bool read, const std::function<Status()>& body,
                                    std::string_view what) {
   auto run_body = [&]() -> Status {
     ++transaction_depth_;
@@ -98,9 +98,16 @@ Status Connection::run_transaction(const char* begin, const std::function<Status
     --transaction_depth_;
     return result;
   };
-  if (transaction_depth_ > 0) return run_body();  // part of the transaction already open
+  if (transaction_depth_ > 0) {  // part of the transaction already open
+    // A write joining a read transaction would take the lock only at its first write, fail
+    // at once if another process committed since the reads began, and commit with the reads.
+    if (reading_ && !read)
+      return fail_file(path_, std::string(what) + ": a write inside a read transaction");
+    return run_body();
+  }
   last_failure_ = SQLITE_OK;
-  if (auto begun = exec(begin, what); !begun) return begun;
+  if (auto begun = exec(read ? "BEGIN" : "BEGIN IMMEDIATE", what); !begun) return begun;
+  reading_ = read;
   Status result = run_body();
   if (result) {
     const int code = sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);

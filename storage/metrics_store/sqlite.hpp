@@ -49,7 +49,8 @@ class Connection {
 
   // Runs `body` inside a read transaction (BEGIN ... COMMIT, no lock taken before the first
   // read): every statement in it sees the file as of that first read, whatever writers commit
-  // meanwhile (WAL keeps that state for it). Inside another transaction: part of that one.
+  // meanwhile (WAL keeps that state for it). Inside another transaction: part of that one;
+  // a transaction() inside a read transaction is refused.
   Status read_transaction(const std::function<Status()>& body, std::string_view what);
 
   // SQLite's primary result code of the last failure error() described (SQLITE_BUSY,
@@ -69,10 +70,10 @@ class Connection {
   std::string path_;
   int busy_timeout_ms_;
   mutable int last_failure_ = SQLITE_OK;
-  Status run_transaction(const char* begin, const std::function<Status()>& body,
-                         std::string_view what);
+  Status run_transaction(bool read, const std::function<Status()>& body, std::string_view what);
 
   int transaction_depth_ = 0;  // transaction() bodies running
+  bool reading_ = false;       // the open transaction is a read_transaction()
   std::unordered_map<std::string, StatementPtr> statements_;
 };
 

@@ -3,6 +3,7 @@
 
 #include <bit>
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include "storage/metrics_store/schema.hpp"
@@ -161,8 +162,9 @@ Status put_metrics(Connection& db, std::string_view run_id, std::string_view sou
 }
 
 // One sample row and its metrics; a stored key is left as it is (the first copy wins).
-Status insert_sample(Connection& db, const SampleRecord& s) {
-  if (auto e = ensure_run(db, s.run_id); !e) return e;
+// Adds the sample unless its key is stored already; true when it was added.
+Result<bool> insert_sample(Connection& db, const SampleRecord& s) {
+  if (auto e = ensure_run(db, s.run_id); !e) return std::unexpected(e.error());
   const auto insert = db.prepare(
       "INSERT INTO samples (run_id, version, task_id, actor_id, track_id, start_frame, "
       "seed, accepted, refusal, failed, r_imit, r_anti, r_policy, sample_seconds, "
@@ -175,14 +177,31 @@ Status insert_sample(Connection& db, const SampleRecord& s) {
   query.arg(s.start_frame).arg(std::bit_cast<int64_t>(s.seed)).arg(s.accepted);
   query.arg(s.refusal).arg(s.failed).arg(s.r_imit).arg(s.r_anti).arg(s.r_policy);
   query.arg(s.sample_seconds).arg(s.score_seconds).arg(s.received_unix_s);
-  if (auto r = query.run(); !r) return r;
-  if (query.changes() == 0) return {};  // a replay: the first copy stays
+  if (auto r = query.run(); !r) return std::unexpected(r.error());
+  if (query.changes() == 0) return false;  // a replay: the first copy stays
   const int64_t sample_id = sqlite3_last_insert_rowid(db.handle());
   for (const auto& [key, value] : s.metrics)
     if (auto r = run_sql(db, "INSERT INTO sample_metrics (sample_id, key, value) VALUES (?, ?, ?)",
                          "writing a sample metric", sample_id, std::string_view(key), value);
         !r)
-      return r;
+      return std::unexpected(r.error());
+  return true;
+}
+
+// Rows added (+) or removed (-) per (run, actor), for the actors' `samples` column.
+using ActorDeltas = std::map<std::pair<std::string, std::string>, int64_t>;
+
+// Moves each actor's `samples` by its delta (an actor without a row yet gets its count when its
+// row is first written, upsert()).
+Status apply_actor_deltas(Connection& db, const ActorDeltas& deltas) {
+  for (const auto& [key, delta] : deltas)
+    if (delta != 0)
+      if (auto r = run_sql(db,
+                           "UPDATE actors SET samples = samples + ? WHERE run_id = ? AND actor_id = ?",
+                           "counting an actor's samples", delta, std::string_view(key.first),
+                           std::string_view(key.second));
+          !r)
+        return r;
   return {};
 }
 
@@ -229,9 +248,13 @@ Status MetricsStore::append(std::span<const SampleRecord> samples) {
   Connection& db = *impl_->db;
   return db.transaction(
       [&]() -> Status {
-        for (const SampleRecord& s : samples)
-          if (auto e = insert_sample(db, s); !e) return e;
-        return {};
+        ActorDeltas added;
+        for (const SampleRecord& s : samples) {
+          const auto inserted = insert_sample(db, s);
+          if (!inserted) return std::unexpected(inserted.error());
+          if (*inserted) ++added[{s.run_id, s.actor_id}];
+        }
+        return apply_actor_deltas(db, added);
       },
       "writing " + std::to_string(samples.size()) + " samples");
 }
@@ -254,8 +277,12 @@ Status MetricsStore::settle(std::string_view run_id, int64_t version,
   return db.transaction(
       [&]() -> Status {
         if (auto e = ensure_run(db, run_id); !e) return e;
-        for (const SampleRecord& s : accepted)
-          if (auto e = insert_sample(db, s); !e) return e;
+        ActorDeltas deltas;
+        for (const SampleRecord& s : accepted) {
+          const auto inserted = insert_sample(db, s);
+          if (!inserted) return std::unexpected(inserted.error());
+          if (*inserted) ++deltas[{s.run_id, s.actor_id}];
+        }
         const auto rows = db.prepare(
             "SELECT sample_id, task_id, actor_id FROM samples WHERE run_id = ? AND version = ?",
             "reading a version's samples");
@@ -268,7 +295,10 @@ Status MetricsStore::settle(std::string_view run_id, int64_t version,
             const auto row = query.step();
             if (!row) return std::unexpected(row.error());
             if (!*row) break;
-            if (!keep.count({query.int64(1), query.text(2)})) others.push_back(query.int64(0));
+            if (!keep.count({query.int64(1), query.text(2)})) {
+              others.push_back(query.int64(0));
+              --deltas[{std::string(run_id), query.text(2)}];
+            }
           }
         }
         for (const int64_t id : others) {
@@ -281,7 +311,7 @@ Status MetricsStore::settle(std::string_view run_id, int64_t version,
               !e)
             return e;
         }
-        return {};
+        return apply_actor_deltas(db, deltas);
       },
       "writing " + record);
 }
@@ -423,7 +453,7 @@ Status MetricsStore::upsert(const ActorRecord& a) {
             "first_seen_unix_s = coalesce(min(first_seen_unix_s, excluded.first_seen_unix_s), "
             "excluded.first_seen_unix_s), last_seen_unix_s = "
             "coalesce(max(last_seen_unix_s, excluded.last_seen_unix_s), "
-            "excluded.last_seen_unix_s), samples = excluded.samples",
+            "excluded.last_seen_unix_s)",
             "writing an actor", std::string_view(a.run_id), std::string_view(a.actor_id),
             std::string_view(a.role), std::string_view(a.host), a.first_seen_unix_s,
             a.last_seen_unix_s);

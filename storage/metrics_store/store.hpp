@@ -107,9 +107,10 @@ class MetricsStore {
   // Key (run_id, version): replaced as for iterations.
   Status put(const EvaluationRecord& evaluation);
   // Key (run_id, actor_id): role and host are the newest; first_seen is the earliest,
-  // last_seen the largest seen (a replayed, older heartbeat never goes back); samples is
-  // counted here, the actor's rows in `samples` at the time of the write (actor.samples is
-  // not read), so that it is the same whoever archived them and after any restart.
+  // last_seen the largest seen (a replayed, older heartbeat never goes back). samples is not
+  // read: the store keeps it at the actor's rows in `samples` (counted when the row is first
+  // written, then moved by every append() and settle() that adds or removes one of its rows),
+  // so it is the same whoever archived them and after any restart.
   Status upsert(const ActorRecord& actor);
 
   // --- queries ---

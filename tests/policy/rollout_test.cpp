@@ -112,6 +112,32 @@ TEST_F(RolloutTest, ValidateRefusesWhatIsWrong) {
   EXPECT_TRUE(r->validate(o, a, f));
 }
 
+// The mean of one observation as matrix-vector products (what rollouts and the scorer act
+// with) is the network's forward on that one row, up to the order of the float sums; without
+// an Mlp's tensors it is the forward itself.
+TEST_F(RolloutTest, TheOneRowMeanIsTheNetworksMean) {
+  control::PolicyModel model = state.policy_model();
+  control::Rng rng{3, 0};
+  for (float& p : model.params) p = static_cast<float>(0.2 * (rng.next_uniform() - 0.5));
+  const ActingPolicy acting(model);
+  ASSERT_NE(acting.single, nullptr);
+  control::GaussianPolicy<float>::Workspace ws;
+  Matrix<float> x(1, model.config.observations);
+  for (int trial = 0; trial < 4; ++trial) {
+    for (Index j = 0; j < x.cols(); ++j) x(0, j) = static_cast<float>(rng.next_normal());
+    const Matrix<float> one = acting.mean_of_one(x, ws);
+    const Matrix<float> rows = acting.network.mean(acting.model.params, x, ws);
+    ASSERT_EQ(one.rows(), 1);
+    ASSERT_EQ(one.cols(), model.config.actions);
+    const float scale = std::max(1.0f, rows.cwiseAbs().maxCoeff());
+    EXPECT_LE((one - rows).cwiseAbs().maxCoeff(), 1e-5f * scale) << "trial " << trial;
+  }
+  EXPECT_EQ(SingleRowMean::make(model.config, nn::ParamLayout{}), nullptr);
+  ActingPolicy forward_only(model);
+  forward_only.single.reset();
+  EXPECT_EQ(forward_only.mean_of_one(x, ws), acting.network.mean(acting.model.params, x, ws));
+}
+
 TEST_F(RolloutTest, PolicyOfOtherSizesIsRefused) {
   control::PolicyModel model = state.policy_model();
   model.config.observations += 1;

@@ -266,6 +266,9 @@ TEST(MetricsStore, AnActorsSampleCountIsItsArchivedRows) {
   ASSERT_TRUE(store->append(std::vector<SampleRecord>{make_sample("run", 1, 0, "h:1", 0.5)}));
   ASSERT_TRUE(store->upsert(ActorRecord{"run", "h:1", "actor", "h", 100, 160, 0}));
   EXPECT_EQ(store->actors("run")->at(0).samples, 3);
+  // A replayed sample adds no row and no count.
+  ASSERT_TRUE(store->append(std::vector<SampleRecord>{make_sample("run", 1, 0, "h:1", 0.5)}));
+  EXPECT_EQ(store->actors("run")->at(0).samples, 3);
   // Version 1 settled to another actor's copy of task 0: h:1's copy goes, and so does its count.
   ASSERT_TRUE(store->settle("run", 1, std::vector<SampleRecord>{make_sample("run", 1, 0, "h:2", 0.5)}));
   ASSERT_TRUE(store->upsert(ActorRecord{"run", "h:1", "actor", "h", 100, 170, 0}));
@@ -296,6 +299,14 @@ TEST(MetricsStore, QueriesReadTogetherSeeOneMoment) {
   const auto failed = reader->read_together([]() -> Status { return fail("stop here"); });
   ASSERT_FALSE(failed);
   EXPECT_EQ(failed.error().message, "stop here");
+  // A write does not join a read transaction: it is refused, and nothing of it stays.
+  const auto wrote = writer->read_together([&]() -> Status {
+    return writer->put(RunRecord{"c", 3.0, {}});
+  });
+  ASSERT_FALSE(wrote);
+  EXPECT_NE(wrote.error().message.find("a write inside a read transaction"), std::string::npos)
+      << wrote.error().message;
+  EXPECT_EQ(reader->runs()->size(), 2u);
 }
 
 TEST(MetricsStore, AReaderBesideTheWriterSeesWholeBatchesOnly) {
