@@ -146,7 +146,10 @@ class Security : public ::testing::Test {
     ASSERT_EQ(base.exit_code, 0) << base.output;
     std::printf("corpus and tiny model in %.1f s\n", seconds_since(t0));
   }
-  static int domain() { return 224 + static_cast<int>(getpid() % 7); }  // 224..230
+  // The DDS domain of the test that runs DDS as `test` (0, 1, 2): 224..229, never the same for
+  // two of these tests, which ctest -j runs side by side with their own CAs; the process id
+  // picks one of two sets, for two test runs at once.
+  static int domain(int test) { return 224 + 3 * static_cast<int>(getpid() % 2) + test; }
   static std::string certs() { return (dir_ / "certs").string(); }
   static std::string rogue() { return (dir_ / "rogue").string(); }
 
@@ -229,7 +232,7 @@ TEST_F(Security, MakeCertsSignsEachRoleWithTheTopicsItNeeds) {
 TEST_F(Security, BadMaterialIsOneClearErrorLine) {
   // A copy of the folder to spoil, one file at a time.
   const fs::path bad = dir_ / "bad";
-  const std::string d = std::to_string(domain());
+  const std::string d = std::to_string(domain(0));
   struct Case {
     std::string what;
     std::function<void()> spoil;
@@ -323,7 +326,7 @@ TEST_F(Security, PolicyJobRunsSecured) {
       run_dancerl("launch local --job policy --secure " + certs() +
                   " --actors 2 --iterations 2 --rollouts 2 --steps 128 --episode-steps 64 --tiny "
                   "--eval-every 100 --eval-windows 1 --run psecure --corpus " +
-                  (dir_ / "corpus").string() + " --domain " + std::to_string(domain()));
+                  (dir_ / "corpus").string() + " --domain " + std::to_string(domain(1)));
   fs::current_path(cwd);
   EXPECT_EQ(r.exit_code, 0) << r.output << read_text(dir_ / "runs/psecure/learner.log");
   EXPECT_NE(r.output.find("iteration 2/2: 2 rollouts"), std::string::npos) << r.output;
@@ -350,7 +353,7 @@ msg::Trajectory fake_trajectory(const std::string& run, const std::string& actor
 TEST_F(Security, CertifiedRolesWorkWhileRoguesCanNeitherReadWeightsNorSendTrajectories) {
   make_model();
   if (HasFatalFailure()) return;
-  const int dom = domain();
+  const int dom = domain(2);
   const std::string run = "secure";
   using WeightsReader = bus::Reader<msg::WeightsPubSubType>;
   using TrajectoryWriter = bus::Writer<msg::TrajectoryPubSubType>;
