@@ -11,11 +11,11 @@
 # and, on one core, where an actor's time goes (bench/policy_rollout_bench: the policy, the
 # environment step, MuJoCo's share).
 #
-#   bench/policy_throughput.sh [BUILD_DIR] [ITERATIONS] [ROLLOUTS] [STEPS] [ROUNDS]
+#   bench/policy_throughput.sh [BUILD_DIR] [ITERATIONS] [ROLLOUTS] [STEPS] [PAIRS]
 #
-# ROUNDS (default 2) rounds of the two launches in the order 1 2, 2 1, 1 2, ... so that the
+# PAIRS (default 2) pairs of the two launches in the order 1 2, 2 1, 1 2, ... so that the
 # machine's drift (on shared 2-core machines, 10-30 % within minutes) falls on both alike;
-# each round's ratio is printed, and the pooled one over all rounds.
+# each pair's ratio is printed, and the pooled one over all pairs.
 #
 # Needs the corpus in ./corpus (made if missing). Figures are only as good as the machine is
 # idle: other processes on the cores slow the actors unevenly.
@@ -24,11 +24,11 @@ build=${1:-build}
 iterations=${2:-4}
 rollouts=${3:-8}
 steps=${4:-1024}
-rounds=${5:-2}
+pairs=${5:-2}
 [[ "$iterations" =~ ^[0-9]+$ && "$iterations" -ge 2 ]] ||
   { echo "policy_throughput: ITERATIONS must be at least 2 (iteration 0 is left out), got '$iterations'" >&2; exit 2; }
-[[ "$rounds" =~ ^[0-9]+$ && "$rounds" -ge 1 ]] ||
-  { echo "policy_throughput: ROUNDS must be at least 1, got '$rounds'" >&2; exit 2; }
+[[ "$pairs" =~ ^[0-9]+$ && "$pairs" -ge 1 ]] ||
+  { echo "policy_throughput: PAIRS must be at least 1, got '$pairs'" >&2; exit 2; }
 dancerl="$build/dancerl"
 bench="$build/bench/policy_rollout_bench"
 [ -x "$dancerl" ] || { echo "policy_throughput: $dancerl not found (build first)" >&2; exit 1; }
@@ -37,7 +37,7 @@ command -v sqlite3 > /dev/null || { echo "policy_throughput: the sqlite3 shell i
 stamp=$(date +%Y%m%d-%H%M%S)
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
 order=()
-for ((r = 1; r <= rounds; ++r)); do
+for ((r = 1; r <= pairs; ++r)); do
   if ((r % 2)); then order+=("1 $r" "2 $r"); else order+=("2 $r" "1 $r"); fi
 done
 for entry in "${order[@]}"; do
@@ -49,10 +49,10 @@ for entry in "${order[@]}"; do
   rm -f "runs-$run.out"
 done
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
-printf '\n%-6s %-7s %16s %16s %12s %12s %12s %12s\n' round actors "collect steps/s" "steps/s/actor" \
+printf '\n%-6s %-7s %16s %16s %12s %12s %12s %12s\n' pair actors "collect steps/s" "steps/s/actor" \
   "DDS % busy" "DDS % all" "dropped/it" "update s/it"
 declare -A rate steps_sum seconds_sum
-for ((r = 1; r <= rounds; ++r)); do
+for ((r = 1; r <= pairs; ++r)); do
   for actors in 1 2; do
     run="policy-throughput-$stamp-r$r-a$actors"
     dir="runs/$run"
@@ -68,7 +68,7 @@ for ((r = 1; r <= rounds; ++r)); do
     rate[$r.$actors]=$(awk -v s="$col_steps" -v t="$col_s" 'BEGIN { printf "%.1f", s / t }')
     steps_sum[$actors]=$(awk -v a="${steps_sum[$actors]:-0}" -v b="$col_steps" 'BEGIN { print a + b }')
     seconds_sum[$actors]=$(awk -v a="${seconds_sum[$actors]:-0}" -v b="$col_s" 'BEGIN { print a + b }')
-    cat "$dir"/actor*.log | awk -v round="$r" -v actors="$actors" -v steps="$steps" \
+    cat "$dir"/actor*.log | awk -v pair="$r" -v actors="$actors" -v steps="$steps" \
         -v rate="${rate[$r.$actors]}" -v dropped="$dropped" -v its="$((iterations - 1))" \
         -v train="$train_s" '
       /dancerl actor: .* published/ {
@@ -81,15 +81,15 @@ for ((r = 1; r <= rounds; ++r)); do
       }
       END {
         busy = samp + publ
-        printf "%-6d %-7d %16.0f %16.0f %11.3f%% %11.3f%% %12.1f %12.2f\n", round, actors, rate,
+        printf "%-6d %-7d %16.0f %16.0f %11.3f%% %11.3f%% %12.1f %12.2f\n", pair, actors, rate,
                pub * steps / busy, 100 * publ / busy, 100 * publ / (busy + idle), dropped / its, train
       }'
   done
   awk -v r="$r" -v one="${rate[$r.1]}" -v two="${rate[$r.2]}" \
-    'BEGIN { printf "round %d: 2 actors against 1: %.2fx\n", r, two / one }'
+    'BEGIN { printf "pair %d: 2 actors against 1: %.2fx\n", r, two / one }'
 done
 awk -v s1="${steps_sum[1]}" -v t1="${seconds_sum[1]}" -v s2="${steps_sum[2]}" -v t2="${seconds_sum[2]}" \
-  -v rounds="$rounds" 'BEGIN { printf "\n2 actors against 1 over %d rounds: %.2fx collection throughput (goal >= 1.8x)\n", rounds, (s2 / t2) / (s1 / t1) }'
+  -v pairs="$pairs" 'BEGIN { printf "\n2 actors against 1 over %d pairs: %.2fx collection throughput (goal >= 1.8x)\n", pairs, (s2 / t2) / (s1 / t1) }'
 if [ -x "$bench" ] && [ -f models/policy-small.model ]; then
   echo
   "$bench" --model models/policy-small.model --corpus corpus --rollouts 2 --steps "$steps"

@@ -6,7 +6,7 @@
 //
 // A new run's state with the shipped networks' sizes (policy 512-256, value 256-128,
 // discriminator 256-128) on the corpus's training clips at the default physics, N rollouts of
-// T steps collected once with it (2 threads), then R rounds of the same iteration from copies
+// T steps collected once with it (2 threads), then R repeats of the same iteration from copies
 // of that state with TrainerConfig::update_threads 1 and 2 (in the order 1 2, 2 1, ...): wall seconds of each
 // (best of R), the ratio, and how far apart the two versions' policy parameters end (the
 // threads associate the products' sums differently).
@@ -51,7 +51,7 @@ int run(const std::string& corpus_dir, int rollouts, int steps, int reps) {
   const policy::RolloutConfig rc{.steps = steps, .max_episode_steps = 300};
   auto batch = policy::collect_rollouts(*state, *humanoid, env_config, *prepared, rc, rollouts, 2);
   if (!batch) return fail(batch.error().message);
-  std::printf("policy update of %d x %d steps, OpenBLAS kernel %s, %d rounds\n", rollouts, steps,
+  std::printf("policy update of %d x %d steps, OpenBLAS kernel %s, %d repeats\n", rollouts, steps,
               nn::blas_kernel(), reps);
 
   double best[3] = {1e30, 1e30, 1e30};
