@@ -95,22 +95,21 @@ struct Table {
   void print(Format format) const { format == Format::kCsv ? print_csv() : print_text(); }
 };
 
-Result<MetricsStore> open_read_only(const std::string& db) {
-  return MetricsStore::open(db, {.read_only = true});
-}
-
 std::string join(const std::vector<std::string>& items, const std::string& separator) {
   std::string out;
   for (size_t i = 0; i < items.size(); ++i) out += (i ? separator : "") + items[i];
   return out;
 }
 
-// Runs a command's reads and output inside one read transaction of the store: the tables it
-// reads one after another are of one moment even while an evaluator writes.
-int in_one_snapshot(const MetricsStore& store, const std::function<int()>& command) {
+// Opens the database read-only and runs a command's reads and output inside one read
+// transaction of it: the tables it reads one after another are of one moment even while an
+// evaluator writes.
+int with_snapshot(const std::string& db, const std::function<int(const MetricsStore&)>& command) {
+  const auto store = MetricsStore::open(db, {.read_only = true});
+  if (!store) return report(store.error());
   int rc = 0;
-  if (auto s = store.read_together([&]() -> Status {
-        rc = command();
+  if (auto s = store->read_together([&]() -> Status {
+        rc = command(*store);
         return {};
       });
       !s)
@@ -149,10 +148,8 @@ Error no_values(const MetricsStore& store, const std::string& metric,
 }
 
 int query_runs(const std::string& db, Format format) {
-  const auto store = open_read_only(db);
-  if (!store) return report(store.error());
-  return in_one_snapshot(*store, [&]() -> int {
-    const auto runs = store->runs();
+  return with_snapshot(db, [&](const MetricsStore& store) -> int {
+    const auto runs = store.runs();
     if (!runs) return report(runs.error());
     if (format == Format::kJson) {
       Json out = Json::array();
@@ -196,18 +193,16 @@ int query_runs(const std::string& db, Format format) {
 
 int query_curve(const std::string& db, const std::string& metric, const std::string& run,
                 Format format) {
-  const auto store = open_read_only(db);
-  if (!store) return report(store.error());
-  return in_one_snapshot(*store, [&]() -> int {
+  return with_snapshot(db, [&](const MetricsStore& store) -> int {
     const auto runs =
-        select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
+        select_runs(store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
     if (!runs) return report(runs.error());
     Table table;
     table.header = {"run_id", "version", metric, "count"};
     table.numeric = {false, true, true, true};
     Json out = Json::array();
     for (const std::string& r : *runs) {
-      const auto points = store->curve(metric, r);
+      const auto points = store.curve(metric, r);
       if (!points) return report(points.error());
       for (const auto& p : *points) {
         table.rows.push_back(
@@ -218,7 +213,7 @@ int query_curve(const std::string& db, const std::string& metric, const std::str
                        {"count", p.count}});
       }
     }
-    if (table.rows.empty()) return report(no_values(*store, metric, *runs));
+    if (table.rows.empty()) return report(no_values(store, metric, *runs));
     if (format == Format::kJson)
       std::printf("%s\n", out.dump(2).c_str());
     else
@@ -228,16 +223,14 @@ int query_curve(const std::string& db, const std::string& metric, const std::str
 }
 
 int query_eval(const std::string& db, const std::string& run, Format format) {
-  const auto store = open_read_only(db);
-  if (!store) return report(store.error());
-  return in_one_snapshot(*store, [&]() -> int {
+  return with_snapshot(db, [&](const MetricsStore& store) -> int {
     const auto runs =
-        select_runs(*store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
+        select_runs(store, run.empty() ? std::vector<std::string>{} : std::vector<std::string>{run});
     if (!runs) return report(runs.error());
     std::vector<metrics_store::EvaluationRecord> all;
     std::set<std::string> keys;
     for (const std::string& r : *runs) {
-      const auto evaluations = store->evaluations(r);
+      const auto evaluations = store.evaluations(r);
       if (!evaluations) return report(evaluations.error());
       for (const auto& e : *evaluations) {
         for (const auto& [key, value] : e.metrics) keys.insert(key);
@@ -286,23 +279,21 @@ struct PlotArgs {
 };
 
 int plot(const PlotArgs& args) {
-  const auto store = open_read_only(args.db);
-  if (!store) return report(store.error());
-  return in_one_snapshot(*store, [&]() -> int {
-    const auto runs = select_runs(*store, args.runs);
+  return with_snapshot(args.db, [&](const MetricsStore& store) -> int {
+    const auto runs = select_runs(store, args.runs);
     if (!runs) return report(runs.error());
     std::vector<metrics_store::PlotPanel> panels;
     std::set<std::string> runs_drawn;
     for (const std::string& metric : args.metrics) {
       metrics_store::PlotPanel panel{metric, {}};
       for (const std::string& run : *runs) {
-        auto points = store->curve(metric, run);
+        auto points = store.curve(metric, run);
         if (!points) return report(points.error());
         if (points->empty()) continue;
         runs_drawn.insert(run);
         panel.series.push_back({run, std::move(*points)});
       }
-      if (panel.series.empty()) return report(no_values(*store, metric, *runs));
+      if (panel.series.empty()) return report(no_values(store, metric, *runs));
       panels.push_back(std::move(panel));
     }
     const auto image = metrics_store::draw_plot(
