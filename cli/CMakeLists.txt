@@ -12,7 +12,8 @@ dancerl_library(dancerl_role_options SOURCES role_options.cpp
 # an options struct each; cli/ alone knows CLI11.
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_commands.cpp)
 add_executable(dancerl main.cpp commands.cpp launch_slurm_script.cpp ${command_sources})
-target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS})
+target_compile_options(dancerl PRIVATE ${DANCERL_WARNINGS} ${DANCERL_CLI_OPTIMIZATION})
+target_precompile_headers(dancerl PRIVATE ${DANCERL_CLI_PCH})
 set_target_properties(dancerl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(dancerl PRIVATE dancerl_cli dancerl_launch dancerl_role_options)
 foreach(lib dancerl_motion dancerl_music dancerl_render dancerl_corpus dancerl_synthesis dancerl_interchange dancerl_bus dancerl_wire

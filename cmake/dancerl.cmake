@@ -8,6 +8,29 @@
 set(DANCERL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-missing-field-initializers
     -Wno-restrict)
 
+# A Release build compiles the tests at -O1 and the command-line front end (cli/) at -O2
+# instead of -O3, and both with precompiled headers. They spend their run time in the
+# libraries, which keep -O3, and they were the build's slowest translation units: GoogleTest,
+# CLI11 and nlohmann/json are header-only and were parsed and generated anew in each file.
+# Floating-point results do not depend on the level (ISO C++ mode: no contraction, no
+# reassociation). A clean build on 2 cores took 1142 s with everything at -O3, 976 s with
+# these levels, and 727 s with the precompiled headers as well (the tests' compilation
+# 973 -> 373 CPU s, the command files' 368 -> 247).
+# At -O1 GCC 12 reports false array bounds and overflows inside libstdc++'s std::string
+# concatenation (GCC bugs 105651, 106199), as it does -Wrestrict at -O2.
+set(DANCERL_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1;-Wno-array-bounds;-Wno-stringop-overflow>")
+set(DANCERL_CLI_OPTIMIZATION $<$<CONFIG:Release>:-O2>)
+
+# The precompiled headers hold only outside headers (never the project's own, so that the
+# layering of include roots stays what the compiler checks); with -Winvalid-pch and -Werror a
+# header that cannot be used is a build error, not a silent slowdown.
+set(DANCERL_TEST_PCH <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> <algorithm> <chrono> <cmath>
+    <cstdint> <cstdio> <expected> <filesystem> <fstream> <functional> <map> <memory> <optional>
+    <set> <span> <sstream> <string> <string_view> <thread> <utility> <vector>)
+set(DANCERL_CLI_PCH <CLI/CLI.hpp> <nlohmann/json.hpp> <algorithm> <cmath> <cstdint> <cstdio>
+    <expected> <filesystem> <fstream> <functional> <map> <memory> <optional> <span> <sstream>
+    <string> <string_view> <vector>)
+
 # Include paths. No target sees the whole source tree: each library has an include root of
 # its own, build/include/<library>/, that holds symbolic links to its folders (or to the
 # headers it names), so that "core/nn/gemm.hpp" resolves only in a target that links
@@ -97,19 +120,34 @@ endfunction()
 dancerl_link_into(${DANCERL_INCLUDE_ROOT}/dancerl_tests tests)
 dancerl_link_into(${DANCERL_INCLUDE_ROOT}/dancerl_benches bench tests)
 
-# dancerl_test(NAME SOURCES ... [DEPS ...] [PROPERTIES ...]): one GoogleTest binary
-# registered with ctest; PROPERTIES (e.g. LABELS cluster TIMEOUT 120) go to every test of it.
-# Tests are discovered when ctest runs, so building never executes a test binary.
-function(dancerl_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
-  add_executable(${name} ${ARG_SOURCES})
+# The tests' flags, for every test and for the target that holds their precompiled header.
+function(dancerl_test_flags name)
   target_include_directories(${name} PRIVATE ${DANCERL_INCLUDE_ROOT}/dancerl_tests)
-  target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${DANCERL_WARNINGS} ${DANCERL_TEST_OPTIMIZATION})
   target_compile_definitions(${name} PRIVATE
     DANCERL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DANCERL_BINARY_DIR="${PROJECT_BINARY_DIR}"
     DANCERL_EXE="$<TARGET_FILE:dancerl>")
+endfunction()
+
+# dancerl_test(NAME SOURCES ... [DEPS ...] [PROPERTIES ...]): one GoogleTest binary
+# registered with ctest; PROPERTIES (e.g. LABELS cluster TIMEOUT 120) go to every test of it.
+# Tests are discovered when ctest runs, so building never executes a test binary. Every test
+# reuses one precompiled header, built once by dancerl_test_pch (an empty library with the
+# tests' flags).
+function(dancerl_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
+  if(NOT TARGET dancerl_test_pch)
+    file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/dancerl_test_pch.cpp CONTENT "")
+    add_library(dancerl_test_pch STATIC ${PROJECT_BINARY_DIR}/dancerl_test_pch.cpp)
+    dancerl_test_flags(dancerl_test_pch)
+    target_link_libraries(dancerl_test_pch PRIVATE GTest::gtest Eigen3::Eigen)
+    target_precompile_headers(dancerl_test_pch PRIVATE ${DANCERL_TEST_PCH})
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  dancerl_test_flags(${name})
+  target_precompile_headers(${name} REUSE_FROM dancerl_test_pch)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30 TEST_PREFIX "${name}."
     PROPERTIES ENVIRONMENT "DANCERL_EXE=$<TARGET_FILE:dancerl>" ${ARG_PROPERTIES})
 endfunction()
