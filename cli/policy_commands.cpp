@@ -59,6 +59,7 @@ struct TrainArgs {
   bool tiny = false;
   std::string init;       // a policy file whose weights and normalizer a new run starts from
   double physics_hz = 0;  // 0: the environment's default for a new run, the state's on --resume
+  double residual_force_max_bw = 0;  // as physics_hz: F_max / body weight
 };
 
 struct Corpora {
@@ -110,7 +111,8 @@ Result<control::TrainingState> start_state(const TrainArgs& args, const std::str
   if (args.resume) {
     auto state = control::load_training_state(state_path);
     if (!state) return state;
-    if (auto s = policy::take_state_physics_rate(*state, args.physics_hz, env_config, state_path);
+    if (auto s = policy::take_state_dynamics(*state, args.physics_hz, args.residual_force_max_bw,
+                                             env_config, state_path);
         !s)
       return std::unexpected(s.error());
     if (auto s = policy::check_state_environment(*state, env_config, train.height_m, state_path);
@@ -142,6 +144,7 @@ int run_train(const TrainArgs& args) {
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = !args.no_root_pd;
   if (args.physics_hz > 0) env_config.physics_hz = args.physics_hz;
+  if (args.residual_force_max_bw > 0) env_config.residual_force_max_bw = args.residual_force_max_bw;
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});
@@ -171,10 +174,11 @@ int run_train(const TrainArgs& args) {
   const int64_t first = state->iteration;
   std::printf(
       "policy train: %zu training clips, %lld reference transitions, %zu held-out windows; "
-      "iteration %lld -> %d, %d x %d steps per iteration, %g Hz physics\n",
+      "iteration %lld -> %d, %d x %d steps per iteration, %g Hz physics, residual force at most "
+      "%g x body weight\n",
       corpora->train.size(), static_cast<long long>(real->rows()), corpora->held_out.size(),
       static_cast<long long>(first), args.iterations, args.rollouts, args.steps,
-      env_config.physics_hz);
+      env_config.physics_hz, env_config.residual_force_max_bw);
   std::fflush(stdout);
   Progress progress("policy", static_cast<size_t>(std::max<int64_t>(1, args.iterations - first)),
                     0.0);
@@ -406,6 +410,11 @@ void add_policy_commands(CLI::App& app) {
       ->add_option("--physics-hz", train_args->physics_hz,
                    "physics rate of a new run (default 120; --resume keeps the run's)")
       ->check(cli::range(50.0, 2000.0));
+  train
+      ->add_option("--residual-force-max", train_args->residual_force_max_bw,
+                   "bound of the residual force on the pelvis of a new run, a fraction of body "
+                   "weight (default 0.2; --resume keeps the run's)")
+      ->check(cli::range(0.01, 1.0));
   train->add_flag(
       "--no-root-pd", train_args->no_root_pd,
       "the pelvis wrench is the policy's alone (default: residual on the tracker's root PD)");

@@ -48,6 +48,10 @@ void add_policy_learner_commands(CLI::App& app) {
   cmd->add_option("--physics-hz", o->physics_hz,
                   "Physics rate of a new run (default 120; --resume keeps the run's)")
       ->check(cli::range(50.0, 2000.0));
+  cmd->add_option("--residual-force-max", o->residual_force_max_bw,
+                  "Bound of the residual force on the pelvis of a new run, a fraction of body "
+                  "weight (default 0.2; --resume keeps the run's)")
+      ->check(cli::range(0.01, 1.0));
   cmd->add_flag("--tiny", o->tiny, "Tiny networks (for tests)");
   cmd->add_option("--domain", o->domain, "DDS domain")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of a new run")->capture_default_str();

@@ -52,7 +52,9 @@ Result<control::TrainingState> start_state(const PolicyLearnerOptions& o, const 
     const policy::RunInfo info = policy::run_info_from_bytes(state->extra);
     if (info.run_id != o.run)
       return fail_file(path, "belongs to run '" + info.run_id + "', not '" + o.run + "'");
-    if (auto s = policy::take_state_physics_rate(*state, o.physics_hz, env_config, path); !s)
+    if (auto s = policy::take_state_dynamics(*state, o.physics_hz, o.residual_force_max_bw,
+                                             env_config, path);
+        !s)
       return std::unexpected(s.error());
     if (auto s = policy::check_state_environment(*state, env_config, clips.height_m, path); !s)
       return std::unexpected(s.error());
@@ -281,6 +283,7 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = o.root_pd;
   if (o.physics_hz > 0) env_config.physics_hz = o.physics_hz;
+  if (o.residual_force_max_bw > 0) env_config.residual_force_max_bw = o.residual_force_max_bw;
   auto state = start_state(o, state_path, env_config, *clips, *real);
   if (!state) return std::unexpected(state.error());
   std::error_code ec;
@@ -315,6 +318,7 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
       {"style_weight", trainer.style_weight},
       {"root_pd", o.root_pd ? 1.0 : 0.0},
       {"physics_hz", env_config.physics_hz},
+      {"residual_force_max_bw", env_config.residual_force_max_bw},
       {"seed", static_cast<double>(state->rng.seed)}};
   PolicyLearnerReport report;
   while ((o.iterations == 0 || state->iteration < o.iterations) && !stop.load()) {

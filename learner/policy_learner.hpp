@@ -41,6 +41,9 @@ struct PolicyLearnerOptions {
   bool root_pd = true;  // the environment's root PD prior (TrackingEnvConfig::root_pd)
   // Physics rate of a new run (0: the environment's 120 Hz); --resume keeps the state's.
   double physics_hz = 0;
+  // Residual force bound of a new run, F_max / body weight (0: the environment's 0.2); --resume
+  // keeps the state's.
+  double residual_force_max_bw = 0;
   bool tiny = false;  // tiny networks (tests): hidden layers of 32, 16 for the discriminator
   int domain = 0;
   uint64_t seed = 1;

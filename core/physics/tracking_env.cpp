@@ -120,10 +120,12 @@ Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
   return c;
 }
 
-bool layouts_differ_in_rate_only(const std::string& a, const std::string& b) {
+bool layouts_differ_in_dynamics_only(const std::string& a, const std::string& b) {
   auto ca = env_config_from_layout(a), cb = env_config_from_layout(b);
-  if (!ca || !cb || ca->physics_hz == cb->physics_hz) return false;
+  if (!ca || !cb || a == b) return false;
   ca->physics_hz = cb->physics_hz;
+  ca->residual_force_max_bw = cb->residual_force_max_bw;
+  ca->residual_torque_max_bw_h = cb->residual_torque_max_bw_h;
   return observation_layout_of(*ca) == observation_layout_of(*cb);
 }
 

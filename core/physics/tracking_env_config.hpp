@@ -57,9 +57,10 @@ Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
 // every field of the config that the observation, the action and the dynamics depend on.
 std::string observation_layout_of(const TrackingEnvConfig& config);
 
-// Whether two tracking layouts differ in the physics rate alone: the same observation and
-// action (sizes, future frames, action scales, bounds, root_pd), other dynamics. A policy
-// trained at one rate can start a run at another (`policy train --init --physics-hz`).
-bool layouts_differ_in_rate_only(const std::string& a, const std::string& b);
+// Whether two tracking layouts differ in their dynamics alone (the physics rate, the residual
+// wrench's bounds) and in nothing else: the same observation and action (sizes, future
+// frames, hinge action scale, root_pd). A policy trained with one can start a run with the
+// other (`policy train --init --physics-hz --residual-force-max`).
+bool layouts_differ_in_dynamics_only(const std::string& a, const std::string& b);
 
 }  // namespace dancerl::physics

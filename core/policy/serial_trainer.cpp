@@ -41,15 +41,23 @@ Status check_state_environment(const control::TrainingState& state,
   return {};
 }
 
-Status take_state_physics_rate(const control::TrainingState& state, double requested_hz,
-                               physics::TrackingEnvConfig& env_config, const std::string& source) {
+Status take_state_dynamics(const control::TrainingState& state, double requested_hz,
+                           double requested_force_bw, physics::TrackingEnvConfig& env_config,
+                           const std::string& source) {
   auto saved = physics::env_config_from_layout(state.observation_layout);
   if (!saved) return {};  // not a tracking layout: check_state_environment names it
   if (requested_hz > 0 && requested_hz != saved->physics_hz)
     return fail_file(source, "the run trains at " + shortest_number(saved->physics_hz) +
                                  " Hz physics, not " + shortest_number(requested_hz) +
                                  " (another rate is a new run from its policy.model)");
+  if (requested_force_bw > 0 && requested_force_bw != saved->residual_force_max_bw)
+    return fail_file(source, "the run's residual force bound is " +
+                                 shortest_number(saved->residual_force_max_bw) +
+                                 " x body weight, not " + shortest_number(requested_force_bw) +
+                                 " (another bound is a new run from its policy.model)");
   env_config.physics_hz = saved->physics_hz;
+  env_config.residual_force_max_bw = saved->residual_force_max_bw;
+  env_config.residual_torque_max_bw_h = saved->residual_torque_max_bw_h;
   return {};
 }
 

@@ -39,11 +39,13 @@ Status check_state_environment(const control::TrainingState& state,
                                const physics::TrackingEnvConfig& env_config, double height_m,
                                const std::string& source);
 
-// The physics rate of a resumed run: the state's (a run keeps its dynamics), set in
-// `env_config`. `requested_hz` > 0 (a --physics-hz given) must be the same rate: another rate
-// is a new run that starts from the run's policy file.
-Status take_state_physics_rate(const control::TrainingState& state, double requested_hz,
-                               physics::TrackingEnvConfig& env_config, const std::string& source);
+// The dynamics of a resumed run: the state's physics rate and residual bounds (a run keeps its
+// dynamics), set in `env_config`. `requested_hz` > 0 (a --physics-hz given) must be the same
+// rate and `requested_force_bw` > 0 (a --residual-force-max given) the same force bound:
+// other dynamics are a new run that starts from the run's policy file (--init).
+Status take_state_dynamics(const control::TrainingState& state, double requested_hz,
+                           double requested_force_bw, physics::TrackingEnvConfig& env_config,
+                           const std::string& source);
 
 // The seed of task `task` of iteration `iteration` of a run whose training stream starts at
 // `run_seed` (the state's rng.seed): a pure function, so the learner can publish it and any

@@ -92,9 +92,10 @@ Result<control::TrainingState> initial_state(const NetworkConfig& networks, Inde
 
 Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
                         const std::string& source) {
-  // A policy of another physics rate sees the same observation and acts the same way: it
-  // starts the run (its new dynamics are what the run trains it on).
-  if (!physics::layouts_differ_in_rate_only(model.observation_layout, state.observation_layout))
+  // A policy of another physics rate or residual bound sees the same observation and has the
+  // same action: it starts the run (its new dynamics are what the run trains it on).
+  if (!physics::layouts_differ_in_dynamics_only(model.observation_layout,
+                                                state.observation_layout))
     if (auto s = control::check_observation_layout(model, state.observation_layout,
                                                    state.observation_layout_hash, source);
         !s)

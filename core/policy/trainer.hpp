@@ -96,7 +96,8 @@ struct IterationStats {
 // A new run's state that starts from a trained policy (its weights-only file): the policy's
 // parameters and observation normalizer replace the fresh ones; the value function, the
 // discriminator and the optimizers stay fresh. The model must be of the state's config and
-// observation layout, or of a layout that differs in the physics rate alone; `source` names
+// observation layout, or of a layout that differs in its dynamics alone (the physics rate, the
+// residual bounds: physics::layouts_differ_in_dynamics_only); `source` names
 // it in errors.
 Status start_from_model(control::TrainingState& state, const control::PolicyModel& model,
                         const std::string& source);

@@ -123,7 +123,7 @@ TEST(EnvConfigFromLayout, RoundTripsAndRefusesOthers) {
   EXPECT_FALSE(physics::env_config_from_layout(env->observation_layout() + " extra"));
 }
 
-TEST(EnvConfigFromLayout, TellsALayoutThatDiffersInTheRateAlone) {
+TEST(EnvConfigFromLayout, TellsALayoutThatDiffersInItsDynamicsAlone) {
   physics::TrackingEnvConfig c120, c240;
   c240.physics_hz = 240;
   auto layout = [](const physics::TrackingEnvConfig& c) {
@@ -133,15 +133,22 @@ TEST(EnvConfigFromLayout, TellsALayoutThatDiffersInTheRateAlone) {
   };
   const std::string a = layout(c120), b = layout(c240);
   ASSERT_NE(a, b);
-  EXPECT_TRUE(physics::layouts_differ_in_rate_only(a, b));
-  EXPECT_TRUE(physics::layouts_differ_in_rate_only(b, a));
-  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, a));  // not a different rate
-  c240.root_pd = !c240.root_pd;
-  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, layout(c240)));
+  EXPECT_TRUE(physics::layouts_differ_in_dynamics_only(a, b));
+  EXPECT_TRUE(physics::layouts_differ_in_dynamics_only(b, a));
+  EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, a));  // no difference at all
+  c240.root_pd = !c240.root_pd;  // another action: refused
+  EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, layout(c240)));
   c240.root_pd = c120.root_pd;
-  c240.residual_force_max_bw = 0.1;
-  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, layout(c240)));
-  EXPECT_FALSE(physics::layouts_differ_in_rate_only(a, "tracking-v2 bodies=24"));
+  c240.residual_force_max_bw = 0.1;  // the rate and the force bound
+  EXPECT_TRUE(physics::layouts_differ_in_dynamics_only(a, layout(c240)));
+  physics::TrackingEnvConfig bounded = c120;  // the torque bound alone
+  bounded.residual_torque_max_bw_h = 0.1;
+  EXPECT_TRUE(physics::layouts_differ_in_dynamics_only(a, layout(bounded)));
+  bounded.future_frames += 1;  // another observation: refused
+  EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, layout(bounded)));
+  c240.hinge_action_scale_rad *= 2;  // another action scale: refused
+  EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, layout(c240)));
+  EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, "tracking-v2 bodies=24"));
 }
 
 }  // namespace

@@ -160,9 +160,10 @@ TEST_F(TrainerTest, ANewRunStartsFromAPolicyFile) {
   EXPECT_NE(refused.error().message.find("p.model"), std::string::npos);
 }
 
-// The same layout at another physics rate: the observation and action are the same, so a
-// policy trained at 120 Hz starts a 240 Hz run; a resumed run keeps the rate it was made with.
-TEST_F(TrainerTest, APolicyOfAnotherPhysicsRateStartsARunAndAResumeKeepsItsRate) {
+// The same layout at another physics rate or residual force bound: the observation and action
+// are the same, so a policy trained at 120 Hz starts a 240 Hz run; a resumed run keeps the rate
+// and the bound it was made with.
+TEST_F(TrainerTest, APolicyOfOtherDynamicsStartsARunAndAResumeKeepsTheRunsDynamics) {
   const control::TrainingState trained = testing::tiny_state(real);
   control::PolicyModel model = trained.policy_model();
   const std::string at120 = model.observation_layout;
@@ -178,13 +179,29 @@ TEST_F(TrainerTest, APolicyOfAnotherPhysicsRateStartsARunAndAResumeKeepsItsRate)
   EXPECT_EQ(fresh.observation_layout, at240);  // the run's own rate
 
   physics::TrackingEnvConfig env;  // 120 Hz by default
-  ASSERT_TRUE(take_state_physics_rate(fresh, 0, env, "policy.state"));
+  ASSERT_TRUE(take_state_dynamics(fresh, 0, 0, env, "policy.state"));
   EXPECT_EQ(env.physics_hz, 240);
-  ASSERT_TRUE(take_state_physics_rate(fresh, 240, env, "policy.state"));
-  auto other = take_state_physics_rate(fresh, 120, env, "runs/p/policy.state");
+  ASSERT_TRUE(take_state_dynamics(fresh, 240, 0, env, "policy.state"));
+  auto other = take_state_dynamics(fresh, 120, 0, env, "runs/p/policy.state");
   ASSERT_FALSE(other);
   EXPECT_NE(other.error().message.find("runs/p/policy.state"), std::string::npos);
   EXPECT_NE(other.error().message.find("240 Hz"), std::string::npos) << other.error().message;
+
+  // A run made with a smaller residual force bound keeps it on resume, and refuses another.
+  const size_t force = at240.find("force_bw=0.2 ");
+  ASSERT_NE(force, std::string::npos) << at240;
+  fresh.observation_layout = std::string(at240).replace(force, 13, "force_bw=0.1 ");
+  ASSERT_TRUE(start_from_model(fresh, model, "p.model"));  // a 120 Hz, 0.2 policy starts it
+  physics::TrackingEnvConfig resumed;
+  ASSERT_TRUE(take_state_dynamics(fresh, 0, 0, resumed, "policy.state"));
+  EXPECT_EQ(resumed.residual_force_max_bw, 0.1);
+  EXPECT_EQ(resumed.physics_hz, 240);
+  ASSERT_TRUE(take_state_dynamics(fresh, 0, 0.1, resumed, "policy.state"));
+  auto bound = take_state_dynamics(fresh, 0, 0.2, resumed, "runs/p/policy.state");
+  ASSERT_FALSE(bound);
+  EXPECT_NE(bound.error().message.find("0.1 x body weight, not 0.2"), std::string::npos)
+      << bound.error().message;
+  fresh.observation_layout = at240;
 
   model.observation_layout = at240 + " x";  // more than the rate differs: refused
   EXPECT_FALSE(start_from_model(fresh, model, "p.model"));
