@@ -102,8 +102,8 @@ std::string progress_detail(const policy::IterationStats& s, double steps_per_s)
 }
 
 // A new run's state, or the saved one with --resume (checked against the environment).
-// On --resume the physics rate is the state's (a run keeps its dynamics; another rate is a new
-// run with --init).
+// On --resume the physics rate and the residual bounds are the state's (a run keeps its
+// dynamics; other dynamics are a new run with --init).
 Result<control::TrainingState> start_state(const TrainArgs& args, const std::string& state_path,
                                            physics::TrackingEnvConfig& env_config,
                                            const policy::ReferenceSet& train,
@@ -145,6 +145,7 @@ int run_train(const TrainArgs& args) {
   env_config.root_pd = !args.no_root_pd;
   if (args.physics_hz > 0) env_config.physics_hz = args.physics_hz;
   if (args.residual_force_max_bw > 0) env_config.residual_force_max_bw = args.residual_force_max_bw;
+  env_config = physics::as_recorded(env_config);
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});

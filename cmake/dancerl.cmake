@@ -12,10 +12,14 @@ set(DANCERL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-missing-field-initial
 # instead of -O3, and both with precompiled headers. They spend their run time in the
 # libraries, which keep -O3, and they were the build's slowest translation units: GoogleTest,
 # CLI11 and nlohmann/json are header-only and were parsed and generated anew in each file.
-# Floating-point results do not depend on the level (ISO C++ mode: no contraction, no
-# reassociation). A clean build on 2 cores took 1142 s with everything at -O3, 976 s with
-# these levels, and 727 s with the precompiled headers as well (the tests' compilation
-# 973 -> 373 CPU s, the command files' 368 -> 247).
+# A clean build on 2 cores took 1142 s with everything at -O3, 976 s with these levels, and
+# 727 s with the precompiled headers as well (the tests' compilation 973 -> 373 CPU s, the
+# command files' 368 -> 247). The level can move floating-point results in their last bits
+# (GCC contracts a * b + c into one fused multiply-add in C++ from -O2 on, not at -O1), and in
+# a test binary an inline function compiled in a test file may stand in for a library's copy:
+# the tests compare numbers within tolerances, or runs of the dancerl executable with each
+# other, and the executable (-O2 here, the libraries -O3) gives the main job's results to the
+# digit.
 # At -O1 GCC 12 reports false array bounds and overflows inside libstdc++'s std::string
 # concatenation (GCC bugs 105651, 106199), as it does -Wrestrict at -O2.
 set(DANCERL_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1;-Wno-array-bounds;-Wno-stringop-overflow>")

@@ -120,6 +120,11 @@ Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
   return c;
 }
 
+TrackingEnvConfig as_recorded(const TrackingEnvConfig& config) {
+  auto recorded = env_config_from_layout(observation_layout_of(config), config);
+  return recorded ? *recorded : config;
+}
+
 bool layouts_differ_in_dynamics_only(const std::string& a, const std::string& b) {
   auto ca = env_config_from_layout(a), cb = env_config_from_layout(b);
   if (!ca || !cb || a == b) return false;

@@ -57,6 +57,10 @@ Result<TrackingEnvConfig> env_config_from_layout(const std::string& layout,
 // every field of the config that the observation, the action and the dynamics depend on.
 std::string observation_layout_of(const TrackingEnvConfig& config);
 
+// `config` as its layout string records it (numbers to 6 significant digits): what a resumed
+// run, an actor and a scorer rebuild from the layout, so a new run starts with the same.
+TrackingEnvConfig as_recorded(const TrackingEnvConfig& config);
+
 // Whether two tracking layouts differ in their dynamics alone (the physics rate, the residual
 // wrench's bounds) and in nothing else: the same observation and action (sizes, future
 // frames, hinge action scale, root_pd). A policy trained with one can start a run with the

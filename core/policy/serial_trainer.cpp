@@ -46,15 +46,22 @@ Status take_state_dynamics(const control::TrainingState& state, double requested
                            const std::string& source) {
   auto saved = physics::env_config_from_layout(state.observation_layout);
   if (!saved) return {};  // not a tracking layout: check_state_environment names it
-  if (requested_hz > 0 && requested_hz != saved->physics_hz)
+  // What was asked, as a new run would have recorded it (the layout's 6 digits).
+  physics::TrackingEnvConfig asked = *saved;
+  if (requested_hz > 0) asked.physics_hz = requested_hz;
+  if (requested_force_bw > 0) asked.residual_force_max_bw = requested_force_bw;
+  asked = physics::as_recorded(asked);
+  if (asked.physics_hz != saved->physics_hz)
     return fail_file(source, "the run trains at " + shortest_number(saved->physics_hz) +
                                  " Hz physics, not " + shortest_number(requested_hz) +
-                                 " (another rate is a new run from its policy.model)");
-  if (requested_force_bw > 0 && requested_force_bw != saved->residual_force_max_bw)
+                                 " (another rate is a new run: dancerl policy train --init "
+                                 "from its policy.model)");
+  if (asked.residual_force_max_bw != saved->residual_force_max_bw)
     return fail_file(source, "the run's residual force bound is " +
                                  shortest_number(saved->residual_force_max_bw) +
                                  " x body weight, not " + shortest_number(requested_force_bw) +
-                                 " (another bound is a new run from its policy.model)");
+                                 " (another bound is a new run: dancerl policy train --init "
+                                 "from its policy.model)");
   env_config.physics_hz = saved->physics_hz;
   env_config.residual_force_max_bw = saved->residual_force_max_bw;
   env_config.residual_torque_max_bw_h = saved->residual_torque_max_bw_h;

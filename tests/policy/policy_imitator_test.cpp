@@ -151,6 +151,23 @@ TEST(EnvConfigFromLayout, TellsALayoutThatDiffersInItsDynamicsAlone) {
   EXPECT_FALSE(physics::layouts_differ_in_dynamics_only(a, "tracking-v2 bodies=24"));
 }
 
+// A new run's dynamics are the numbers its layout records, as a resumed run and the actors
+// rebuild them.
+TEST(EnvConfigFromLayout, ANewRunsConfigIsTheOneItsLayoutRecords) {
+  physics::TrackingEnvConfig c;
+  c.physics_hz = 123.4567891;
+  c.residual_force_max_bw = 0.1234567;
+  const physics::TrackingEnvConfig recorded = physics::as_recorded(c);
+  EXPECT_EQ(recorded.physics_hz, 123.457);
+  EXPECT_EQ(recorded.residual_force_max_bw, 0.123457);
+  EXPECT_EQ(recorded.residual_torque_max_bw_h, c.residual_torque_max_bw_h);
+  EXPECT_EQ(recorded.root_pd, c.root_pd);
+  auto back = physics::env_config_from_layout(physics::observation_layout_of(recorded));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->physics_hz, recorded.physics_hz);
+  EXPECT_EQ(back->residual_force_max_bw, recorded.residual_force_max_bw);
+}
+
 }  // namespace
 }  // namespace dancerl::policy
 

@@ -201,6 +201,10 @@ TEST_F(TrainerTest, APolicyOfOtherDynamicsStartsARunAndAResumeKeepsTheRunsDynami
   ASSERT_FALSE(bound);
   EXPECT_NE(bound.error().message.find("0.1 x body weight, not 0.2"), std::string::npos)
       << bound.error().message;
+  // A bound of more digits than the layout keeps is the one the run recorded.
+  fresh.observation_layout = std::string(at240).replace(force, 13, "force_bw=0.123457 ");
+  ASSERT_TRUE(take_state_dynamics(fresh, 0, 0.1234567, resumed, "policy.state"));
+  EXPECT_EQ(resumed.residual_force_max_bw, 0.123457);
   fresh.observation_layout = at240;
 
   model.observation_layout = at240 + " x";  // more than the rate differs: refused
