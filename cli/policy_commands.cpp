@@ -227,7 +227,10 @@ int run_train(const TrainArgs& args) {
                                       g_policy_stop, observe);
   if (auto s = save(*state); !s) return report(s.error());
   if (!trained) return report(trained.error());
-  progress.finish(g_policy_stop.load() ? "stopped" : "");
+  if (g_policy_stop.load())
+    progress.stop("stopped");
+  else
+    progress.finish();
   std::printf("policy train: iteration %lld, %lld steps in %.0f s; %s and %s\n",
               static_cast<long long>(state->iteration), static_cast<long long>(totals.steps),
               totals.wall_s, state_path.c_str(), model_path.c_str());

@@ -17,6 +17,7 @@ double Progress::elapsed_s() const {
 }
 
 void Progress::update(size_t done, const std::string& detail) {
+  done_ = done;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_print_).count();
   if (since < (tty_ ? 0.2 : interval_s_)) return;
@@ -25,6 +26,8 @@ void Progress::update(size_t done, const std::string& detail) {
 }
 
 void Progress::finish(const std::string& detail) { print(total_, detail, true); }
+
+void Progress::stop(const std::string& detail) { print(done_, detail, true); }
 
 void Progress::print(size_t done, const std::string& detail, bool final) {
   const double t = elapsed_s();

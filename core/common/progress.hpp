@@ -15,12 +15,15 @@ class Progress {
   void update(size_t done, const std::string& detail = {});
   // Prints the final line (with total elapsed time).
   void finish(const std::string& detail = {});
+  // Prints the final line of work stopped before its total: at the last count reported.
+  void stop(const std::string& detail = {});
   double elapsed_s() const;
 
  private:
   void print(size_t done, const std::string& detail, bool final);
   std::string label_;
   size_t total_;
+  size_t done_ = 0;  // the last count reported
   double interval_s_;
   bool tty_;
   std::chrono::steady_clock::time_point start_;
