@@ -447,6 +447,13 @@ TEST_F(Security, CertifiedRolesWorkWhileRoguesCanNeitherReadWeightsNorSendTrajec
   while ((*certified_trajectories)->matched() < 1 && seconds_since(t0) < 60)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_GE((*certified_trajectories)->matched(), 1);
+  // ... and the evaluator identity's iteration reader matches it before the iteration is made:
+  // the learner exits once its record is acknowledged by the readers matched at the time, so a
+  // reader still in its secure handshake then would miss it.
+  while ((*iterations)->matched() < 1 && seconds_since(t0) < 60)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_GE((*iterations)->matched(), 1)
+      << "the evaluator identity's iteration reader did not match the learner in 60 s";
 
   // The rogues, created with the certified ones, get nothing in twice that time (at least 5 s).
   std::vector<msg::Weights> stolen_unsecured, stolen_foreign;
