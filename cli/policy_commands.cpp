@@ -143,9 +143,8 @@ int run_train(const TrainArgs& args) {
   if (!real) return report(real.error());
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = !args.no_root_pd;
-  if (args.physics_hz > 0) env_config.physics_hz = args.physics_hz;
-  if (args.residual_force_max_bw > 0) env_config.residual_force_max_bw = args.residual_force_max_bw;
-  env_config = physics::as_recorded(env_config);
+  env_config =
+      policy::with_requested_dynamics(env_config, args.physics_hz, args.residual_force_max_bw);
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) return report(Error{args.out + ": cannot create the folder (" + ec.message() + ")"});

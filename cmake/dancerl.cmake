@@ -28,12 +28,11 @@ set(DANCERL_CLI_OPTIMIZATION $<$<CONFIG:Release>:-O2>)
 # The precompiled headers hold only outside headers (never the project's own, so that the
 # layering of include roots stays what the compiler checks); with -Winvalid-pch and -Werror a
 # header that cannot be used is a build error, not a silent slowdown.
-set(DANCERL_TEST_PCH <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> <algorithm> <chrono> <cmath>
-    <cstdint> <cstdio> <expected> <filesystem> <fstream> <functional> <map> <memory> <optional>
-    <set> <span> <sstream> <string> <string_view> <thread> <utility> <vector>)
-set(DANCERL_CLI_PCH <CLI/CLI.hpp> <nlohmann/json.hpp> <algorithm> <cmath> <cstdint> <cstdio>
-    <expected> <filesystem> <fstream> <functional> <map> <memory> <optional> <span> <sstream>
-    <string> <string_view> <vector>)
+set(DANCERL_STD_PCH <algorithm> <cmath> <cstdint> <cstdio> <expected> <filesystem> <fstream>
+    <functional> <map> <memory> <optional> <span> <sstream> <string> <string_view> <vector>)
+set(DANCERL_TEST_PCH <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> ${DANCERL_STD_PCH} <chrono>
+    <set> <thread> <utility>)
+set(DANCERL_CLI_PCH <CLI/CLI.hpp> <nlohmann/json.hpp> ${DANCERL_STD_PCH})
 
 # Include paths. No target sees the whole source tree: each library has an include root of
 # its own, build/include/<library>/, that holds symbolic links to its folders (or to the

@@ -282,9 +282,8 @@ Result<PolicyLearnerReport> run_policy_learner(const PolicyLearnerOptions& o,
   if (!real) return std::unexpected(real.error());
   physics::TrackingEnvConfig env_config;
   env_config.root_pd = o.root_pd;
-  if (o.physics_hz > 0) env_config.physics_hz = o.physics_hz;
-  if (o.residual_force_max_bw > 0) env_config.residual_force_max_bw = o.residual_force_max_bw;
-  env_config = physics::as_recorded(env_config);  // what the actors rebuild from the layout
+  // As the layout records them: what the actors rebuild from it.
+  env_config = policy::with_requested_dynamics(env_config, o.physics_hz, o.residual_force_max_bw);
   auto state = start_state(o, state_path, env_config, *clips, *real);
   if (!state) return std::unexpected(state.error());
   std::error_code ec;

@@ -41,16 +41,20 @@ Status check_state_environment(const control::TrainingState& state,
   return {};
 }
 
+physics::TrackingEnvConfig with_requested_dynamics(physics::TrackingEnvConfig base,
+                                                   double requested_hz, double requested_force_bw) {
+  if (requested_hz > 0) base.physics_hz = requested_hz;
+  if (requested_force_bw > 0) base.residual_force_max_bw = requested_force_bw;
+  return physics::as_recorded(base);
+}
+
 Status take_state_dynamics(const control::TrainingState& state, double requested_hz,
                            double requested_force_bw, physics::TrackingEnvConfig& env_config,
                            const std::string& source) {
   auto saved = physics::env_config_from_layout(state.observation_layout);
   if (!saved) return {};  // not a tracking layout: check_state_environment names it
-  // What was asked, as a new run would have recorded it (the layout's 6 digits).
-  physics::TrackingEnvConfig asked = *saved;
-  if (requested_hz > 0) asked.physics_hz = requested_hz;
-  if (requested_force_bw > 0) asked.residual_force_max_bw = requested_force_bw;
-  asked = physics::as_recorded(asked);
+  const physics::TrackingEnvConfig asked =
+      with_requested_dynamics(*saved, requested_hz, requested_force_bw);
   if (asked.physics_hz != saved->physics_hz)
     return fail_file(source, "the run trains at " + shortest_number(saved->physics_hz) +
                                  " Hz physics, not " + shortest_number(requested_hz) +

@@ -39,6 +39,11 @@ Status check_state_environment(const control::TrainingState& state,
                                const physics::TrackingEnvConfig& env_config, double height_m,
                                const std::string& source);
 
+// `base` with the dynamics a command asked for (`requested_hz`, `requested_force_bw`; 0: not
+// asked), as a new run's layout records them (physics::as_recorded).
+physics::TrackingEnvConfig with_requested_dynamics(physics::TrackingEnvConfig base,
+                                                   double requested_hz, double requested_force_bw);
+
 // The dynamics of a resumed run: the state's physics rate and residual bounds (a run keeps its
 // dynamics), set in `env_config`. `requested_hz` > 0 (a --physics-hz given) must be the same
 // rate and `requested_force_bw` > 0 (a --residual-force-max given) the same force bound:

@@ -443,15 +443,14 @@ TEST_F(Security, CertifiedRolesWorkWhileRoguesCanNeitherReadWeightsNorSendTrajec
   EXPECT_EQ(got.front().run_id(), run);
   EXPECT_EQ(got.front().version(), 0u);
   EXPECT_TRUE(wire::read_weights(got.front()).has_value());
-  // ... and the certified trajectory writer matches the learner.
-  while ((*certified_trajectories)->matched() < 1 && seconds_since(t0) < 60)
+  // ... the certified trajectory writer matches the learner, and so does the evaluator
+  // identity's iteration reader, before the iteration is made: the learner exits once its
+  // record is acknowledged by the readers matched at the time, so a reader still in its secure
+  // handshake then would miss it.
+  while (((*certified_trajectories)->matched() < 1 || (*iterations)->matched() < 1) &&
+         seconds_since(t0) < 60)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_GE((*certified_trajectories)->matched(), 1);
-  // ... and the evaluator identity's iteration reader matches it before the iteration is made:
-  // the learner exits once its record is acknowledged by the readers matched at the time, so a
-  // reader still in its secure handshake then would miss it.
-  while ((*iterations)->matched() < 1 && seconds_since(t0) < 60)
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_GE((*iterations)->matched(), 1)
       << "the evaluator identity's iteration reader did not match the learner in 60 s";
 
