@@ -111,6 +111,16 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
       guidance->prediction_step(x0, dx0);
     };
   }
+  // The weights' score_steps: the chain's score gradient, back-propagated as it is sampled,
+  // goes with the trajectory, so the learner need not replay the chain.
+  std::vector<float> score_gradient;
+  nn::GradsView<float> score_view;
+  if (current.model.score_steps > 0) {
+    score_gradient.assign(static_cast<size_t>(current.denoiser->parameter_count()), 0.0F);
+    score_view = nn::GradsView<float>(score_gradient);
+    sample_options.score_gradient = &score_view;
+    sample_options.score_steps = current.model.score_steps;
+  }
   diffusion::Chain<float> chain =
       sampler.sample(current.model.params, music, task.seed(), sample_options);
   const double sample_s = seconds_since(t_sample);
@@ -141,6 +151,7 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   d.log_probs = std::move(chain.log_probs);
   d.mean_shifts = std::move(chain.mean_shifts);
   d.motion = wire::motion_rows(decoded.motion);  // what the learner's dance prior sees
+  d.score_gradient = std::move(score_gradient);
   d.r_imit = score->r_imit;
   d.r_anti = score->r_anti;
   d.r_policy = score->r_policy;

@@ -15,6 +15,12 @@
 // (ParamLayout::manifest), params.f32, latents.f32 (samples x (steps+1) x F x 151),
 // music.f32 (samples x F x 35), advantages.f64, steps.txt (per step: t c_x0 c_xt sigma),
 // config.txt (samples steps guidance chunk) and grads.f32 (dJ/dtheta).
+//
+// Then the same gradient as the actors compute it: each chain sampled again on the same pool
+// with and without its score gradient (Sampler's score_gradient over every step; best of --reps
+// after a warm-up), so score_s_per_sample (and its CPU time) is what the gradient adds to
+// sampling; score_max_rel_diff compares (1/B) sum_s A_s g_s with the replayed gradient above
+// (the largest difference over the largest magnitude).
 
 #include <sys/resource.h>
 #include <time.h>
@@ -191,6 +197,51 @@ int main(int argc, char** argv) {
   std::printf("cpp cpu_s_per_sample %.4f\n", best_cpu / samples);
   std::printf("cpp objective %.6g\ncpp gradient_norm %.6g\n", objective, norm);
   std::printf("cpp peak_rss_mb %.1f\n", peak_rss_mb());
+  std::fflush(stdout);
+
+  // The actors' way: the score gradient back-propagated while each chain is sampled.
+  double plain_wall = 1e30, plain_cpu = 1e30, scored_wall = 1e30, scored_cpu = 1e30;
+  dancerl::nn::Buffer<float> weighted(grads.size(), 0.0F);
+  for (int r = 0; r <= reps; ++r) {
+    for (const bool with_score : {false, true}) {
+      if (with_score) std::fill(weighted.begin(), weighted.end(), 0.0F);
+      dancerl::nn::Buffer<float> score(grads.size(), 0.0F);
+      dancerl::nn::GradsView<float> view(score);
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = process_cpu_seconds();
+      for (int s = 0; s < samples; ++s) {
+        dancerl::diffusion::SampleOptions<float> options;
+        if (with_score) {
+          std::fill(score.begin(), score.end(), 0.0F);
+          options.score_gradient = &view;
+          options.score_steps = steps;
+        }
+        const auto chain = sampler.sample(params, batch[static_cast<size_t>(s)].music,
+                                          40 + static_cast<uint64_t>(s), options);
+        if (with_score) {
+          const auto a = static_cast<float>(advantages[static_cast<size_t>(s)] / samples);
+          for (size_t i = 0; i < score.size(); ++i) weighted[i] += a * score[i];
+        }
+      }
+      const double cpu = process_cpu_seconds() - c0;
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (r == 0) continue;
+      (with_score ? scored_wall : plain_wall) = std::min(with_score ? scored_wall : plain_wall, wall);
+      (with_score ? scored_cpu : plain_cpu) = std::min(with_score ? scored_cpu : plain_cpu, cpu);
+    }
+  }
+  double scale = 0, worst = 0;
+  for (size_t i = 0; i < grads.size(); ++i) {
+    scale = std::max(scale, static_cast<double>(std::abs(grads[i])));
+    worst = std::max(worst, static_cast<double>(std::abs(weighted[i] - grads[i])));
+  }
+  std::printf("cpp sample_s_per_sample %.4f\n", plain_wall / samples);
+  std::printf("cpp sample_with_score_s_per_sample %.4f\n", scored_wall / samples);
+  std::printf("cpp score_s_per_sample %.4f\n", (scored_wall - plain_wall) / samples);
+  std::printf("cpp score_cpu_s_per_sample %.4f\n", (scored_cpu - plain_cpu) / samples);
+  std::printf("cpp score_max_rel_diff %.3g\n", scale > 0 ? worst / scale : 0.0);
+  std::printf("cpp peak_rss_after_score_mb %.1f\n", peak_rss_mb());
   if (!dump_dir.empty())
     dump(dump_dir, model, sampler_config, chunk, params, batch, advantages, grads);
   return std::isfinite(norm) ? 0 : 1;

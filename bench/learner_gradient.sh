@@ -8,6 +8,8 @@
 #   bench/learner_gradient.sh [BUILD_DIR] [BEFORE_BUILD_DIR] [--samples N] [--steps N]
 #   (defaults: build, 8 samples, 50 steps)
 #
+# The C++ side also times the gradient as the actors compute it (the score gradient
+# back-propagated while each chain is sampled: what it adds to sampling, row "actors").
 # The C++ side dumps its chains, parameters and gradient; the torch side loads them, so both
 # compute the gradient of the same J, and the gradients are compared (max_rel_diff). Peak
 # resident memory from /usr/bin/time -v. OpenBLAS picks its own kernel for this CPU in every
@@ -73,11 +75,19 @@ awk '
       printf "%-8s %12s %12s %10s %10s %14s\n", n, v[f ":s_per_sample"], v[f ":cpu_s_per_sample"],
              v[f ":time_v_peak_rss_mb"], v[f ":objective"], v[f ":gradient_norm"]
     }
+    f = file["after"]
+    printf "%-8s %12s %12s %10s %10s %14s\n", "actors", v[f ":score_s_per_sample"],
+           v[f ":score_cpu_s_per_sample"], v[f ":peak_rss_after_score_mb"], "",
+           "(max rel. diff " v[f ":score_max_rel_diff"] ")"
+    printf "(actors: what the score gradient adds to sampling each chain, %s s a sample alone)\n",
+           v[f ":sample_s_per_sample"]
     a = v[file["after"] ":s_per_sample"]
-    if ("before" in file) printf "before / after: %.2fx\n", v[file["before"] ":s_per_sample"] / a
+    sa = v[f ":score_s_per_sample"]
+    if ("before" in file) printf "before / after: %.2fx   before / actors: %.2fx\n",
+                                 v[file["before"] ":s_per_sample"] / a, v[file["before"] ":s_per_sample"] / sa
     t = v[file["torch2"] ":s_per_sample"]; t1 = v[file["torch1"] ":s_per_sample"]
     if (t1 < t) t = t1
-    printf "torch (faster of 2 and 1 threads) / after:  %.2fx   (torch vs C++ gradient: max relative difference %s)\n",
-           t / a, v[file["torch2"] ":max_rel_diff"]
+    printf "torch (faster of 2 and 1 threads) / after:  %.2fx   / actors: %.2fx   (torch vs C++ gradient: max relative difference %s)\n",
+           t / a, t / sa, v[file["torch2"] ":max_rel_diff"]
   }' "$out/after.txt" $( [ ${#builds[@]} -ge 2 ] && echo "$out/before.txt" ) "$out/torch2.txt" \
     "$out/torch1.txt"

@@ -90,6 +90,10 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
     t.option("--skip-final-steps", &O::skip_final_steps,
              "Beyond the paper: the gradient leaves out each chain's last K denoising steps, whose "
              "tiny sigma makes their terms mostly noise (0: every step, the paper's method)");
+    t.flag("--replay-gradients", &O::replay_gradients,
+           "Recompute each chain's gradient in the learner, checking every step's log-probability "
+           "against the actor's, instead of weighting the score gradient the actor sends with it "
+           "(the same gradient up to float rounding, at the cost of the chain's forward passes)");
     t.option("--max-grad-norm", &O::max_grad_norm, "Gradient clipping (0: off)");
     t.option("--ddim-steps", &O::ddim_steps, "DDIM steps the actors sample with");
     t.option("--eta", &O::eta, "DDIM eta (> 0)");
@@ -136,6 +140,7 @@ const std::set<std::string>& learner_training_flags() {
                                               "--shuffle-advantages",
                                               "--rank-advantages",
                                               "--skip-final-steps",
+                                              "--replay-gradients",
                                               "--ddim-steps"};
   return flags;
 }

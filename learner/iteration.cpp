@@ -265,6 +265,10 @@ bool Collection::offer(const msg::Trajectory& t) {
   s.latents = std::move(data->latents);
   s.log_probs = data->log_probs;
   s.mean_shifts = std::move(data->mean_shifts);
+  // The actor's score gradient when this learner asked for it (its size is checked above);
+  // a sample without one is replayed.
+  s.score_gradient.clear();
+  if (!o_.replay_gradients) s.score_gradient = std::move(data->score_gradient);
   s.music = diffusion::music_input(
       rl_.model, Matrix<float>(music_.features.at(data->track_id)
                                    .middleRows(data->start_frame, rl_.model.config.frames)));
@@ -343,6 +347,7 @@ msg::Iteration iteration_record(const LearnerOptions& o, const RlState& rl,
                                           named("gradient_s", summary.gradient_s),
                                           named("publish_s", summary.publish_s),
                                           named("max_log_prob_diff", step.max_log_prob_diff),
+                                          named("replayed_chains", step.replayed),
                                           named("fallback_imit", a.fallback_imit),
                                           named("fallback_anti", a.fallback_anti)};
   for (const ExtraTerm& e : terms.extra)
@@ -390,6 +395,7 @@ NamedValues run_params(const LearnerOptions& o, const RlState& rl, const RewardS
           {"shuffle_advantages", o.shuffle_advantages ? 1.0 : 0.0},
           {"rank_advantages", o.rank_advantages ? 1.0 : 0.0},
           {"skip_final_steps", o.skip_final_steps},
+          {"replay_gradients", o.replay_gradients ? 1.0 : 0.0},
           {"max_grad_norm", o.max_grad_norm},
           {"ddim_steps", o.ddim_steps},
           {"eta", o.eta},

@@ -347,6 +347,8 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   wire_model.motion_normalizer = rl.model.normalizer;
   wire_model.music_normalizer = rl.model.music_normalizer;
   wire_model.sampler = sampler;
+  // The steps the gradient sums, whose score gradient the actors send (none: replayed here).
+  wire_model.score_steps = o.replay_gradients ? 0 : o.ddim_steps - o.skip_final_steps;
 
   LearnerReport report;
   DropLog drops;

@@ -87,6 +87,12 @@ struct LearnerOptions {
   // first 37, so the last step alone holds ~97 % of the noise variance of the sum.
   // 0, the default, is the paper's method (every step).
   int skip_final_steps = 0;
+  // The actors back-propagate each chain's score gradient while they sample it (the forward
+  // passes are theirs already) and the learner weights it by the advantage (Weights::
+  // score_steps); true: the learner replays every chain instead, recomputing its forward
+  // passes, and checks each step's log-probability against the actor's. The same gradient
+  // but for the order of its float sums.
+  bool replay_gradients = false;
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;

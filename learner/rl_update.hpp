@@ -29,6 +29,9 @@ struct Sample {
   std::vector<double> log_probs;           // (K) as the actor recorded them
   std::vector<Matrix<float>> mean_shifts;  // (K) of (F x 151): its guidance's, or empty
   Matrix<float> music;                     // (F x 35) the model's input (normalized)
+  // sum_k d log p_k / d theta over the steps the gradient sums, as the actor back-propagated
+  // it while sampling (Sampler's score_gradient), or empty: the chain is replayed.
+  std::vector<float> score_gradient;
   double r_imit = 0;
   double r_anti = 0;
 };
@@ -52,7 +55,8 @@ Status check_skip_final_steps(int skip_final_steps, int ddim_steps);
 struct UpdateReport {
   double objective = 0;          // J before the step
   double grad_norm = 0;          // of dL/dtheta, before clipping
-  double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step of those summed
+  double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step of those replayed
+  int replayed = 0;              // samples whose chain the learner replayed (no score gradient)
   bool skipped = false;          // non-finite gradient or objective: parameters unchanged
 };
 
@@ -65,14 +69,15 @@ UpdateReport policy_gradient_step(const diffusion::Denoiser<float>& model,
                                   nn::AdamState<float>& adam);
 
 // The gradient dJ/dtheta alone (grads is overwritten), and J (over the steps summed); what
-// the step above uses (T = float). T = double replays the same float chains in double (the
-// reference tests).
+// the step above uses (T = float). A sample with a score gradient adds A_s times it and its
+// recorded log-probabilities to J; the others are replayed. T = double replays the same float
+// chains in double (the reference tests).
 template <class T>
 double policy_gradient(const diffusion::Denoiser<T>& model,
                        const diffusion::SamplerConfig& sampler_config, nn::ThreadPool& pool,
                        int chunk, std::span<const Sample> samples,
                        std::span<const double> advantages, std::span<const T> params,
                        nn::Buffer<T>& grads, double* max_log_prob_diff = nullptr,
-                       int skip_final_steps = 0);
+                       int skip_final_steps = 0, int* replayed = nullptr);
 
 }  // namespace dancerl::learner

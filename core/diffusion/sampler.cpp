@@ -133,6 +133,14 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
   encode(params, music);
   const Index frames = denoiser_.config().frames;
   const Index channels = denoiser_.config().motion_channels;
+  const int scored = options.score_gradient == nullptr ? 0 : options.score_steps;
+  DANCERL_NN_CHECK(0 <= scored && scored <= config_.steps && (scored == 0 || config_.eta > 0),
+                   "score steps must lie in 0 .. steps, with eta > 0");
+  DANCERL_NN_CHECK(scored == 0 || static_cast<Index>(options.score_gradient->size()) ==
+                                      denoiser_.parameter_count(),
+                   "score gradient buffer size");
+  const std::vector<double> ones(static_cast<size_t>(sequences_), 1.0);
+  if (scored > 0) worker_grads_.zero(&runner_.pool());
   Chain<T> chain;
   chain.sequences = sequences_;
   chain.frames = frames;
@@ -169,10 +177,55 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
     if (options.after_step) options.after_step(k, x_prev);
     // Deterministic DDIM (eta 0) has no density: the chain keeps no log-probabilities.
     if (config_.eta > 0) append_log_probs(c, x_prev, chain.log_probs);
+    if (k < scored) backward_step(params, c, x_prev, ones);
     if (!options.record_latents) x_t = x_prev;
   }
+  if (scored > 0) finish_gradient(params, *options.score_gradient);
   chain.x0_hat = x0_;
   return chain;
+}
+
+template <class T>
+void Sampler<T>::backward_step(nn::ParamsView<T> params, const DdimCoefficients& c,
+                               const Matrix<T>& x_prev, std::span<const double> advantages) {
+  const Index frames = denoiser_.config().frames;
+  const Index rows = x_prev.rows();
+  // d(A_s log p_s)/d x0 = A_s c_x0 (x_prev - mean) / (sigma^2 n), n = F*151 per sequence.
+  d_x0_.resize(rows, x_prev.cols());
+  for (Index s = 0; s < sequences_; ++s) {
+    const auto r = static_cast<size_t>(s);
+    if constexpr (std::is_same_v<T, float>) {
+      ddim_log_prob_grad_x0(c, span_of(mean_, s * frames, frames),
+                            span_of(x_prev, s * frames, frames), advantages[r],
+                            span_of(d_x0_, s * frames, frames));
+    } else {
+      const double k_s =
+          advantages[r] * c.c_x0 / (c.sigma * c.sigma) / static_cast<double>(frames * x_prev.cols());
+      d_x0_.middleRows(s * frames, frames) =
+          k_s * (x_prev.middleRows(s * frames, frames) - mean_.middleRows(s * frames, frames));
+    }
+  }
+  if (config_.clamp) {
+    // torch.clamp's gradient: 1 where min <= x <= max.
+    d_x0_ = (pre_.array().abs() <= T(1)).select(d_x0_, T(0));
+  }
+  d_batch_.resize(passes_ * rows, x_prev.cols());
+  if (passes_ == 1) {
+    d_batch_ = d_x0_;
+  } else {
+    const T w = static_cast<T>(config_.guidance);
+    d_batch_.topRows(rows) = w * d_x0_;
+    d_batch_.bottomRows(rows) = (T(1) - w) * d_x0_;
+  }
+  runner_.backward_denoise(params, d_batch_, worker_grads_);
+}
+
+template <class T>
+void Sampler<T>::finish_gradient(nn::ParamsView<T> params, nn::GradsView<T>& grads) {
+  runner_.backward_music(params, worker_grads_);
+  reduced_.resize(static_cast<size_t>(denoiser_.parameter_count()));
+  worker_grads_.reduce(reduced_, &runner_.pool());
+  for (size_t i = 0; i < reduced_.size(); ++i) grads[i] += reduced_[i];
 }
 
 template <class T>
@@ -189,15 +242,12 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
   encode(params, music);
   DANCERL_NN_CHECK(chain.sequences == sequences_ && chain.latents[0].rows() == music.rows(),
                    "chain and music of different sizes");
-  const Index frames = denoiser_.config().frames;
-  const Index rows = music.rows();
   if (grads != nullptr) {
     DANCERL_NN_CHECK(static_cast<Index>(advantages.size()) == sequences_, "one advantage each");
     worker_grads_.zero(&runner_.pool());
   }
   std::vector<double> log_probs;
   log_probs.reserve(static_cast<size_t>((end - steps.begin) * sequences_));
-  const T w = static_cast<T>(config_.guidance);
   for (int k = steps.begin; k < end; ++k) {
     const int t = grid_[static_cast<size_t>(k)], t_prev = grid_[static_cast<size_t>(k) + 1];
     const DdimCoefficients c =
@@ -210,42 +260,9 @@ std::vector<double> Sampler<T>::replay(nn::ParamsView<T> params, const Chain<T>&
     if (!chain.mean_shifts.empty())
       mean_ += chain.mean_shifts[static_cast<size_t>(k)];  // the stored guidance
     append_log_probs(c, x_prev, log_probs);
-    if (grads == nullptr) continue;
-
-    // d(A_s log p_s)/d x0 = A_s c_x0 (x_prev - mean) / (sigma^2 n), n = F*151 per sequence.
-    d_x0_.resize(rows, x_t.cols());
-    for (Index s = 0; s < sequences_; ++s) {
-      const auto r = static_cast<size_t>(s);
-      if constexpr (std::is_same_v<T, float>) {
-        ddim_log_prob_grad_x0(c, span_of(mean_, s * frames, frames),
-                              span_of(x_prev, s * frames, frames), advantages[r],
-                              span_of(d_x0_, s * frames, frames));
-      } else {
-        const double k_s =
-            advantages[r] * c.c_x0 / (c.sigma * c.sigma) / static_cast<double>(frames * x_t.cols());
-        d_x0_.middleRows(s * frames, frames) =
-            k_s * (x_prev.middleRows(s * frames, frames) - mean_.middleRows(s * frames, frames));
-      }
-    }
-    if (config_.clamp) {
-      // torch.clamp's gradient: 1 where min <= x <= max.
-      d_x0_ = (pre_.array().abs() <= T(1)).select(d_x0_, T(0));
-    }
-    d_batch_.resize(passes_ * rows, x_t.cols());
-    if (passes_ == 1) {
-      d_batch_ = d_x0_;
-    } else {
-      d_batch_.topRows(rows) = w * d_x0_;
-      d_batch_.bottomRows(rows) = (T(1) - w) * d_x0_;
-    }
-    runner_.backward_denoise(params, d_batch_, worker_grads_);
+    if (grads != nullptr) backward_step(params, c, x_prev, advantages);
   }
-  if (grads != nullptr) {
-    runner_.backward_music(params, worker_grads_);
-    reduced_.resize(static_cast<size_t>(denoiser_.parameter_count()));
-    worker_grads_.reduce(reduced_, &runner_.pool());
-    for (size_t i = 0; i < reduced_.size(); ++i) (*grads)[i] += reduced_[i];
-  }
+  if (grads != nullptr) finish_gradient(params, *grads);
   return log_probs;
 }
 

@@ -79,6 +79,7 @@ uint32_t trajectory_checksum(const msg::Trajectory& t) {
   if (!t.mean_shifts().empty())
     crc.add(std::span<const float>(t.mean_shifts()));  // guided chains only
   if (!t.motion().empty()) crc.add(std::span<const float>(t.motion()));
+  if (!t.score_gradient().empty()) crc.add(std::span<const float>(t.score_gradient()));
   return crc.value();
 }
 
@@ -113,6 +114,7 @@ msg::Weights make_weights(const std::string& run_id, uint32_t version, const Wir
   w.eta(model.sampler.eta);
   w.guidance(model.sampler.guidance);
   w.tasks(std::move(tasks));
+  w.score_steps(model.score_steps);
   return w;
 }
 
@@ -176,6 +178,10 @@ Result<WireModel> read_weights(const msg::Weights& w) {
   m.sampler.steps = w.ddim_steps();
   m.sampler.eta = w.eta();
   m.sampler.guidance = w.guidance();
+  if (w.score_steps() < 0 || w.score_steps() > w.ddim_steps())
+    return fail(what + ": " + std::to_string(w.score_steps()) + " score steps of a " +
+                std::to_string(w.ddim_steps()) + "-step chain");
+  m.score_steps = w.score_steps();
   m.params.assign(w.params().begin(), w.params().end());
   return m;
 }
@@ -224,6 +230,9 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
   if (t.mean_shifts().size() > max_floats)
     return Refusal{"oversized",
                    what + ": " + std::to_string(t.mean_shifts().size()) + " mean shifts"};
+  if (t.score_gradient().size() > max_floats)
+    return Refusal{"oversized",
+                   what + ": " + std::to_string(t.score_gradient().size()) + " gradient values"};
   if (t.steps() != ddim_steps || t.frames() != config.frames ||
       t.channels() != config.motion_channels ||
       t.latents().size() != static_cast<size_t>(ddim_steps + 1) *
@@ -241,11 +250,19 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
                                 " with " + std::to_string(t.latents().size()) +
                                 " latent values and " + std::to_string(t.log_probs().size()) +
                                 " log-probs"};
+  if (!t.score_gradient().empty()) {
+    const Index parameters = diffusion::Denoiser<float>(config).parameter_count();
+    if (static_cast<Index>(t.score_gradient().size()) != parameters)
+      return Refusal{"shape", what + ": a score gradient of " +
+                                  std::to_string(t.score_gradient().size()) +
+                                  " values, the model has " + std::to_string(parameters) +
+                                  " parameters"};
+  }
   if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
   if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !all_finite(t.mean_shifts()) ||
-      !all_finite(t.motion()) || !std::isfinite(t.r_imit()) || !std::isfinite(t.r_anti()) ||
-      !std::isfinite(t.r_policy()))
-    return Refusal{"nan", what + ": a non-finite latent, log-prob or reward"};
+      !all_finite(t.motion()) || !all_finite(t.score_gradient()) || !std::isfinite(t.r_imit()) ||
+      !std::isfinite(t.r_anti()) || !std::isfinite(t.r_policy()))
+    return Refusal{"nan", what + ": a non-finite latent, log-prob, gradient or reward"};
   return std::nullopt;
 }
 
@@ -325,6 +342,7 @@ msg::Trajectory make_trajectory(const TrajectoryData& d) {
   t.log_probs(d.log_probs);
   t.mean_shifts(pack_matrices(d.mean_shifts));  // empty without guidance
   t.motion(std::vector<float>(d.motion.data(), d.motion.data() + d.motion.size()));
+  t.score_gradient(d.score_gradient);
   t.r_imit(d.r_imit);
   t.r_anti(d.r_anti);
   t.r_policy(d.r_policy);
@@ -360,6 +378,7 @@ std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
     d.mean_shifts = unpack_matrices(t.mean_shifts(), t.steps(), t.frames(), t.channels());
   if (!t.motion().empty())
     d.motion = std::move(unpack_matrices(t.motion(), 1, t.frames(), kMotionRowWidth)[0]);
+  d.score_gradient = t.score_gradient();
   d.r_imit = t.r_imit();
   d.r_anti = t.r_anti();
   d.r_policy = t.r_policy();

@@ -52,6 +52,8 @@ struct WireModel {
   motion::MinMaxNormalizer music_normalizer;  // channels() == 0: raw features
   nn::Buffer<float> params;
   diffusion::SamplerConfig sampler;
+  // The chain steps (from the first) whose score gradient the trajectories carry; 0: none.
+  int score_steps = 0;
 };
 
 msg::Weights make_weights(const std::string& run_id, uint32_t version, const WireModel& model,
@@ -101,6 +103,9 @@ struct TrajectoryData {
   // (F x kMotionRowWidth) the dance as scored (motion_rows), or empty (an actor that does
   // not send it); the learner's dance prior needs it.
   Matrix<float> motion;
+  // sum_k d log p_k / d params over the weights' score_steps (Sampler's score_gradient), or
+  // empty (weights without score_steps, or an actor that does not send it).
+  std::vector<float> score_gradient;
   double r_imit = 0, r_anti = 0, r_policy = 0;          // eq. 5, eq. 6, eq. 1
   bool failed = false;                                  // the imitation fell
   std::vector<std::pair<std::string, double>> metrics;  // per-sample metrics

@@ -110,6 +110,56 @@ TEST(Sampler, RecomputedLogProbsEqualTheRecordedOnes) {
   EXPECT_NE(sampler.log_probs(moved, chain, music), chain.log_probs);
 }
 
+// The score gradient back-propagated while a chain is sampled is the replay's gradient for
+// advantages 1 over the same first steps (a guided chain, double and float), and sampling
+// with it draws the same chain.
+template <class T>
+void expect_score_gradient_is_the_replays(double tolerance) {
+  const Denoiser<T> model(tiny_config(kFrames));
+  const Buffer<T> params = jittered_params<T>(model.layout(), 5);
+  nn::ThreadPool pool(2);
+  Sampler<T> sampler(model, pool, SamplerConfig{.steps = 5});
+  const Matrix<T> music = random_matrix(2 * kFrames, kMusicChannels, 7).cast<T>();
+  SampleOptions<T> options;
+  options.guide = [](int step, const Matrix<T>& x0, Matrix<T>& dx0) {
+    dx0 = static_cast<T>(0.01 * (step + 1)) * x0;
+  };
+  const Chain<T> plain = sampler.sample(params, music, 9, options);
+  Buffer<T> scored = model.layout().template zeros<T>();
+  nn::GradsView<T> view(scored);
+  options.score_gradient = &view;
+  options.score_steps = 3;
+  const Chain<T> chain = sampler.sample(params, music, 9, options);
+  EXPECT_EQ(chain.log_probs, plain.log_probs);
+  EXPECT_EQ(chain.latents.back(), plain.latents.back());
+  ASSERT_EQ(chain.mean_shifts.size(), 5u);
+  Buffer<T> replayed = model.layout().template zeros<T>();
+  const std::vector<double> ones = {1.0, 1.0};
+  sampler.log_prob_gradient(params, chain, music, ones, replayed, {.begin = 0, .end = 3});
+  double scale = 0, worst = 0;
+  for (size_t i = 0; i < replayed.size(); ++i) {
+    scale = std::max(scale, std::abs(static_cast<double>(replayed[i])));
+    worst = std::max(worst, std::abs(static_cast<double>(scored[i] - replayed[i])));
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(worst, tolerance * scale);
+  // Three steps are not five: the range is the one asked for.
+  Buffer<T> whole = model.layout().template zeros<T>();
+  sampler.log_prob_gradient(params, chain, music, ones, whole);
+  double off = 0;
+  for (size_t i = 0; i < whole.size(); ++i)
+    off = std::max(off, std::abs(static_cast<double>(whole[i] - scored[i])));
+  EXPECT_GT(off, 1e-3 * scale);
+  options.score_steps = 6;
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(sampler.sample(params, music, 9, options), "score steps");
+}
+
+TEST(Sampler, TheScoreGradientWhileSamplingIsTheReplaysForAdvantagesOne) {
+  expect_score_gradient_is_the_replays<double>(1e-12);
+  expect_score_gradient_is_the_replays<float>(1e-5);
+}
+
 // A step range replays only its steps: the gradients of two ranges that split the chain
 // add up to the whole chain's (in double, to rounding), and each returns its steps'
 // log-probabilities in Chain::log_probs' order.

@@ -43,15 +43,21 @@ std::string refusal_kind(const msg::Trajectory& t, size_t max_floats = kMaxTraje
   return r ? r->kind : "accepted";
 }
 
-// read_weights refuses sampler settings the actor's sampler would abort on (DDIM steps of
-// T = 1000 or more, eta outside (0, 1], guidance outside [0, 100]) and accepts the learner's.
-TEST(ReadWeights, SamplerSettingsTheActorCannotRunAreRefused) {
+// A tiny model the weights topic can carry, sampling 50 guided steps.
+WireModel tiny_model() {
   WireModel model;
   model.config = config();
   model.motion_normalizer = motion::MinMaxNormalizer(Eigen::VectorXd::Constant(model.config.motion_channels, -1.0),
                                                      Eigen::VectorXd::Constant(model.config.motion_channels, 1.0));
   model.params.assign(static_cast<size_t>(diffusion::Denoiser<float>(model.config).parameter_count()), 0.01f);
   model.sampler = {.steps = 50, .eta = 1.0, .guidance = 2.0};
+  return model;
+}
+
+// read_weights refuses sampler settings the actor's sampler would abort on (DDIM steps of
+// T = 1000 or more, eta outside (0, 1], guidance outside [0, 100]) and accepts the learner's.
+TEST(ReadWeights, SamplerSettingsTheActorCannotRunAreRefused) {
+  WireModel model = tiny_model();
   EXPECT_TRUE(read_weights(make_weights("run", 0, model, {})).has_value());
   for (const diffusion::SamplerConfig bad : {diffusion::SamplerConfig{.steps = 1000}, diffusion::SamplerConfig{.eta = 0},
                                              diffusion::SamplerConfig{.eta = 1.5}, diffusion::SamplerConfig{.guidance = 101}}) {
@@ -199,6 +205,51 @@ TEST(TrajectoryCodec, TheScoredMotionTravelsCheckedAndInTheChecksum) {
   msg::Trajectory changed = t;
   changed.motion()[7] += 1.0f;
   EXPECT_EQ(read_trajectory(changed, "run", config(), kSteps).error().kind, "checksum");
+}
+
+// The actor's score gradient: one value per parameter, carried checked and in the checksum;
+// another count is a shape, a non-finite value is "nan", a changed value breaks the checksum.
+TEST(TrajectoryCodec, TheScoreGradientTravelsCheckedAndInTheChecksum) {
+  TrajectoryData d = data_of_valid();
+  const auto parameters =
+      static_cast<size_t>(diffusion::Denoiser<float>(config()).parameter_count());
+  d.score_gradient.assign(parameters, 0.0f);
+  for (size_t i = 0; i < parameters; ++i) d.score_gradient[i] = std::cos(0.5f * static_cast<float>(i));
+  const msg::Trajectory t = make_trajectory(d);
+  EXPECT_NE(t.checksum(), make_trajectory(data_of_valid()).checksum());
+  const auto back = read_trajectory(t, "run", config(), kSteps);
+  ASSERT_TRUE(back.has_value()) << back.error().detail;
+  EXPECT_EQ(back->score_gradient, d.score_gradient);
+  EXPECT_TRUE(read_trajectory(make_trajectory(data_of_valid()), "run", config(), kSteps)
+                  ->score_gradient.empty());
+
+  TrajectoryData short_one = d;
+  short_one.score_gradient.pop_back();
+  const auto shape = read_trajectory(make_trajectory(short_one), "run", config(), kSteps);
+  ASSERT_FALSE(shape.has_value());
+  EXPECT_EQ(shape.error().kind, "shape");
+  EXPECT_NE(shape.error().detail.find("score gradient"), std::string::npos) << shape.error().detail;
+  TrajectoryData nan = d;
+  nan.score_gradient[3] = std::nanf("");
+  EXPECT_EQ(read_trajectory(make_trajectory(nan), "run", config(), kSteps).error().kind, "nan");
+  msg::Trajectory changed = t;
+  changed.score_gradient()[9] += 1.0f;
+  EXPECT_EQ(read_trajectory(changed, "run", config(), kSteps).error().kind, "checksum");
+  EXPECT_EQ(read_trajectory(t, "run", config(), kSteps, parameters - 1).error().kind, "oversized");
+}
+
+// The weights' score steps travel, and a count beyond the chain's steps is refused.
+TEST(ReadWeights, ScoreStepsTravelAndMoreThanTheChainsStepsAreRefused) {
+  WireModel model = tiny_model();
+  model.score_steps = 40;
+  const auto read = read_weights(make_weights("run", 0, model, {}));
+  ASSERT_TRUE(read.has_value()) << read.error().message;
+  EXPECT_EQ(read->score_steps, 40);
+  model.score_steps = 51;
+  const auto refused = read_weights(make_weights("run", 0, model, {}));
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_NE(refused.error().message.find("51 score steps of a 50-step chain"), std::string::npos)
+      << refused.error().message;
 }
 
 TEST(TrajectoryCodec, TheMessageIsTheHandPackedOne) {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/diffusion/denoiser.hpp"
 #include "idl/wire/wire.hpp"
 
 namespace dancerl::learner {
@@ -163,6 +164,29 @@ TEST(Collection, AStyleWeightNeedsTheScoredMotionAndAddsItsAdvantage) {
   EXPECT_EQ(terms.extra[3].fallbacks, 2);
   terms.save_to(f.rl);
   EXPECT_EQ(f.rl.style_buffers.size(), 2u);
+}
+
+// The actor's score gradient goes into the sample the step weights by its advantage, unless
+// the learner replays every chain (--replay-gradients); a gradient of another size is a shape.
+TEST(Collection, TheScoreGradientIsKeptUnlessTheLearnerReplays) {
+  const auto parameters =
+      static_cast<size_t>(diffusion::Denoiser<float>(diffusion::DenoiserConfig::tiny()).parameter_count());
+  for (const bool replay : {false, true}) {
+    Fixture f;
+    f.o.replay_gradients = replay;
+    RewardTerms terms(f.o, f.rl);
+    DropLog log;
+    Collection c(f.o, f.rl, f.music, terms, f.tasks, log);
+    wire::TrajectoryData d = f.data(0, 0.25);
+    d.score_gradient.assign(parameters - 1, 0.5f);
+    EXPECT_FALSE(c.offer(wire::make_trajectory(d)));
+    EXPECT_EQ(c.dropped().at("shape"), 1);
+    d.score_gradient.assign(parameters, 0.5f);
+    ASSERT_TRUE(c.offer(wire::make_trajectory(d)));
+    ASSERT_TRUE(c.offer(wire::make_trajectory(f.data(1, 0.75))));  // none: replayed
+    EXPECT_EQ(c.samples()[0].score_gradient.size(), replay ? 0u : parameters) << replay;
+    EXPECT_TRUE(c.samples()[1].score_gradient.empty());
+  }
 }
 
 // A count or rate that is not positive is refused naming the option and its value (not a

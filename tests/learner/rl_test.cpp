@@ -188,6 +188,47 @@ TEST(PolicyGradient, SkippedFinalStepsAreLeftOutOfTheSum) {
   EXPECT_LT(worst_diff, 1e-3);
 }
 
+// The actors' score gradients (back-propagated while sampling, over the steps the gradient
+// sums) in place of the replay: for some of the samples, the rest replayed, the same gradient
+// and objective as replaying them all, up to float rounding.
+TEST(PolicyGradient, TheActorsScoreGradientsStandInForTheReplay) {
+  nn::ThreadPool pool(2);
+  Batch b = make_batch(pool, 5);
+  const diffusion::Denoiser<float> model(b.config);
+  nn::Buffer<float> replayed;
+  double replay_diff = 0;
+  int replay_count = 0;
+  const double replay_objective = policy_gradient<float>(
+      model, b.sampler, pool, 2, b.samples, b.advantages, b.params, replayed, &replay_diff, 1,
+      &replay_count);
+  EXPECT_EQ(replay_count, 5);
+  diffusion::Sampler<float> sampler(model, pool, b.sampler);
+  for (size_t s = 0; s < b.samples.size(); s += 2) {
+    Sample& sample = b.samples[s];
+    sample.score_gradient.assign(replayed.size(), 0.0F);
+    nn::GradsView<float> view(sample.score_gradient);
+    diffusion::SampleOptions<float> options;
+    options.score_gradient = &view;
+    options.score_steps = b.sampler.steps - 1;
+    const auto chain = sampler.sample(b.params, sample.music, 40 + s, options);
+    ASSERT_EQ(chain.log_probs, sample.log_probs);  // the same chain
+  }
+  nn::Buffer<float> mixed;
+  int mixed_count = 0;
+  const double mixed_objective = policy_gradient<float>(
+      model, b.sampler, pool, 2, b.samples, b.advantages, b.params, mixed, nullptr, 1,
+      &mixed_count);
+  EXPECT_EQ(mixed_count, 2);
+  double scale = 0, worst = 0;
+  for (size_t i = 0; i < replayed.size(); ++i) {
+    scale = std::max(scale, static_cast<double>(std::abs(replayed[i])));
+    worst = std::max(worst, static_cast<double>(std::abs(mixed[i] - replayed[i])));
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(worst, 1e-4 * scale);
+  EXPECT_NEAR(mixed_objective, replay_objective, 1e-6 * std::abs(replay_objective));
+}
+
 TEST(SkipFinalSteps, AllOrNegativeStepsAreRefusedBeforeAnythingStarts) {
   for (const int skip : {-1, 50, 60}) {
     LearnerOptions o;
