@@ -151,6 +151,7 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   d.log_probs = std::move(chain.log_probs);
   d.mean_shifts = std::move(chain.mean_shifts);
   d.motion = wire::motion_rows(decoded.motion);  // what the learner's dance prior sees
+  if (!score_gradient.empty()) d.score_steps = current.model.score_steps;
   d.score_gradient = std::move(score_gradient);
   d.r_imit = score->r_imit;
   d.r_anti = score->r_anti;

@@ -31,7 +31,8 @@ struct ActorOptions {
   std::string imitator;
   // The foot-ground guidance of every sample's chain and the contact hold of its dance
   // (core/diffusion/foot_guidance.hpp); weight 0 and false, the defaults: neither. A guided
-  // chain's trajectory carries its mean shifts, with which the learner replays it exactly.
+  // chain's trajectory carries its mean shifts, with which the learner can replay it exactly
+  // (and its score gradient is that of the shifted Gaussians).
   diffusion::FootGuidanceConfig foot_guidance;
   bool hold_contacts = false;
   bus::SecurityOptions security;  // --secure DIR: DDS-Security (identity "actor")

@@ -94,6 +94,10 @@ const OptionTable<learner::LearnerOptions>& learner_options() {
            "Recompute each chain's gradient in the learner, checking every step's log-probability "
            "against the actor's, instead of weighting the score gradient the actor sends with it "
            "(the same gradient up to float rounding, at the cost of the chain's forward passes)");
+    t.option("--verify-gradients-every", &O::verify_gradients_every,
+             "Versions between checks of the actors' score gradients: one sample's chain replayed "
+             "and compared (0: never; on a mismatch the iteration replays every chain)",
+             ShowDefault::kYes, [](CLI::Option* o) { o->check(at_least(0)); });
     t.option("--max-grad-norm", &O::max_grad_norm, "Gradient clipping (0: off)");
     t.option("--ddim-steps", &O::ddim_steps, "DDIM steps the actors sample with");
     t.option("--eta", &O::eta, "DDIM eta (> 0)");
@@ -141,6 +145,7 @@ const std::set<std::string>& learner_training_flags() {
                                               "--rank-advantages",
                                               "--skip-final-steps",
                                               "--replay-gradients",
+                                              "--verify-gradients-every",
                                               "--ddim-steps"};
   return flags;
 }

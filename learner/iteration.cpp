@@ -265,10 +265,12 @@ bool Collection::offer(const msg::Trajectory& t) {
   s.latents = std::move(data->latents);
   s.log_probs = data->log_probs;
   s.mean_shifts = std::move(data->mean_shifts);
-  // The actor's score gradient when this learner asked for it (its size is checked above);
+  // The actor's score gradient when this learner asked for it over these steps (its size is
+  // checked above; weights of an earlier publication of this version may have said others);
   // a sample without one is replayed.
   s.score_gradient.clear();
-  if (!o_.replay_gradients) s.score_gradient = std::move(data->score_gradient);
+  if (!o_.replay_gradients && data->score_steps == o_.ddim_steps - o_.skip_final_steps)
+    s.score_gradient = std::move(data->score_gradient);
   s.music = diffusion::music_input(
       rl_.model, Matrix<float>(music_.features.at(data->track_id)
                                    .middleRows(data->start_frame, rl_.model.config.frames)));
@@ -347,7 +349,9 @@ msg::Iteration iteration_record(const LearnerOptions& o, const RlState& rl,
                                           named("gradient_s", summary.gradient_s),
                                           named("publish_s", summary.publish_s),
                                           named("max_log_prob_diff", step.max_log_prob_diff),
-                                          named("replayed_chains", step.replayed),
+                                          named("replayed_chains", step.checks.replayed),
+                                          named("verified_chains", step.checks.verified),
+                                          named("score_gradient_diff", step.checks.score_gradient_diff),
                                           named("fallback_imit", a.fallback_imit),
                                           named("fallback_anti", a.fallback_anti)};
   for (const ExtraTerm& e : terms.extra)
@@ -396,6 +400,7 @@ NamedValues run_params(const LearnerOptions& o, const RlState& rl, const RewardS
           {"rank_advantages", o.rank_advantages ? 1.0 : 0.0},
           {"skip_final_steps", o.skip_final_steps},
           {"replay_gradients", o.replay_gradients ? 1.0 : 0.0},
+          {"verify_gradients_every", o.verify_gradients_every},
           {"max_grad_norm", o.max_grad_norm},
           {"ddim_steps", o.ddim_steps},
           {"eta", o.eta},

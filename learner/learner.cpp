@@ -348,7 +348,11 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   wire_model.music_normalizer = rl.model.music_normalizer;
   wire_model.sampler = sampler;
   // The steps the gradient sums, whose score gradient the actors send (none: replayed here).
-  wire_model.score_steps = o.replay_gradients ? 0 : o.ddim_steps - o.skip_final_steps;
+  // A model of more than kMaxScoreGradientParameters is replayed: its gradient would make
+  // each trajectory larger than the large-data profile's shared-memory segment (64 MiB).
+  const bool actor_gradients =
+      !o.replay_gradients && model.parameter_count() <= kMaxScoreGradientParameters;
+  wire_model.score_steps = actor_gradients ? o.ddim_steps - o.skip_final_steps : 0;
 
   LearnerReport report;
   DropLog drops;
@@ -417,8 +421,13 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
     const auto style_step = style_rewards(*style, collection, pool);  // nullopt without a prior
     if (!style_step) return std::unexpected(style_step.error());
     const Advantages a = advantages(o, rl, samples, collection.sample_metrics(), terms);
+    update.verify = o.verify_gradients_every > 0 && rl.version % o.verify_gradients_every == 0;
     const UpdateReport step = policy_gradient_step(model, sampler, pool, update, samples, a.values,
                                                    rl.model.state.params, rl.model.state.adam);
+    if (step.checks.mismatch)
+      std::fprintf(stderr, "dancerl learner: v%u: an actor's score gradient differs from the replay "
+                           "(relative %g, log p by %g); every chain of the iteration replayed\n",
+                   rl.version, step.checks.score_gradient_diff, step.max_log_prob_diff);
     const double gradient_s = seconds_since(t_grad);
     if (step.skipped)
       std::fprintf(stderr, "dancerl learner: v%u: the update is not finite (objective %g, gradient norm %g); "

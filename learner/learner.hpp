@@ -24,6 +24,10 @@
 
 namespace dancerl::learner {
 
+// The largest model whose actors send score gradients (8 Mi floats, 32 MiB a trajectory more;
+// `small` has 1.8 M parameters, `edge` 47 M).
+inline constexpr int64_t kMaxScoreGradientParameters = int64_t{8} << 20;
+
 struct LearnerOptions {
   std::string base;        // base model checkpoint (dancerl pretrain)
   std::string run;         // run id
@@ -92,7 +96,11 @@ struct LearnerOptions {
   // score_steps); true: the learner replays every chain instead, recomputing its forward
   // passes, and checks each step's log-probability against the actor's. The same gradient
   // but for the order of its float sums.
-  bool replay_gradients = false;
+  bool replay_gradients = false;  // (models above kMaxScoreGradientParameters are always replayed)
+  // Every this many versions (0: never) the learner replays one sample that carries a score
+  // gradient as well and compares the two (GradientChecks, rl_update.hpp); on a mismatch it
+  // replays that iteration's every chain and says so.
+  int verify_gradients_every = 5;
   double max_grad_norm = 1.0;
   int ddim_steps = 50;
   double eta = 1.0;

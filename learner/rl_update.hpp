@@ -5,8 +5,10 @@
 //   A_s = alpha A_imit,s + beta A_anti,s (+ gamma A_FGD,s)   (per-track normalized, advantage.hpp)
 // The gradient of J over every denoising step of every sample is accumulated, then one
 // clipped AdamW step on L = -J. Beyond the paper, `skip_final_steps` leaves a chain's last
-// steps out of the sum over k (LearnerOptions::skip_final_steps says why). Samples are replayed in
-// chunks (one ParallelDenoiser batch of `chunk` chains) to bound memory.
+// steps out of the sum over k (LearnerOptions::skip_final_steps says why). A sample whose actor
+// sent its score gradient (sum_k d log p_k / d theta, back-propagated while sampling) adds A_s
+// times it; the others are replayed in chunks (one ParallelDenoiser batch of `chunk` chains)
+// to bound memory.
 
 #include <cstdint>
 #include <span>
@@ -45,6 +47,8 @@ struct UpdateConfig {
   // bench/learner_gradient (small preset), and 224 against 510 MB peak for 8 samples.
   int chunk = 2;
   int skip_final_steps = 0;  // the sum over k stops this many steps before x_0 (0: the paper's)
+  // Samples with a score gradient that the step replays as well, to check the actors' (GradientChecks).
+  int verify = 0;
 };
 
 // Whether `skip_final_steps` leaves a step of a `ddim_steps` chain in the gradient (0 ..
@@ -52,11 +56,26 @@ struct UpdateConfig {
 // before they start.
 Status check_skip_final_steps(int skip_final_steps, int ddim_steps);
 
+// The actors' score gradients against the learner's replay. `verify` of them (the first in
+// the batch's order) are replayed alone and compared: the largest difference over the largest
+// magnitude of the replayed gradient, and each step's log p against the recorded. Beyond
+// kScoreGradientTolerance or kLogProbTolerance (other threads and batch shapes move float
+// rounding far less) the actors' gradients are not used: every chain is replayed.
+inline constexpr double kScoreGradientTolerance = 1e-2;
+inline constexpr double kLogProbTolerance = 1e-3;
+struct GradientChecks {
+  int verify = 0;                    // in: how many to compare
+  int verified = 0;                  // compared
+  int replayed = 0;                  // replayed besides them (no gradient, or after a mismatch)
+  double score_gradient_diff = 0;    // worst relative difference of those compared (NaN: none)
+  bool mismatch = false;             // a compared one differed: the batch was replayed
+};
+
 struct UpdateReport {
   double objective = 0;          // J before the step
   double grad_norm = 0;          // of dL/dtheta, before clipping
   double max_log_prob_diff = 0;  // |recomputed - recorded| log p, worst step of those replayed
-  int replayed = 0;              // samples whose chain the learner replayed (no score gradient)
+  GradientChecks checks;         // of the actors' score gradients
   bool skipped = false;          // non-finite gradient or objective: parameters unchanged
 };
 
@@ -78,6 +97,6 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
                        int chunk, std::span<const Sample> samples,
                        std::span<const double> advantages, std::span<const T> params,
                        nn::Buffer<T>& grads, double* max_log_prob_diff = nullptr,
-                       int skip_final_steps = 0, int* replayed = nullptr);
+                       int skip_final_steps = 0, GradientChecks* checks = nullptr);
 
 }  // namespace dancerl::learner

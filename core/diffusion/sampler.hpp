@@ -9,8 +9,8 @@
 //   mean = c_x0 x0 + c_xt x_t,  x_prev = mean + sigma z    (ddim_step.hpp)
 //   log p_k = mean over the sequence's F*151 values of the Gaussian log-density
 // Both passes run as one batch of 2S sequences (the conditional ones first) on the
-// ParallelDenoiser, so even a single dance keeps two workers busy; the music encoder runs
-// once per chain. Noise is counter-based from the seed (x_T: stream 1, z of step k: stream
+// ParallelDenoiser, a dance's two on one worker (they share the first layer's computation),
+// so S dances keep up to S workers busy; the music encoder runs once per chain. Noise is counter-based from the seed (x_T: stream 1, z of step k: stream
 // 2 + k), so a chain depends only on (params, music, seed, config) and the thread count.
 //
 // log_prob_gradient recomputes each step's forward pass on the recorded latents (inference

@@ -1,5 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- dancerl with big models (weights and trajectories of tens of MB): larger socket
+<!-- dancerl with big models (weights and trajectories of tens of MB; the learner has the
+     actors of a model above 8 Mi parameters send no score gradients, so that a trajectory
+     stays within the segment below): larger socket
      buffers (16 MiB) so that fewer UDP fragments are dropped and resent, and a 64 MiB
      shared-memory segment so that processes on one host exchange a whole trajectory
      through shared memory. The kernel caps socket buffers at net.core.rmem_max /

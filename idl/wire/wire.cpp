@@ -79,7 +79,10 @@ uint32_t trajectory_checksum(const msg::Trajectory& t) {
   if (!t.mean_shifts().empty())
     crc.add(std::span<const float>(t.mean_shifts()));  // guided chains only
   if (!t.motion().empty()) crc.add(std::span<const float>(t.motion()));
-  if (!t.score_gradient().empty()) crc.add(std::span<const float>(t.score_gradient()));
+  if (!t.score_gradient().empty()) {
+    crc.add(std::span<const float>(t.score_gradient()));
+    crc.add_value(t.score_steps());
+  }
   return crc.value();
 }
 
@@ -252,11 +255,13 @@ std::optional<Refusal> check_trajectory(const msg::Trajectory& t, const std::str
                                 " log-probs"};
   if (!t.score_gradient().empty()) {
     const Index parameters = diffusion::Denoiser<float>(config).parameter_count();
-    if (static_cast<Index>(t.score_gradient().size()) != parameters)
+    if (static_cast<Index>(t.score_gradient().size()) != parameters || t.score_steps() < 1 ||
+        t.score_steps() > ddim_steps)
       return Refusal{"shape", what + ": a score gradient of " +
-                                  std::to_string(t.score_gradient().size()) +
-                                  " values, the model has " + std::to_string(parameters) +
-                                  " parameters"};
+                                  std::to_string(t.score_gradient().size()) + " values over " +
+                                  std::to_string(t.score_steps()) + " steps, the model has " +
+                                  std::to_string(parameters) + " parameters and " +
+                                  std::to_string(ddim_steps) + " steps"};
   }
   if (trajectory_checksum(t) != t.checksum()) return Refusal{"checksum", what + ": bad checksum"};
   if (!all_finite(t.latents()) || !all_finite(t.log_probs()) || !all_finite(t.mean_shifts()) ||
@@ -343,6 +348,7 @@ msg::Trajectory make_trajectory(const TrajectoryData& d) {
   t.mean_shifts(pack_matrices(d.mean_shifts));  // empty without guidance
   t.motion(std::vector<float>(d.motion.data(), d.motion.data() + d.motion.size()));
   t.score_gradient(d.score_gradient);
+  t.score_steps(d.score_steps);
   t.r_imit(d.r_imit);
   t.r_anti(d.r_anti);
   t.r_policy(d.r_policy);
@@ -379,6 +385,7 @@ std::expected<TrajectoryData, Refusal> read_trajectory(const msg::Trajectory& t,
   if (!t.motion().empty())
     d.motion = std::move(unpack_matrices(t.motion(), 1, t.frames(), kMotionRowWidth)[0]);
   d.score_gradient = t.score_gradient();
+  d.score_steps = t.score_steps();
   d.r_imit = t.r_imit();
   d.r_anti = t.r_anti();
   d.r_policy = t.r_policy();

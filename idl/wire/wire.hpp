@@ -104,8 +104,9 @@ struct TrajectoryData {
   // not send it); the learner's dance prior needs it.
   Matrix<float> motion;
   // sum_k d log p_k / d params over the weights' score_steps (Sampler's score_gradient), or
-  // empty (weights without score_steps, or an actor that does not send it).
+  // empty (weights of score_steps 0).
   std::vector<float> score_gradient;
+  int32_t score_steps = 0;  // the steps it sums (0 without one)
   double r_imit = 0, r_anti = 0, r_policy = 0;          // eq. 5, eq. 6, eq. 1
   bool failed = false;                                  // the imitation fell
   std::vector<std::pair<std::string, double>> metrics;  // per-sample metrics

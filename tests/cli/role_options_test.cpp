@@ -46,6 +46,7 @@ TEST(RoleOptions, LearnerRoundTripOfEveryFlag) {
   o.rank_advantages = true;
   o.skip_final_steps = 2;
   o.replay_gradients = true;
+  o.verify_gradients_every = 3;
   o.max_grad_norm = 0;
   o.ddim_steps = 8;
   o.eta = 0.5;

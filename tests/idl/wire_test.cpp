@@ -215,11 +215,13 @@ TEST(TrajectoryCodec, TheScoreGradientTravelsCheckedAndInTheChecksum) {
       static_cast<size_t>(diffusion::Denoiser<float>(config()).parameter_count());
   d.score_gradient.assign(parameters, 0.0f);
   for (size_t i = 0; i < parameters; ++i) d.score_gradient[i] = std::cos(0.5f * static_cast<float>(i));
+  d.score_steps = kSteps - 1;
   const msg::Trajectory t = make_trajectory(d);
   EXPECT_NE(t.checksum(), make_trajectory(data_of_valid()).checksum());
   const auto back = read_trajectory(t, "run", config(), kSteps);
   ASSERT_TRUE(back.has_value()) << back.error().detail;
   EXPECT_EQ(back->score_gradient, d.score_gradient);
+  EXPECT_EQ(back->score_steps, kSteps - 1);
   EXPECT_TRUE(read_trajectory(make_trajectory(data_of_valid()), "run", config(), kSteps)
                   ->score_gradient.empty());
 
@@ -229,6 +231,15 @@ TEST(TrajectoryCodec, TheScoreGradientTravelsCheckedAndInTheChecksum) {
   ASSERT_FALSE(shape.has_value());
   EXPECT_EQ(shape.error().kind, "shape");
   EXPECT_NE(shape.error().detail.find("score gradient"), std::string::npos) << shape.error().detail;
+  for (const int steps : {0, kSteps + 1}) {  // over no steps, or more than the chain has
+    TrajectoryData other = d;
+    other.score_steps = steps;
+    EXPECT_EQ(read_trajectory(make_trajectory(other), "run", config(), kSteps).error().kind, "shape")
+        << steps;
+  }
+  msg::Trajectory steps_changed = t;
+  steps_changed.score_steps(1);
+  EXPECT_EQ(read_trajectory(steps_changed, "run", config(), kSteps).error().kind, "checksum");
   TrajectoryData nan = d;
   nan.score_gradient[3] = std::nanf("");
   EXPECT_EQ(read_trajectory(make_trajectory(nan), "run", config(), kSteps).error().kind, "nan");

@@ -128,9 +128,10 @@ TEST_F(ImitatorRun, ActorsAndEvaluatorScoreWithThePolicy) {
 
 // Foot-ground guidance and the contact hold on the actors: the archived sample is what
 // `generate --fgd-guidance 1 --hold-contacts` makes of the same window and seed (scored alike,
-// r_imit, PFC and FGD to the last digits), not what it makes unguided; and the learner
-// replayed the guided chains with their stored mean shifts (its recomputed log-probabilities
-// agree with the actors' as closely as an unguided run's do).
+// r_imit, PFC and FGD to the last digits), not what it makes unguided; and the learner's check
+// of the actors' score gradients replayed a guided chain with its stored mean shifts (its
+// recomputed log-probabilities and gradient agree with the actor's as closely as an unguided
+// run's do).
 TEST_F(ImitatorRun, GuidedActorsSampleWhatGenerateSamples) {
   const auto r = tiny_launch("guided", " --fgd-guidance 1 --hold-contacts");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -164,6 +165,9 @@ TEST_F(ImitatorRun, GuidedActorsSampleWhatGenerateSamples) {
   const auto iterations = store->iterations("guided");
   ASSERT_TRUE(iterations.has_value());
   ASSERT_EQ(iterations->size(), 1u);
+  // Version 0 is one the learner checks: one chain replayed beside the actors' gradients.
+  EXPECT_EQ(metric(iterations->front().metrics, "verified_chains"), 1.0);
+  EXPECT_LT(metric(iterations->front().metrics, "score_gradient_diff"), 1e-2);
   EXPECT_LT(metric(iterations->front().metrics, "max_log_prob_diff"), 1e-3);
 }
 

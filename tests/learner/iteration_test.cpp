@@ -167,7 +167,8 @@ TEST(Collection, AStyleWeightNeedsTheScoredMotionAndAddsItsAdvantage) {
 }
 
 // The actor's score gradient goes into the sample the step weights by its advantage, unless
-// the learner replays every chain (--replay-gradients); a gradient of another size is a shape.
+// the learner replays every chain (--replay-gradients) or it sums other steps than the
+// learner's (weights of another --skip-final-steps); a gradient of another size is a shape.
 TEST(Collection, TheScoreGradientIsKeptUnlessTheLearnerReplays) {
   const auto parameters =
       static_cast<size_t>(diffusion::Denoiser<float>(diffusion::DenoiserConfig::tiny()).parameter_count());
@@ -178,12 +179,16 @@ TEST(Collection, TheScoreGradientIsKeptUnlessTheLearnerReplays) {
     DropLog log;
     Collection c(f.o, f.rl, f.music, terms, f.tasks, log);
     wire::TrajectoryData d = f.data(0, 0.25);
+    d.score_steps = kSteps;
     d.score_gradient.assign(parameters - 1, 0.5f);
     EXPECT_FALSE(c.offer(wire::make_trajectory(d)));
     EXPECT_EQ(c.dropped().at("shape"), 1);
     d.score_gradient.assign(parameters, 0.5f);
     ASSERT_TRUE(c.offer(wire::make_trajectory(d)));
-    ASSERT_TRUE(c.offer(wire::make_trajectory(f.data(1, 0.75))));  // none: replayed
+    wire::TrajectoryData other_steps = f.data(1, 0.75);
+    other_steps.score_gradient.assign(parameters, 0.25f);
+    other_steps.score_steps = kSteps - 1;  // not the learner's: replayed
+    ASSERT_TRUE(c.offer(wire::make_trajectory(other_steps)));
     EXPECT_EQ(c.samples()[0].score_gradient.size(), replay ? 0u : parameters) << replay;
     EXPECT_TRUE(c.samples()[1].score_gradient.empty());
   }

@@ -197,11 +197,13 @@ TEST(PolicyGradient, TheActorsScoreGradientsStandInForTheReplay) {
   const diffusion::Denoiser<float> model(b.config);
   nn::Buffer<float> replayed;
   double replay_diff = 0;
-  int replay_count = 0;
+  GradientChecks all;
   const double replay_objective = policy_gradient<float>(
       model, b.sampler, pool, 2, b.samples, b.advantages, b.params, replayed, &replay_diff, 1,
-      &replay_count);
-  EXPECT_EQ(replay_count, 5);
+      &all);
+  EXPECT_EQ(all.replayed, 5);
+  EXPECT_EQ(all.verified, 0);
+  EXPECT_TRUE(std::isnan(all.score_gradient_diff));
   diffusion::Sampler<float> sampler(model, pool, b.sampler);
   for (size_t s = 0; s < b.samples.size(); s += 2) {
     Sample& sample = b.samples[s];
@@ -213,20 +215,46 @@ TEST(PolicyGradient, TheActorsScoreGradientsStandInForTheReplay) {
     const auto chain = sampler.sample(b.params, sample.music, 40 + s, options);
     ASSERT_EQ(chain.log_probs, sample.log_probs);  // the same chain
   }
+  auto expect_the_replays = [&](const nn::Buffer<float>& g, double objective) {
+    double scale = 0, worst = 0;
+    for (size_t i = 0; i < replayed.size(); ++i) {
+      scale = std::max(scale, static_cast<double>(std::abs(replayed[i])));
+      worst = std::max(worst, static_cast<double>(std::abs(g[i] - replayed[i])));
+    }
+    EXPECT_GT(scale, 0.0);
+    EXPECT_LE(worst, 1e-4 * scale);
+    EXPECT_NEAR(objective, replay_objective, 1e-6 * std::abs(replay_objective));
+  };
   nn::Buffer<float> mixed;
-  int mixed_count = 0;
-  const double mixed_objective = policy_gradient<float>(
-      model, b.sampler, pool, 2, b.samples, b.advantages, b.params, mixed, nullptr, 1,
-      &mixed_count);
-  EXPECT_EQ(mixed_count, 2);
-  double scale = 0, worst = 0;
-  for (size_t i = 0; i < replayed.size(); ++i) {
-    scale = std::max(scale, static_cast<double>(std::abs(replayed[i])));
-    worst = std::max(worst, static_cast<double>(std::abs(mixed[i] - replayed[i])));
-  }
-  EXPECT_GT(scale, 0.0);
-  EXPECT_LE(worst, 1e-4 * scale);
-  EXPECT_NEAR(mixed_objective, replay_objective, 1e-6 * std::abs(replay_objective));
+  GradientChecks unchecked;
+  expect_the_replays(mixed, policy_gradient<float>(model, b.sampler, pool, 2, b.samples,
+                                                   b.advantages, b.params, mixed, nullptr, 1,
+                                                   &unchecked));
+  EXPECT_EQ(unchecked.replayed, 2);
+  EXPECT_EQ(unchecked.verified, 0);
+
+  // Checked: the first sample with a gradient is replayed alone and agrees.
+  GradientChecks checked{.verify = 1};
+  double checked_diff = 0;
+  expect_the_replays(mixed, policy_gradient<float>(model, b.sampler, pool, 2, b.samples,
+                                                   b.advantages, b.params, mixed, &checked_diff, 1,
+                                                   &checked));
+  EXPECT_EQ(checked.verified, 1);
+  EXPECT_EQ(checked.replayed, 2);
+  EXPECT_LT(checked.score_gradient_diff, 1e-4);
+  EXPECT_FALSE(checked.mismatch);
+  EXPECT_LT(checked_diff, kLogProbTolerance);
+
+  // A wrong gradient from the checked sample's actor: every chain is replayed instead, so
+  // the step is the replay's all the same; an unchecked wrong one would have moved it.
+  for (float& g : b.samples[0].score_gradient) g = -g;
+  GradientChecks caught{.verify = 1};
+  expect_the_replays(mixed, policy_gradient<float>(model, b.sampler, pool, 2, b.samples,
+                                                   b.advantages, b.params, mixed, nullptr, 1,
+                                                   &caught));
+  EXPECT_TRUE(caught.mismatch);
+  EXPECT_GT(caught.score_gradient_diff, 1.0);
+  EXPECT_EQ(caught.replayed, 4);
 }
 
 TEST(SkipFinalSteps, AllOrNegativeStepsAreRefusedBeforeAnythingStarts) {
