@@ -20,7 +20,8 @@
 // with and without its score gradient (Sampler's score_gradient over every step; best of --reps
 // after a warm-up), so score_s_per_sample (and its CPU time) is what the gradient adds to
 // sampling; score_max_rel_diff compares (1/B) sum_s A_s g_s with the replayed gradient above
-// (the largest difference over the largest magnitude).
+// (the largest difference over the largest magnitude). score_parallel_s_per_sample: the same
+// with --threads chains sampled at once, a chain per worker, as that many actors side by side.
 
 #include <sys/resource.h>
 #include <time.h>
@@ -231,11 +232,41 @@ int main(int argc, char** argv) {
       (with_score ? scored_cpu : plain_cpu) = std::min(with_score ? scored_cpu : plain_cpu, cpu);
     }
   }
+  // As many chains at once as there are threads (one sampler call, a chain per worker), as
+  // --threads actors side by side would sample them: seconds per sample on the whole pool.
+  double batched_plain = 1e30, batched_scored = 1e30;
+  const int per_call = std::min(threads, samples);
+  Mf stacked(per_call * config.frames, config.music_channels);
+  for (int c = 0; c < per_call; ++c)
+    stacked.middleRows(c * config.frames, config.frames) = batch[static_cast<size_t>(c)].music;
+  for (int r = 0; r <= reps; ++r) {
+    for (const bool with_score : {false, true}) {
+      dancerl::nn::Buffer<float> score(grads.size(), 0.0F);
+      dancerl::nn::GradsView<float> view(score);
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int s = 0; s + per_call <= samples; s += per_call) {
+        dancerl::diffusion::SampleOptions<float> options;
+        if (with_score) {
+          options.score_gradient = &view;
+          options.score_steps = steps;
+        }
+        (void)sampler.sample(params, stacked, 40 + static_cast<uint64_t>(s), options);
+      }
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (r == 0) continue;
+      double& best = with_score ? batched_scored : batched_plain;
+      best = std::min(best, wall);
+    }
+  }
+  const int batched_samples = samples / per_call * per_call;
   double scale = 0, worst = 0;
   for (size_t i = 0; i < grads.size(); ++i) {
     scale = std::max(scale, static_cast<double>(std::abs(grads[i])));
     worst = std::max(worst, static_cast<double>(std::abs(weighted[i] - grads[i])));
   }
+  std::printf("cpp score_parallel_s_per_sample %.4f\n",
+              (batched_scored - batched_plain) / batched_samples);
   std::printf("cpp sample_s_per_sample %.4f\n", plain_wall / samples);
   std::printf("cpp sample_with_score_s_per_sample %.4f\n", scored_wall / samples);
   std::printf("cpp score_s_per_sample %.4f\n", (scored_wall - plain_wall) / samples);

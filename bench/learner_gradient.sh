@@ -79,10 +79,10 @@ awk '
     printf "%-8s %12s %12s %10s %10s %14s\n", "actors", v[f ":score_s_per_sample"],
            v[f ":score_cpu_s_per_sample"], v[f ":peak_rss_after_score_mb"], "",
            "(max rel. diff " v[f ":score_max_rel_diff"] ")"
-    printf "(actors: what the score gradient adds to sampling each chain, %s s a sample alone)\n",
-           v[f ":sample_s_per_sample"]
+    printf "(actors: what the score gradient adds to sampling each chain, %s s a sample alone; with a\n", v[f ":sample_s_per_sample"]
+    printf " chain per thread at once, as two actors side by side: %s s a sample)\n", v[f ":score_parallel_s_per_sample"]
     a = v[file["after"] ":s_per_sample"]
-    sa = v[f ":score_s_per_sample"]
+    sa = v[f ":score_parallel_s_per_sample"]
     if ("before" in file) printf "before / after: %.2fx   before / actors: %.2fx\n",
                                  v[file["before"] ":s_per_sample"] / a, v[file["before"] ":s_per_sample"] / sa
     t = v[file["torch2"] ":s_per_sample"]; t1 = v[file["torch1"] ":s_per_sample"]
