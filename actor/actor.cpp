@@ -114,11 +114,9 @@ Result<wire::TrajectoryData> sample_and_score(Current& current, const msg::Track
   // The weights' score_steps: the chain's score gradient, back-propagated as it is sampled,
   // goes with the trajectory, so the learner need not replay the chain.
   std::vector<float> score_gradient;
-  nn::GradsView<float> score_view;
   if (current.model.score_steps > 0) {
     score_gradient.assign(static_cast<size_t>(current.denoiser->parameter_count()), 0.0F);
-    score_view = nn::GradsView<float>(score_gradient);
-    sample_options.score_gradient = &score_view;
+    sample_options.score_gradient = score_gradient;
     sample_options.score_steps = current.model.score_steps;
   }
   diffusion::Chain<float> chain =

@@ -31,8 +31,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -176,89 +179,81 @@ int main(int argc, char** argv) {
               chunk, steps);
   std::printf("cpp rss_before_gradient_mb %.1f\n", peak_rss_mb());
   std::fflush(stdout);
-  double best_wall = 1e30, best_cpu = 1e30, objective = 0, norm = 0;
+  // The best wall and CPU times of each pass over --reps rounds after a warm-up round, the
+  // passes alternating within a round.
+  struct Timing {
+    double wall = 1e30, cpu = 1e30;
+  };
+  auto best_of = [&](std::initializer_list<std::function<void()>> passes) {
+    std::vector<Timing> best(passes.size());
+    for (int r = 0; r <= reps; ++r) {
+      size_t i = 0;
+      for (const auto& pass : passes) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = process_cpu_seconds();
+        pass();
+        const double cpu = process_cpu_seconds() - c0;
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (r > 0) best[i] = {std::min(best[i].wall, wall), std::min(best[i].cpu, cpu)};
+        ++i;
+      }
+    }
+    return best;
+  };
+
+  double objective = 0;
   dancerl::nn::Buffer<float> grads;
-  for (int r = 0; r <= reps; ++r) {  // r = 0: the warm-up
-    const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = process_cpu_seconds();
+  const Timing replay = best_of({[&] {
     objective = dancerl::learner::policy_gradient<float>(model, sampler_config, pool, chunk, batch,
                                                          advantages, params, grads);
-    const double cpu = process_cpu_seconds() - c0;
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    double squared = 0;
-    for (const float g : grads) squared += static_cast<double>(g) * static_cast<double>(g);
-    norm = std::sqrt(squared);
-    if (r > 0) {
-      best_wall = std::min(best_wall, wall);
-      best_cpu = std::min(best_cpu, cpu);
-    }
-  }
-  std::printf("cpp s_per_sample %.4f\n", best_wall / samples);
-  std::printf("cpp cpu_s_per_sample %.4f\n", best_cpu / samples);
+  }})[0];
+  double squared = 0;
+  for (const float g : grads) squared += static_cast<double>(g) * static_cast<double>(g);
+  const double norm = std::sqrt(squared);
+  std::printf("cpp s_per_sample %.4f\n", replay.wall / samples);
+  std::printf("cpp cpu_s_per_sample %.4f\n", replay.cpu / samples);
   std::printf("cpp objective %.6g\ncpp gradient_norm %.6g\n", objective, norm);
   std::printf("cpp peak_rss_mb %.1f\n", peak_rss_mb());
   std::fflush(stdout);
 
-  // The actors' way: the score gradient back-propagated while each chain is sampled.
-  double plain_wall = 1e30, plain_cpu = 1e30, scored_wall = 1e30, scored_cpu = 1e30;
-  dancerl::nn::Buffer<float> weighted(grads.size(), 0.0F);
-  for (int r = 0; r <= reps; ++r) {
-    for (const bool with_score : {false, true}) {
-      if (with_score) std::fill(weighted.begin(), weighted.end(), 0.0F);
-      dancerl::nn::Buffer<float> score(grads.size(), 0.0F);
-      dancerl::nn::GradsView<float> view(score);
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = process_cpu_seconds();
-      for (int s = 0; s < samples; ++s) {
-        dancerl::diffusion::SampleOptions<float> options;
-        if (with_score) {
-          std::fill(score.begin(), score.end(), 0.0F);
-          options.score_gradient = &view;
-          options.score_steps = steps;
-        }
-        const auto chain = sampler.sample(params, batch[static_cast<size_t>(s)].music,
-                                          40 + static_cast<uint64_t>(s), options);
-        if (with_score) {
-          const auto a = static_cast<float>(advantages[static_cast<size_t>(s)] / samples);
-          for (size_t i = 0; i < score.size(); ++i) weighted[i] += a * score[i];
-        }
-      }
-      const double cpu = process_cpu_seconds() - c0;
-      const double wall =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (r == 0) continue;
-      (with_score ? scored_wall : plain_wall) = std::min(with_score ? scored_wall : plain_wall, wall);
-      (with_score ? scored_cpu : plain_cpu) = std::min(with_score ? scored_cpu : plain_cpu, cpu);
+  // The actors' way: the score gradient back-propagated while each chain is sampled, one
+  // chain at a time, and `per_call` chains at once (one sampler call, a chain per worker),
+  // as --threads actors side by side would sample them: seconds per sample on the whole pool.
+  dancerl::nn::Buffer<float> score(grads.size(), 0.0F), weighted(grads.size(), 0.0F);
+  auto options_of = [&](bool with_score) {
+    dancerl::diffusion::SampleOptions<float> options;
+    if (with_score) {
+      std::fill(score.begin(), score.end(), 0.0F);
+      options.score_gradient = score;
+      options.score_steps = steps;
     }
-  }
-  // As many chains at once as there are threads (one sampler call, a chain per worker), as
-  // --threads actors side by side would sample them: seconds per sample on the whole pool.
-  double batched_plain = 1e30, batched_scored = 1e30;
+    return options;
+  };
+  auto one_at_a_time = [&](bool with_score) {
+    if (with_score) std::fill(weighted.begin(), weighted.end(), 0.0F);
+    for (int s = 0; s < samples; ++s) {
+      (void)sampler.sample(params, batch[static_cast<size_t>(s)].music,
+                           40 + static_cast<uint64_t>(s), options_of(with_score));
+      const auto a = static_cast<float>(advantages[static_cast<size_t>(s)] / samples);
+      if (with_score)
+        for (size_t i = 0; i < score.size(); ++i) weighted[i] += a * score[i];
+    }
+  };
   const int per_call = std::min(threads, samples);
   Mf stacked(per_call * config.frames, config.music_channels);
   for (int c = 0; c < per_call; ++c)
     stacked.middleRows(c * config.frames, config.frames) = batch[static_cast<size_t>(c)].music;
-  for (int r = 0; r <= reps; ++r) {
-    for (const bool with_score : {false, true}) {
-      dancerl::nn::Buffer<float> score(grads.size(), 0.0F);
-      dancerl::nn::GradsView<float> view(score);
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int s = 0; s + per_call <= samples; s += per_call) {
-        dancerl::diffusion::SampleOptions<float> options;
-        if (with_score) {
-          options.score_gradient = &view;
-          options.score_steps = steps;
-        }
-        (void)sampler.sample(params, stacked, 40 + static_cast<uint64_t>(s), options);
-      }
-      const double wall =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (r == 0) continue;
-      double& best = with_score ? batched_scored : batched_plain;
-      best = std::min(best, wall);
-    }
-  }
+  auto at_once = [&](bool with_score) {
+    for (int s = 0; s + per_call <= samples; s += per_call)
+      (void)sampler.sample(params, stacked, 40 + static_cast<uint64_t>(s), options_of(with_score));
+  };
+  const std::vector<Timing> single =
+      best_of({[&] { one_at_a_time(false); }, [&] { one_at_a_time(true); }});
+  const std::vector<Timing> parallel = best_of({[&] { at_once(false); }, [&] { at_once(true); }});
+  const double plain_wall = single[0].wall, scored_wall = single[1].wall;
+  const double plain_cpu = single[0].cpu, scored_cpu = single[1].cpu;
+  const double batched_plain = parallel[0].wall, batched_scored = parallel[1].wall;
   const int batched_samples = samples / per_call * per_call;
   double scale = 0, worst = 0;
   for (size_t i = 0; i < grads.size(); ++i) {

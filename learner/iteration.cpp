@@ -265,11 +265,12 @@ bool Collection::offer(const msg::Trajectory& t) {
   s.latents = std::move(data->latents);
   s.log_probs = data->log_probs;
   s.mean_shifts = std::move(data->mean_shifts);
-  // The actor's score gradient when this learner asked for it over these steps (its size is
-  // checked above; weights of an earlier publication of this version may have said others);
-  // a sample without one is replayed.
+  // The actor's score gradient when this learner asks for it over these steps (its size, the
+  // model's parameter count, is checked above; weights of an earlier publication of this
+  // version may have said other steps); a sample without one is replayed.
   s.score_gradient.clear();
-  if (!o_.replay_gradients && data->score_steps == o_.ddim_steps - o_.skip_final_steps)
+  if (data->score_steps > 0 &&
+      data->score_steps == actor_score_steps(o_, static_cast<int64_t>(data->score_gradient.size())))
     s.score_gradient = std::move(data->score_gradient);
   s.music = diffusion::music_input(
       rl_.model, Matrix<float>(music_.features.at(data->track_id)
@@ -380,6 +381,11 @@ msg::Iteration iteration_record(const LearnerOptions& o, const RlState& rl,
   it.learner_id(rl.learner_id);
   it.accepted(std::move(collection.accepted_samples()));
   return it;
+}
+
+int actor_score_steps(const LearnerOptions& o, int64_t parameters) {
+  if (o.replay_gradients || parameters > kMaxScoreGradientParameters) return 0;
+  return o.ddim_steps - o.skip_final_steps;
 }
 
 NamedValues run_params(const LearnerOptions& o, const RlState& rl, const RewardSources& sources) {

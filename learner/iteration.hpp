@@ -49,6 +49,12 @@ struct RewardSources {
 };
 Result<RewardSources> check_learner_options(const LearnerOptions& o);
 
+// The chain steps whose score gradient the actors send for a model of `parameters`
+// (Weights::score_steps): the steps the gradient sums, or 0 with --replay-gradients or above
+// kMaxScoreGradientParameters (a trajectory must fit the large-data profile's 64 MiB
+// shared-memory segment), where the learner replays every chain.
+int actor_score_steps(const LearnerOptions& o, int64_t parameters);
+
 // The advantages beyond the paper's two, each normalized per track from one sample metric.
 struct ExtraTerm {
   const char* metric;  // the per-sample metric it is made of

@@ -347,12 +347,7 @@ Result<LearnerReport> run_learner(const LearnerOptions& o, const std::atomic<boo
   wire_model.motion_normalizer = rl.model.normalizer;
   wire_model.music_normalizer = rl.model.music_normalizer;
   wire_model.sampler = sampler;
-  // The steps the gradient sums, whose score gradient the actors send (none: replayed here).
-  // A model of more than kMaxScoreGradientParameters is replayed: its gradient would make
-  // each trajectory larger than the large-data profile's shared-memory segment (64 MiB).
-  const bool actor_gradients =
-      !o.replay_gradients && model.parameter_count() <= kMaxScoreGradientParameters;
-  wire_model.score_steps = actor_gradients ? o.ddim_steps - o.skip_final_steps : 0;
+  wire_model.score_steps = actor_score_steps(o, model.parameter_count());
 
   LearnerReport report;
   DropLog drops;

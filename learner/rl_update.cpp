@@ -79,6 +79,12 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
     return std::pair{terms, off};
   };
 
+  // grads += a * g (g of T or of float, the actor's).
+  auto add_weighted = [&grads](double a, const auto& g) {
+    const auto w = static_cast<T>(a);
+    for (size_t j = 0; j < grads.size(); ++j) grads[j] += w * static_cast<T>(g[j]);
+  };
+
   std::vector<size_t> replay, with_gradient;
   for (size_t i = 0; i < n; ++i) {
     if (samples[i].score_gradient.empty()) {
@@ -108,8 +114,7 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
     }
     gradient_diff = std::max(gradient_diff, scale > 0 ? diff / scale : diff);
     worst = std::max(worst, off);
-    const auto a = static_cast<T>(advantages[i]);
-    for (size_t j = 0; j < grads.size(); ++j) grads[j] += a * alone[j];
+    add_weighted(advantages[i], alone);
     objective += advantages[i] * terms;
   }
   const bool mismatch =
@@ -122,8 +127,7 @@ double policy_gradient(const diffusion::Denoiser<T>& model,
       replay.push_back(i);
       continue;
     }
-    const auto a = static_cast<T>(advantages[i]);
-    for (size_t j = 0; j < grads.size(); ++j) grads[j] += a * static_cast<T>(samples[i].score_gradient[j]);
+    add_weighted(advantages[i], samples[i].score_gradient);
     for (size_t k = 0; k < summed; ++k) objective += advantages[i] * samples[i].log_probs[k];
   }
   std::sort(replay.begin(), replay.end());

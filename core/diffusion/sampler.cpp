@@ -133,10 +133,10 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
   encode(params, music);
   const Index frames = denoiser_.config().frames;
   const Index channels = denoiser_.config().motion_channels;
-  const int scored = options.score_gradient == nullptr ? 0 : options.score_steps;
+  const int scored = options.score_gradient.empty() ? 0 : options.score_steps;
   DANCERL_NN_CHECK(0 <= scored && scored <= config_.steps && (scored == 0 || config_.eta > 0),
                    "score steps must lie in 0 .. steps, with eta > 0");
-  DANCERL_NN_CHECK(scored == 0 || static_cast<Index>(options.score_gradient->size()) ==
+  DANCERL_NN_CHECK(scored == 0 || static_cast<Index>(options.score_gradient.size()) ==
                                       denoiser_.parameter_count(),
                    "score gradient buffer size");
   const std::vector<double> ones(static_cast<size_t>(sequences_), 1.0);
@@ -180,7 +180,7 @@ Chain<T> Sampler<T>::sample(nn::ParamsView<T> params, const Matrix<T>& music, ui
     if (k < scored) backward_step(params, c, x_prev, ones);
     if (!options.record_latents) x_t = x_prev;
   }
-  if (scored > 0) finish_gradient(params, *options.score_gradient);
+  if (scored > 0) finish_gradient(params, options.score_gradient);
   chain.x0_hat = x0_;
   return chain;
 }
@@ -221,7 +221,7 @@ void Sampler<T>::backward_step(nn::ParamsView<T> params, const DdimCoefficients&
 }
 
 template <class T>
-void Sampler<T>::finish_gradient(nn::ParamsView<T> params, nn::GradsView<T>& grads) {
+void Sampler<T>::finish_gradient(nn::ParamsView<T> params, nn::GradsView<T> grads) {
   runner_.backward_music(params, worker_grads_);
   reduced_.resize(static_cast<size_t>(denoiser_.parameter_count()));
   worker_grads_.reduce(reduced_, &runner_.pool());

@@ -61,12 +61,12 @@ struct SampleOptions {
   // shift is kept in Chain::mean_shifts (with record_latents) so the chain replays exactly,
   // and Chain::x0_hat is the last step's x0 + dx0.
   std::function<void(int step, const Matrix<T>& x0, Matrix<T>& dx0)> guide;
-  // With a buffer of Denoiser::parameter_count() values: score_gradient += sum_s sum_k
+  // A buffer of Denoiser::parameter_count() values (empty: none): score_gradient += sum_s sum_k
   // d log p_k,s / d params over steps 0 .. score_steps - 1, back-propagated from each step's
   // own forward pass as soon as the step is drawn. It is log_prob_gradient's sum for
   // advantages 1 and StepRange{0, score_steps} without the replay's forward passes: a
   // learner weights each sample's by its advantage (eq. 4 is linear in them).
-  nn::GradsView<T>* score_gradient = nullptr;
+  nn::GradsView<T> score_gradient;
   int score_steps = 0;
 };
 
@@ -139,7 +139,7 @@ class Sampler {
   void backward_step(nn::ParamsView<T> params, const DdimCoefficients& c, const Matrix<T>& x_prev,
                      std::span<const double> advantages);
   // Back-propagates the music encoder's share and adds the reduced worker gradients to grads.
-  void finish_gradient(nn::ParamsView<T> params, nn::GradsView<T>& grads);
+  void finish_gradient(nn::ParamsView<T> params, nn::GradsView<T> grads);
   std::vector<double> replay(nn::ParamsView<T> params, const Chain<T>& chain,
                              const Matrix<T>& music, std::span<const double> advantages,
                              nn::GradsView<T>* grads, StepRange steps);

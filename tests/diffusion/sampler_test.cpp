@@ -126,8 +126,7 @@ void expect_score_gradient_is_the_replays(double tolerance) {
   };
   const Chain<T> plain = sampler.sample(params, music, 9, options);
   Buffer<T> scored = model.layout().template zeros<T>();
-  nn::GradsView<T> view(scored);
-  options.score_gradient = &view;
+  options.score_gradient = scored;
   options.score_steps = 3;
   const Chain<T> chain = sampler.sample(params, music, 9, options);
   EXPECT_EQ(chain.log_probs, plain.log_probs);

@@ -208,9 +208,8 @@ TEST(PolicyGradient, TheActorsScoreGradientsStandInForTheReplay) {
   for (size_t s = 0; s < b.samples.size(); s += 2) {
     Sample& sample = b.samples[s];
     sample.score_gradient.assign(replayed.size(), 0.0F);
-    nn::GradsView<float> view(sample.score_gradient);
     diffusion::SampleOptions<float> options;
-    options.score_gradient = &view;
+    options.score_gradient = sample.score_gradient;
     options.score_steps = b.sampler.steps - 1;
     const auto chain = sampler.sample(b.params, sample.music, 40 + s, options);
     ASSERT_EQ(chain.log_probs, sample.log_probs);  // the same chain
